@@ -1,0 +1,66 @@
+"""The ``nsea`` command line: ``nsea CMD [CONFIG] [--out DIR] [--set section.key=value ...]``.
+
+Every command reads a config, writes ``summary.json`` + CSV + PNG into its output folder and prints
+a short table; it exits 0 on success and 2 with a one-line ``error: ...`` for a user error
+(a bad config value, a malformed file, an infeasible design), writing nothing in that case.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from ._version import __version__
+from .exceptions import NseaError
+
+__all__ = ["build_parser", "main"]
+
+COMMANDS = ("gains", "config_cmd")
+"""Modules of :mod:`nsea_control.commands`, in the order ``nsea --help`` lists them."""
+
+
+def _command_modules():
+    return [importlib.import_module(f".commands.{name}", __package__) for name in COMMANDS]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``nsea`` argument parser with every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="nsea",
+        description="nsea-control: design and verify gain-scheduled torque control of progressive "
+        "(magnet-based) series-elastic actuators.",
+        epilog="Configs: a .toml path or a shipped name (`nsea config --list`); fields and ranges: "
+        "`nsea config --fields`. Exit status: 0 success, 2 user error.",
+    )
+    parser.add_argument("--version", action="version", version=f"nsea-control {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for module in _command_modules():
+        p = sub.add_parser(module.NAME, help=module.HELP, description=module.DESCRIPTION,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        module.add_arguments(p)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``nsea`` command line; returns the exit status."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args._run(args))
+    except NseaError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

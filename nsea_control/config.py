@@ -1,0 +1,207 @@
+"""Config files (TOML) to and from :class:`~nsea_control.params.Config`.
+
+A config is named by path or by the name of a shipped config (``paper_sim``). Unknown sections
+and keys are rejected, every value is range-checked by :mod:`nsea_control.params`, and
+``overrides`` (the CLI's ``--set section.key=value``) go through the same checks. Errors are
+:class:`~nsea_control.exceptions.ConfigError` with the file, the dotted key and the allowed range.
+No physics here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import importlib.resources
+import tomllib
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from .exceptions import ConfigError
+from .params import SECTIONS, Config
+
+__all__ = ["dump_config", "load_config", "parse_override", "shipped_configs"]
+
+_PATH_FIELDS = {("profile", "csv"), ("element", "vendor_csv")}
+
+
+def shipped_configs() -> dict[str, Path]:
+    """Names and paths of the configs shipped with the package.
+
+    Returns
+    -------
+    dict of str to Path
+        ``{"paper_sim": Path(".../paper_sim.toml"), ...}``, sorted by name.
+    """
+    root = importlib.resources.files("nsea_control.configs")
+    found = {Path(str(p)).stem: Path(str(p)) for p in root.iterdir() if str(p).endswith(".toml")}
+    return dict(sorted(found.items()))
+
+
+def _resolve(path_or_name: str | Path) -> Path:
+    path = Path(path_or_name)
+    if path.is_file():
+        return path
+    shipped = shipped_configs()
+    if str(path_or_name) in shipped:
+        return shipped[str(path_or_name)]
+    raise ConfigError(
+        "",
+        f"no such config file or shipped config: {str(path_or_name)!r}",
+        "a path to a .toml file or one of " + ", ".join(shipped),
+    )
+
+
+def _suggest(word: str, options: Iterable[str]) -> str:
+    close = difflib.get_close_matches(word, list(options), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _section_fields(path: str) -> dict[str, dataclasses.Field]:
+    return {f.name: f for f in dataclasses.fields(SECTIONS[path][1]) if f.metadata}
+
+
+def _flatten_sections(raw: dict[str, Any], prefix: str = "") -> dict[str, dict[str, Any]]:
+    """Map nested TOML tables onto section paths, rejecting anything unknown."""
+    out: dict[str, dict[str, Any]] = {}
+    for key, value in raw.items():
+        path = f"{prefix}{key}"
+        if path in SECTIONS:
+            if not isinstance(value, dict):
+                raise ConfigError(path, "must be a [section] table", f"[{path}]")
+            out[path] = value
+        elif isinstance(value, dict) and any(s.startswith(path + ".") for s in SECTIONS):
+            out.update(_flatten_sections(value, prefix=path + "."))
+        else:
+            known = sorted({s.split(".")[0] if not prefix else s for s in SECTIONS})
+            raise ConfigError(path, "unknown section or key" + _suggest(path, SECTIONS),
+                              "sections " + ", ".join(f"[{s}]" for s in known))
+    return out
+
+
+def parse_override(text: str) -> tuple[str, str, Any]:
+    """Parse one ``--set`` item ``section.key=value`` into (section, key, value).
+
+    The value is read as a TOML value (``0.1``, ``[[1, 0], [0, 1e-4]]``, ``true``, ``"log"``);
+    anything that is not valid TOML is taken as a bare string (``spacing=log``).
+
+    Examples
+    --------
+    >>> parse_override("lqr.R=0.1")
+    ('lqr', 'R', 0.1)
+    >>> parse_override("experiments.step.duration_s=1")
+    ('experiments.step', 'duration_s', 1)
+    """
+    if "=" not in text:
+        raise ConfigError(text, "expected section.key=value", "e.g. --set lqr.R=0.1", "--set")
+    dotted, _, value_text = text.partition("=")
+    dotted = dotted.strip()
+    section, _, key = dotted.rpartition(".")
+    if section not in SECTIONS:
+        raise ConfigError(dotted, "unknown section" + _suggest(section, SECTIONS),
+                          "sections " + ", ".join(SECTIONS), "--set")
+    fields = _section_fields(section)
+    if key not in fields:
+        raise ConfigError(dotted, "unknown key" + _suggest(key, fields),
+                          f"keys of [{section}]: " + ", ".join(fields), "--set")
+    try:
+        value = tomllib.loads(f"v = {value_text.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = value_text.strip()
+    return section, key, value
+
+
+def _build(sections: dict[str, dict[str, Any]], base_dir: Path, source: str, name: str) -> Config:
+    kwargs: dict[str, Any] = {}
+    for path, table in sections.items():
+        attr, cls = SECTIONS[path]
+        fields = _section_fields(path)
+        for key in table:
+            if key not in fields:
+                raise ConfigError(f"{path}.{key}", "unknown key" + _suggest(key, fields),
+                                  f"keys of [{path}]: " + ", ".join(fields))
+        values = dict(table)
+        for key in values:
+            if (path, key) in _PATH_FIELDS and isinstance(values[key], str):
+                p = Path(values[key])
+                values[key] = str(p if p.is_absolute() else (base_dir / p).resolve())
+        kwargs[attr] = cls(**values)
+    return Config(**kwargs, source=source, name=name)
+
+
+def load_config(
+    path_or_name: str | Path | None = None, overrides: Iterable[str] = ()
+) -> Config:
+    """Load and validate a config.
+
+    Parameters
+    ----------
+    path_or_name : str or Path, optional
+        A ``.toml`` path, or the name of a shipped config (see :func:`shipped_configs`).
+        ``None`` gives the shipped ``paper_sim``.
+    overrides : iterable of str
+        ``section.key=value`` items applied on top of the file, validated the same way.
+
+    Returns
+    -------
+    Config
+        The validated configuration, in SI units.
+
+    Raises
+    ------
+    ConfigError
+        For a missing file, invalid TOML, an unknown section or key, or a value out of range;
+        the message names the file, the dotted key and the allowed range.
+
+    Examples
+    --------
+    >>> cfg = load_config("paper_sim", overrides=["lqr.R=0.1"])
+    >>> cfg.lqr.R, cfg.actuator.n
+    (0.1, 43.0)
+    """
+    path = _resolve("paper_sim" if path_or_name is None else path_or_name)
+    source = str(path)
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("", f"invalid TOML: {exc}", source=source) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError("", f"cannot read: {exc}", source=source) from None
+    try:
+        sections = _flatten_sections(raw)
+    except ConfigError as exc:
+        raise exc.with_source(source) from None
+    overridden = set()
+    for item in overrides:
+        section, key, value = parse_override(item)
+        sections.setdefault(section, {})[key] = value
+        overridden.add(f"{section}.{key}")
+    try:
+        return _build(sections, path.parent, source, path.stem)
+    except ConfigError as exc:
+        field_key = exc.key.split("[")[0]
+        raise exc.with_source("--set" if field_key in overridden else source) from None
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, float) and value == float("inf"):
+        return "inf"
+    return repr(value)
+
+
+def dump_config(config: Config) -> str:
+    """Render a config as TOML text that :func:`load_config` reads back to an equal config."""
+    lines: list[str] = [f"# nsea-control config (from {config.source})"]
+    for path, (attr, _cls) in SECTIONS.items():
+        section = getattr(config, attr)
+        if section is None:
+            continue
+        lines += ["", f"[{path}]"]
+        lines += [f"{k} = {_toml_value(v)}" for k, v in section.to_dict().items()]
+    return "\n".join(lines) + "\n"

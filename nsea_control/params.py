@@ -1,0 +1,551 @@
+"""Parameter sets of the toolbox: frozen dataclasses in SI units, validated on construction.
+
+Each class is one section of a config file (``[actuator]``, ``[lqr]``, ...). Fields carry their
+unit, allowed range and meaning in ``dataclasses.field(metadata=...)``; construction checks every
+value against that range and raises :class:`~nsea_control.exceptions.ConfigError` naming the field
+(``actuator.I_m``) and the range. The defaults are the paper's simulation values
+(``configs/paper_sim.toml``), so ``Config()`` is the paper's setup.
+
+Fields whose names end in ``_deg``, ``_mm``, ``_hz``, ``_s`` or ``_Nm`` hold those units; everything
+else is SI. Derived SI values are properties (``ProfileParams.alpha_max`` [rad]).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .exceptions import ConfigError
+
+__all__ = [
+    "SECTIONS",
+    "ActuatorParams",
+    "Config",
+    "ControllerParams",
+    "ElementParams",
+    "LQRParams",
+    "ProfileParams",
+    "ScheduleParams",
+    "SimulationParams",
+    "StepParams",
+    "TrackingParams",
+    "TransparencyParams",
+]
+
+_INF = math.inf
+
+
+def _param(
+    default: Any,
+    kind: str = "float",
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    choices: Sequence[str] | None = None,
+    unit: str = "",
+    doc: str = "",
+) -> Any:
+    """Declare a validated field: ``kind`` is one of float, int, str, bool, floats, pairs,
+    strs, matrix2, or any of those prefixed with ``?`` (optional, ``None`` when absent)."""
+    meta = {
+        "kind": kind,
+        "lo": lo,
+        "hi": hi,
+        "lo_open": lo_open,
+        "hi_open": hi_open,
+        "choices": tuple(choices) if choices else None,
+        "unit": unit,
+        "doc": doc,
+    }
+    if isinstance(default, list):
+        default = tuple(tuple(d) if isinstance(d, list) else d for d in default)
+    return field(default=default, metadata=meta)
+
+
+def _range_text(meta: dict) -> str:
+    lo, hi = meta["lo"], meta["hi"]
+    unit = f" {meta['unit']}" if meta["unit"] else ""
+    if meta["choices"]:
+        return "one of " + ", ".join(repr(c) for c in meta["choices"])
+    lo_txt = None if lo is None else f"{lo:g} {'<' if meta['lo_open'] else '<='}"
+    hi_txt = None if hi is None else f"{'<' if meta['hi_open'] else '<='} {hi:g}"
+    if lo_txt and hi_txt:
+        return f"{lo_txt} value {hi_txt}{unit}"
+    if lo_txt:
+        return f"value {'>' if meta['lo_open'] else '>='} {lo:g}{unit}"
+    if hi_txt:
+        return f"value {hi_txt}{unit}"
+    return "any finite number"
+
+
+def _check_number(value: Any, meta: dict, key: str, integer: bool) -> float | int:
+    want = "an integer" if integer else "a number"
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(key, f"expected {want}, got {value!r}", _range_text(meta))
+    if integer and not float(value).is_integer():
+        raise ConfigError(key, f"expected an integer, got {value!r}", _range_text(meta))
+    if math.isnan(value) or (math.isinf(value) and meta["hi"] != _INF):
+        raise ConfigError(key, f"must be finite, got {value!r}", _range_text(meta))
+    lo, hi = meta["lo"], meta["hi"]
+    too_low = lo is not None and (value <= lo if meta["lo_open"] else value < lo)
+    too_high = hi is not None and (value >= hi if meta["hi_open"] else value > hi)
+    if too_low or too_high:
+        raise ConfigError(key, f"{value!r} is out of range", _range_text(meta))
+    return int(value) if integer else float(value)
+
+
+def _check_value(value: Any, meta: dict, key: str) -> Any:
+    kind = meta["kind"].lstrip("?")
+    if kind in ("float", "int"):
+        return _check_number(value, meta, key, integer=kind == "int")
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(key, f"expected true or false, got {value!r}", "true, false")
+        return value
+    if kind == "str":
+        if not isinstance(value, str):
+            raise ConfigError(key, f"expected a string, got {value!r}", _range_text(meta))
+        if meta["choices"] and value not in meta["choices"]:
+            raise ConfigError(key, f"unknown value {value!r}", _range_text(meta))
+        return value
+    if kind in ("floats", "strs", "pairs", "matrix2"):
+        if isinstance(value, str) or not isinstance(value, Sequence | np.ndarray):
+            raise ConfigError(key, f"expected a list, got {value!r}", _range_text(meta))
+        items = list(value)
+        if kind == "strs":
+            return tuple(_check_value(v, {**meta, "kind": "str"}, f"{key}[{i}]") for i, v in enumerate(items))
+        if kind == "floats":
+            return tuple(_check_value(v, {**meta, "kind": "float"}, f"{key}[{i}]") for i, v in enumerate(items))
+        width = 2
+        rows = []
+        for i, row in enumerate(items):
+            if isinstance(row, str) or not isinstance(row, Sequence | np.ndarray) or len(row) != width:
+                raise ConfigError(key, f"entry {i} must be a list of {width} numbers, got {row!r}",
+                                  "[[a, b], ...]")
+            rows.append(tuple(_check_value(v, {**meta, "kind": "float"}, f"{key}[{i}][{j}]")
+                              for j, v in enumerate(row)))
+        if kind == "matrix2" and len(rows) != 2:
+            raise ConfigError(key, f"expected a 2x2 matrix, got {len(rows)} rows", "[[q11, q12], [q21, q22]]")
+        return tuple(rows)
+    raise AssertionError(f"unknown field kind {kind}")  # pragma: no cover
+
+
+class _Params:
+    """Base of the parameter sections: validates every field on construction."""
+
+    SECTION: ClassVar[str] = ""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            value = getattr(self, f.name)
+            meta = f.metadata
+            if not meta:
+                continue
+            if value is None and meta["kind"].startswith("?"):
+                continue
+            checked = _check_value(value, meta, f"{self.SECTION}.{f.name}")
+            object.__setattr__(self, f.name, checked)
+        self._check()
+
+    def _check(self) -> None:
+        """Cross-field checks; override in sections that need them."""
+
+    def _fail(self, name: str, problem: str, allowed: str = "") -> None:
+        raise ConfigError(f"{self.SECTION}.{name}", problem, allowed)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python view of the fields (tuples as lists), as written in a config file."""
+
+        def plain(v: Any) -> Any:
+            return [plain(x) for x in v] if isinstance(v, tuple) else v
+
+        return {
+            f.name: plain(getattr(self, f.name))
+            for f in dataclasses.fields(self)  # type: ignore[arg-type]
+            if getattr(self, f.name) is not None
+        }
+
+    @classmethod
+    def field_docs(cls) -> dict[str, str]:
+        """``{name: "meaning [unit] (allowed: range)"}`` for every field, for help texts."""
+        out = {}
+        for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+            m = f.metadata
+            unit = f" [{m['unit']}]" if m.get("unit") else ""
+            out[f.name] = f"{m.get('doc', '')}{unit} (allowed: {_range_text(m)})"
+        return out
+
+
+@dataclass(frozen=True)
+class ActuatorParams(_Params):
+    """Motor and gearbox of the actuator (SPEC section 3, paper Table III)."""
+
+    SECTION: ClassVar[str] = "actuator"
+
+    I_m: float = _param(8.32e-5, lo=0, hi=1, lo_open=True, unit="kg m^2", doc="motor inertia")
+    """Motor rotor inertia [kg m^2]."""
+    R_m: float = _param(1.5e-4, lo=0, hi=10, unit="Nms/rad", doc="motor-side viscous friction")
+    """Viscous friction at the motor shaft [Nms/rad]."""
+    g_m: float = _param(5.25e-2, lo=0, hi=100, lo_open=True, unit="Nm/A", doc="torque constant")
+    """Motor torque constant [Nm/A]."""
+    n: float = _param(43.0, lo=0, hi=1e5, lo_open=True, doc="gear ratio (motor turns per output turn)")
+    """Gear ratio [-]."""
+    input: str = _param("current", "str", choices=("current", "torque"),
+                        doc="control input of the linear model")
+    """Control input: motor current ``i`` [A] or motor torque ``tau_m`` [Nm]."""
+
+    @property
+    def input_gain(self) -> float:
+        """Motor torque per unit of control input: ``g_m`` for current, 1 for torque [Nm/unit]."""
+        return self.g_m if self.input == "current" else 1.0
+
+
+@dataclass(frozen=True)
+class LQRParams(_Params):
+    """LQR weights ``J = integral x'Qx + R u^2`` on the state ``x = [tau, tau_dot]``."""
+
+    SECTION: ClassVar[str] = "lqr"
+
+    Q: tuple = _param([[1.0, 0.0], [0.0, 7e-5]], "matrix2", lo=-1e12, hi=1e12,
+                      doc="state weight on [tau, tau_dot], symmetric positive semi-definite")
+    """State weight, 2x2 symmetric positive semi-definite [1/Nm^2, 1/(Nm/s)^2]."""
+    R: float = _param(5e-2, lo=0, hi=1e12, lo_open=True, doc="input weight")
+    """Input weight [1/A^2] (or [1/Nm^2] for torque input)."""
+    engine: str = _param("closed-form", "str", choices=("closed-form", "python-control"),
+                         doc="Riccati solver of the sweep")
+    """Sweep engine: exact closed form of this 2x2 plant, or python-control ``lqr``."""
+
+    def _check(self) -> None:
+        Q = np.array(self.Q, dtype=float)
+        scale = max(np.abs(Q).max(), 1e-300)
+        if abs(Q[0, 1] - Q[1, 0]) > 1e-12 * scale:
+            self._fail("Q", f"not symmetric (Q12 = {Q[0, 1]:g}, Q21 = {Q[1, 0]:g})",
+                       "symmetric 2x2 with eigenvalues >= 0")
+        eig = np.linalg.eigvalsh(Q)
+        if eig.min() < -1e-12 * scale:
+            self._fail("Q", f"not positive semi-definite (eigenvalues {eig[0]:g}, {eig[1]:g})",
+                       "symmetric 2x2 with eigenvalues >= 0")
+        if eig.max() <= 0:
+            self._fail("Q", "is zero: the LQR would not control anything",
+                       "symmetric 2x2 with eigenvalues >= 0, not all zero")
+
+    @property
+    def Q_matrix(self) -> np.ndarray:
+        """``Q`` as an array, shape (2, 2)."""
+        return np.array(self.Q, dtype=float)
+
+
+@dataclass(frozen=True)
+class ScheduleParams(_Params):
+    """Stiffness grid of the LQR sweep and the N2(k) fit to export."""
+
+    SECTION: ClassVar[str] = "schedule"
+
+    k_min: float = _param(30.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="lowest stiffness of the grid")
+    """Lowest stiffness of the grid [Nm/rad]."""
+    k_max: float = _param(300.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="highest stiffness of the grid")
+    """Highest stiffness of the grid [Nm/rad]."""
+    n_points: int = _param(100, "int", lo=2, hi=100_000_000, doc="number of grid points")
+    """Number of grid points [-]."""
+    spacing: str = _param("linear", "str", choices=("linear", "log"), doc="grid spacing")
+    """Grid spacing between ``k_min`` and ``k_max``."""
+    k_values: tuple | None = _param(None, "?floats", lo=0, hi=1e9, lo_open=True, unit="Nm/rad",
+                                    doc="explicit grid, strictly increasing (replaces k_min/k_max/n_points)")
+    """Explicit stiffness grid [Nm/rad]; when given it replaces the regular grid."""
+    fit: str = _param("power", "str", choices=("power", "rational", "rational2", "exact", "lut"),
+                      doc="N2(k) law exported as nsea_N2")
+    """Form of the exported N2(k) law (see :mod:`nsea_control.schedule`)."""
+    lut_points: int = _param(64, "int", lo=2, hi=65536, doc="entries of the exported lookup table")
+    """Entries of the exported lookup table [-]."""
+
+    def _check(self) -> None:
+        if self.k_values is not None:
+            k = np.asarray(self.k_values)
+            if k.size < 2:
+                self._fail("k_values", f"needs at least 2 points, got {k.size}",
+                           "strictly increasing list of >= 2 positive stiffnesses")
+            bad = np.flatnonzero(np.diff(k) <= 0)
+            if bad.size:
+                i = int(bad[0])
+                self._fail("k_values", f"not strictly increasing at index {i + 1} "
+                           f"({k[i]:g} then {k[i + 1]:g})",
+                           "strictly increasing list of >= 2 positive stiffnesses")
+        elif self.k_max <= self.k_min:
+            self._fail("k_max", f"{self.k_max:g} is not above k_min = {self.k_min:g}",
+                       f"k_max > k_min = {self.k_min:g} Nm/rad")
+
+    def grid(self) -> np.ndarray:
+        """The stiffness grid [Nm/rad], shape (n_points,)."""
+        if self.k_values is not None:
+            return np.asarray(self.k_values, dtype=float)
+        if self.spacing == "log":
+            return np.geomspace(self.k_min, self.k_max, self.n_points)
+        return np.linspace(self.k_min, self.k_max, self.n_points)
+
+
+@dataclass(frozen=True)
+class ProfileParams(_Params):
+    """Torque-deflection profile of the elastic element used by controller and simulator."""
+
+    SECTION: ClassVar[str] = "profile"
+
+    kind: str = _param("sinh", "str", choices=("sinh", "polynomial", "table", "element"),
+                       doc="profile family")
+    """``sinh``: ``tau = k0 lam sinh(alpha/lam)``; ``polynomial``: odd polynomial ``coeffs``;
+    ``table``: (alpha, tau) CSV ``csv``; ``element``: the magnet element of ``[element]``."""
+    k0: float = _param(30.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="base stiffness (sinh)")
+    """Base stiffness of the sinh profile [Nm/rad]."""
+    lam: float = _param(0.0413, lo=0, hi=100, lo_open=True, unit="rad", doc="progression length (sinh)")
+    """Progression length of the sinh profile [rad]."""
+    alpha_max_deg: float = _param(10.0, lo=0, hi=180, lo_open=True, hi_open=True, unit="deg",
+                                  doc="end of the valid deflection range (sinh, polynomial)")
+    """Largest valid deflection [deg]."""
+    coeffs: tuple | None = _param(None, "?floats", lo=-1e12, hi=1e12,
+                                  doc="odd polynomial coefficients c1, c3, c5, ... of alpha^1, alpha^3, ...")
+    """Odd polynomial ``tau = sum_j coeffs[j] alpha^(2j+1)`` [Nm/rad^(2j+1)]."""
+    csv: str | None = _param(None, "?str", doc="path of the (alpha, tau) table, relative to the config")
+    """Path of the table profile CSV (relative paths resolve against the config file)."""
+
+    def _check(self) -> None:
+        if self.kind == "polynomial" and not self.coeffs:
+            self._fail("coeffs", "is required for kind = 'polynomial'", "list of odd coefficients")
+        if self.kind == "table" and not self.csv:
+            self._fail("csv", "is required for kind = 'table'", "path of an alpha,tau CSV")
+
+    @property
+    def alpha_max(self) -> float:
+        """Largest valid deflection [rad]."""
+        return math.radians(self.alpha_max_deg)
+
+
+@dataclass(frozen=True)
+class ElementParams(_Params):
+    """Magnet elastic element geometry and force data (SPEC section 2)."""
+
+    SECTION: ClassVar[str] = "element"
+
+    shape: str = _param("box", "str", choices=("box", "arc"), doc="magnet shape")
+    """Magnet shape: rectangular box or arc segment."""
+    N: int = _param(3, "int", lo=1, hi=200, doc="magnet segments per half")
+    """Magnet segments per half [-]."""
+    alpha_max_deg: float = _param(10.0, lo=0, hi=180, lo_open=True, hi_open=True, unit="deg",
+                                  doc="deflection at which a magnet pair touches")
+    """Deflection at which a pair touches [deg]."""
+    R2_mm: float = _param(60.0, lo=0, hi=10_000, lo_open=True, unit="mm", doc="outer magnet radius")
+    """Outer radius of the magnets [mm]."""
+    R1_mm: float | None = _param(None, "?float", lo=0, hi=10_000, unit="mm",
+                                 doc="inner magnet radius (default R2 - b for box)")
+    """Inner radius of the magnets [mm]."""
+    a_mm: float | None = _param(None, "?float", lo=0, hi=10_000, lo_open=True, unit="mm",
+                                doc="box thickness along the magnetisation (default: largest that fits, eq 3)")
+    """Box thickness along the magnetisation [mm]."""
+    b_mm: float | None = _param(None, "?float", lo=0, hi=10_000, lo_open=True, unit="mm",
+                                doc="box radial length (default R2/2)")
+    """Box radial length [mm]."""
+    h_mm: float = _param(12.0, lo=0, hi=10_000, lo_open=True, unit="mm", doc="axial magnet height")
+    """Axial height of the magnets [mm]."""
+    beta_deg: float | None = _param(None, "?float", lo=0, hi=180, lo_open=True, unit="deg",
+                                    doc="arc angle of one magnet (default beta_max, eq 1)")
+    """Angle of one arc magnet [deg]."""
+    grade: str = _param("N52", "str", choices=("N35", "N38", "N40", "N42", "N45", "N48", "N50", "N52"),
+                        doc="NdFeB grade (sets the remanence)")
+    """Magnet grade."""
+    force_source: str = _param("physics", "str", choices=("physics", "vendor"), doc="pair force data")
+    """Pair force from magnet physics or a vendor table."""
+    vendor_csv: str | None = _param(None, "?str", doc="gap_mm,force_N table (force_source = 'vendor')")
+    """Vendor force table path (relative paths resolve against the config file)."""
+    quoted_max_force_N: float | None = _param(None, "?float", lo=0, hi=1e7, lo_open=True, unit="N",
+                                              doc="scale the pair force to this contact force")
+    """Quoted maximum repelling force the pair force is scaled to [N]."""
+
+    def _check(self) -> None:
+        if self.force_source == "vendor" and not self.vendor_csv:
+            self._fail("vendor_csv", "is required for force_source = 'vendor'", "path of a gap_mm,force_N CSV")
+
+
+@dataclass(frozen=True)
+class ControllerParams(_Params):
+    """Torque controllers: scheduled law, fixed-gain comparisons, sampling."""
+
+    SECTION: ClassVar[str] = "controller"
+
+    schedule: str = _param("exact", "str", choices=("exact", "fit", "lut"),
+                           doc="N2(k) law of the gain-scheduled controller")
+    """N2(k) law used by the scheduled controller in simulation."""
+    k_low: float = _param(30.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="design stiffness of 'low'")
+    """Design stiffness of the fixed-gain ``low`` controller [Nm/rad]."""
+    k_high: float = _param(300.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="design stiffness of 'high'")
+    """Design stiffness of the fixed-gain ``high`` controller [Nm/rad]."""
+    sampled: bool = _param(False, "bool", doc="simulate a sampled controller")
+    """Simulate the sampled (discrete, ZOH) controller instead of the continuous one."""
+    rate_hz: float = _param(200.0, lo=0, hi=1e6, lo_open=True, unit="Hz", doc="controller rate when sampled")
+    """Controller rate of the sampled controller [Hz]."""
+    derivative_filter_hz: float = _param(50.0, lo=0, hi=1e6, lo_open=True, unit="Hz",
+                                         doc="cut-off of the torque-rate filter when sampled")
+    """First-order filter cut-off on the torque-rate estimate of the sampled controller [Hz]."""
+    current_limit_A: float = _param(_INF, lo=0, hi=_INF, lo_open=True, unit="A",
+                                    doc="motor current limit (inf: none)")
+    """Motor current saturation [A]."""
+
+
+@dataclass(frozen=True)
+class SimulationParams(_Params):
+    """Numerical settings of the non-linear simulator."""
+
+    SECTION: ClassVar[str] = "simulation"
+
+    dt_s: float = _param(1e-4, lo=0, hi=1e-2, lo_open=True, unit="s", doc="fixed integration step")
+    """Fixed integration step [s]."""
+    settle_periods: int = _param(4, "int", lo=1, hi=1000,
+                                 doc="sine periods discarded before the fundamental is read")
+    """Periods simulated before the steady-state periods of a sine test [-]."""
+    measure_periods: int = _param(2, "int", lo=1, hi=1000, doc="sine periods the fundamental is read from")
+    """Steady-state periods analysed in a sine test [-]."""
+
+
+@dataclass(frozen=True)
+class StepParams(_Params):
+    """Step-response experiment (SPEC section 5)."""
+
+    SECTION: ClassVar[str] = "experiments.step"
+
+    levels_Nm: tuple = _param([[0.0, 1.0], [4.0, 5.0], [9.0, 10.0]], "pairs", lo=-1e6, hi=1e6,
+                              unit="Nm", doc="(from, to) torque pairs")
+    """Torque steps as (from, to) pairs [Nm]."""
+    t_step_s: float = _param(0.05, lo=0, hi=1e3, unit="s", doc="time of the step")
+    """Time of the step [s]."""
+    duration_s: float = _param(0.6, lo=0, hi=1e3, lo_open=True, unit="s", doc="simulated time")
+    """Length of each simulation [s]."""
+    controllers: tuple = _param(["gs", "low", "high"], "strs", choices=("gs", "low", "high"),
+                                doc="controllers to compare")
+    """Controllers to compare: gain-scheduled, fixed low-k, fixed high-k."""
+
+    def _check(self) -> None:
+        if not self.levels_Nm:
+            self._fail("levels_Nm", "is empty", "list of [from, to] torque pairs")
+        if not self.controllers:
+            self._fail("controllers", "is empty", "non-empty subset of 'gs', 'low', 'high'")
+        if self.t_step_s >= self.duration_s:
+            self._fail("t_step_s", f"{self.t_step_s:g} is not before duration_s = {self.duration_s:g}",
+                       f"0 <= t_step_s < {self.duration_s:g} s")
+
+
+@dataclass(frozen=True)
+class _SweepParams(_Params):
+    """Shared frequency-grid fields and checks of the sine experiments."""
+
+    def _check(self) -> None:
+        if self.f_max_hz <= self.f_min_hz:  # type: ignore[attr-defined]
+            self._fail("f_max_hz", f"{self.f_max_hz:g} is not above f_min_hz = "  # type: ignore[attr-defined]
+                       f"{self.f_min_hz:g}", f"f_max_hz > {self.f_min_hz:g} Hz")  # type: ignore[attr-defined]
+
+    def freqs(self) -> np.ndarray:
+        """Log-spaced test frequencies [Hz], shape (n_freqs,)."""
+        return np.geomspace(self.f_min_hz, self.f_max_hz, self.n_freqs)  # type: ignore[attr-defined]
+
+
+@dataclass(frozen=True)
+class TrackingParams(_SweepParams):
+    """Torque-tracking frequency response (SPEC section 5)."""
+
+    SECTION: ClassVar[str] = "experiments.tracking"
+
+    offsets_Nm: tuple = _param([0.0, 9.0], "floats", lo=-1e6, hi=1e6, unit="Nm", doc="torque offsets")
+    """Torque offsets of the sine reference [Nm]."""
+    amplitude_Nm: float = _param(1.0, lo=0, hi=1e6, lo_open=True, unit="Nm", doc="sine amplitude")
+    """Amplitude of the sine reference [Nm]."""
+    f_min_hz: float = _param(0.5, lo=0, hi=1e5, lo_open=True, unit="Hz", doc="lowest frequency")
+    """Lowest test frequency [Hz]."""
+    f_max_hz: float = _param(60.0, lo=0, hi=1e5, lo_open=True, unit="Hz", doc="highest frequency")
+    """Highest test frequency [Hz]."""
+    n_freqs: int = _param(30, "int", lo=2, hi=10_000, doc="number of log-spaced frequencies")
+    """Number of log-spaced test frequencies [-]."""
+
+
+@dataclass(frozen=True)
+class TransparencyParams(_SweepParams):
+    """Transparency experiment: constant torque reference, imposed output motion (SPEC section 5)."""
+
+    SECTION: ClassVar[str] = "experiments.transparency"
+
+    tau_refs_Nm: tuple = _param([0.0, 9.0], "floats", lo=-1e6, hi=1e6, unit="Nm", doc="torque references")
+    """Constant torque references [Nm]."""
+    velocity_amplitude_rad_s: float = _param(0.5, lo=0, hi=1e4, lo_open=True, unit="rad/s",
+                                             doc="amplitude of the imposed output velocity")
+    """Amplitude of the imposed sinusoidal output velocity [rad/s]."""
+    f_min_hz: float = _param(0.5, lo=0, hi=1e5, lo_open=True, unit="Hz", doc="lowest frequency")
+    """Lowest test frequency [Hz]."""
+    f_max_hz: float = _param(30.0, lo=0, hi=1e5, lo_open=True, unit="Hz", doc="highest frequency")
+    """Highest test frequency [Hz]."""
+    n_freqs: int = _param(25, "int", lo=2, hi=10_000, doc="number of log-spaced frequencies")
+    """Number of log-spaced test frequencies [-]."""
+
+
+SECTIONS: dict[str, tuple[str, type[_Params]]] = {
+    "actuator": ("actuator", ActuatorParams),
+    "lqr": ("lqr", LQRParams),
+    "schedule": ("schedule", ScheduleParams),
+    "profile": ("profile", ProfileParams),
+    "element": ("element", ElementParams),
+    "controller": ("controller", ControllerParams),
+    "simulation": ("simulation", SimulationParams),
+    "experiments.step": ("step", StepParams),
+    "experiments.tracking": ("tracking", TrackingParams),
+    "experiments.transparency": ("transparency", TransparencyParams),
+}
+"""Config section name -> (attribute of :class:`Config`, parameter class)."""
+
+
+@dataclass(frozen=True)
+class Config:
+    """A whole configuration: one validated parameter set per section.
+
+    ``Config()`` is the paper's simulation setup. Load files with
+    :func:`nsea_control.load_config`.
+    """
+
+    actuator: ActuatorParams = field(default_factory=ActuatorParams)
+    """Motor and gearbox."""
+    lqr: LQRParams = field(default_factory=LQRParams)
+    """LQR weights and engine."""
+    schedule: ScheduleParams = field(default_factory=ScheduleParams)
+    """Stiffness grid and exported fit."""
+    profile: ProfileParams = field(default_factory=ProfileParams)
+    """Element torque profile."""
+    element: ElementParams | None = None
+    """Magnet element, present when the config has an ``[element]`` section."""
+    controller: ControllerParams = field(default_factory=ControllerParams)
+    """Controllers."""
+    simulation: SimulationParams = field(default_factory=SimulationParams)
+    """Simulator settings."""
+    step: StepParams = field(default_factory=StepParams)
+    """Step experiment."""
+    tracking: TrackingParams = field(default_factory=TrackingParams)
+    """Tracking (Bode) experiment."""
+    transparency: TransparencyParams = field(default_factory=TransparencyParams)
+    """Transparency experiment."""
+    source: str = "<defaults>"
+    """File the config was read from."""
+    name: str = "defaults"
+    """Short name (file stem)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested plain dict in config-file layout (``experiments.step`` nested), for provenance."""
+        out: dict[str, Any] = {}
+        for path, (attr, _cls) in SECTIONS.items():
+            section = getattr(self, attr)
+            if section is None:
+                continue
+            node = out
+            *parents, last = path.split(".")
+            for p in parents:
+                node = node.setdefault(p, {})
+            node[last] = section.to_dict()
+        return out

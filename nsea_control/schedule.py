@@ -1,0 +1,221 @@
+"""Gain schedule ``N2 = M2(k)``: cheap laws for an embedded controller, with their errors.
+
+Forms (``params`` names in brackets):
+
+- ``"power"``: ``N2 = c0 + c1 k^p`` [c0, c1, p] (fractional power)
+- ``"rational"``: ``N2 = (a0 + a1 k) / (1 + b1 k)`` [a0, a1, b1]
+- ``"rational2"``: ``N2 = (a0 + a1 k + a2 k^2) / (1 + b1 k + b2 k^2)`` [a0, a1, a2, b1, b2]
+- ``"exact"``: the closed-form LQR law (see :mod:`nsea_control.lqr`) [N1, c, beta, q2_over_R]:
+  ``N2 = (sqrt(c^2 + 2 beta k N1 + (beta k)^2 q2/R) - c) / (beta k)``
+- ``"lut"``: linear interpolation in a uniform table over ``[k_min, k_max]``, clamped at the ends
+  [k_first, dk, n]
+
+Fits minimise the worst relative error (least squares on the relative residual, refined by
+L^p norms up to p = 16, a close approach to minimax). Every law reports its worst relative error
+against the exact law on a dense grid (2001 log-spaced points) and on the sweep's own points.
+Formulas extrapolate outside the range; the table clamps, as the exported C code does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ._version import __version__
+from .exceptions import ConfigError, DesignError
+from .lqr import LQRSweep, lqr_gains
+from .plant import linear_coefficients
+
+__all__ = ["FORMS", "ScheduleFit", "exact_N2", "fit_schedule"]
+
+FORMS = ("power", "rational", "rational2", "exact", "lut")
+_N_DENSE = 2001
+
+
+def exact_N2(sweep: LQRSweep, k: np.ndarray | float) -> np.ndarray:
+    """The exact LQR law N2(k) for the sweep's actuator and weights [unit s/Nm], shape of ``k``."""
+    a, c, b = linear_coefficients(sweep.actuator, np.asarray(k, dtype=float), input=sweep.input)
+    return lqr_gains(a, c, b, sweep.lqr.Q_matrix, sweep.lqr.R)[1]
+
+
+def _power(p: np.ndarray, k: np.ndarray) -> np.ndarray:
+    return p[0] + p[1] * k ** p[2]
+
+
+def _rational(p: np.ndarray, k: np.ndarray) -> np.ndarray:
+    return (p[0] + p[1] * k) / (1.0 + p[2] * k)
+
+
+def _rational2(p: np.ndarray, k: np.ndarray) -> np.ndarray:
+    return (p[0] + p[1] * k + p[2] * k * k) / (1.0 + p[3] * k + p[4] * k * k)
+
+
+def _exact(p: np.ndarray, k: np.ndarray) -> np.ndarray:
+    N1, c, beta, q2r = p
+    bk = beta * k
+    y = 2.0 * bk * N1 + bk * bk * q2r
+    return y / (np.sqrt(c * c + y) + c) / bk
+
+
+_MODELS = {
+    "power": (_power, ("c0", "c1", "p")),
+    "rational": (_rational, ("a0", "a1", "b1")),
+    "rational2": (_rational2, ("a0", "a1", "a2", "b1", "b2")),
+    "exact": (_exact, ("N1", "c", "beta", "q2_over_R")),
+}
+
+
+def _lut_eval(k: np.ndarray, k_first: float, dk: float, table: np.ndarray) -> np.ndarray:
+    x = np.clip((np.asarray(k, dtype=float) - k_first) / dk, 0.0, table.size - 1)
+    i = np.minimum(x.astype(np.intp), table.size - 2)
+    frac = x - i
+    return table[i] + frac * (table[i + 1] - table[i])
+
+
+@dataclass(frozen=True)
+class ScheduleFit:
+    """An N2(k) law with its accuracy over the design range.
+
+    Call it: ``fit(k)`` returns N2 [unit s/Nm] at stiffness ``k`` [Nm/rad].
+    """
+
+    form: str
+    """Form of the law, one of :data:`FORMS`."""
+    params: dict[str, float]
+    """Named parameters of the law (see the module docstring)."""
+    k_min: float
+    """Lower end of the design range [Nm/rad]."""
+    k_max: float
+    """Upper end of the design range [Nm/rad]."""
+    max_rel_error: float
+    """Worst ``|N2_law/N2_exact - 1|`` over the range [-]."""
+    k_worst: float
+    """Stiffness where the worst error occurs [Nm/rad]."""
+    N1: float
+    """Torque gain of the schedule [unit/Nm] (constant over k)."""
+    N_FF: float
+    """Feed-forward gain, eq 9 [unit/Nm]."""
+    lut_k: np.ndarray = field(repr=False)
+    """Uniform lookup-table stiffnesses [Nm/rad], shape (lut_points,)."""
+    lut_N2: np.ndarray = field(repr=False)
+    """Lookup-table N2 values (exact law) [unit s/Nm], shape (lut_points,)."""
+    version: str = __version__
+    """nsea-control version that made the fit."""
+
+    def __call__(self, k: np.ndarray | float) -> np.ndarray:
+        """N2 [unit s/Nm] at stiffness ``k`` [Nm/rad], any shape."""
+        k = np.asarray(k, dtype=float)
+        if self.form == "lut":
+            return self.lut(k)
+        func, names = _MODELS[self.form]
+        return func(np.array([self.params[n] for n in names]), k)
+
+    def lut(self, k: np.ndarray | float) -> np.ndarray:
+        """N2 from the lookup table (linear interpolation, clamped at the ends), shape of ``k``."""
+        dk = (self.lut_k[-1] - self.lut_k[0]) / (self.lut_k.size - 1)
+        return _lut_eval(np.asarray(k, dtype=float), float(self.lut_k[0]), dk, self.lut_N2)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"form", "params", "max_rel_error", "k_worst", "k_min", "k_max"}``."""
+        return {
+            "form": self.form,
+            "params": dict(self.params),
+            "max_rel_error": self.max_rel_error,
+            "k_worst": self.k_worst,
+            "k_min": self.k_min,
+            "k_max": self.k_max,
+        }
+
+
+def _initial_guess(form: str, k: np.ndarray, N2: np.ndarray) -> np.ndarray:
+    if form == "power":
+        p, logc = np.polyfit(np.log(k), np.log(N2), 1)
+        return np.array([0.0, np.exp(logc), p])
+    # N2 (1 + b1 k + ...) = a0 + a1 k + ...: linear in the parameters, weighted by 1/N2
+    deg = 1 if form == "rational" else 2
+    cols = [k**j for j in range(deg + 1)] + [-(k**j) * N2 for j in range(1, deg + 1)]
+    M = np.stack(cols, axis=1) / N2[:, None]
+    return np.linalg.lstsq(M, np.ones_like(k), rcond=None)[0]
+
+
+def _fit_params(form: str, k: np.ndarray, N2: np.ndarray) -> np.ndarray:
+    func, _ = _MODELS[form]
+    x = _initial_guess(form, k, N2)
+
+    def residual(p: np.ndarray, power: float) -> np.ndarray:
+        r = func(p, k) / N2 - 1.0
+        return r if power == 2 else np.abs(r) ** (power / 2)
+
+    for power in (2, 4, 8, 16):
+        with np.errstate(all="ignore"):
+            res = least_squares(residual, x, args=(power,), x_scale="jac", method="lm")
+        if np.all(np.isfinite(res.x)):
+            x = res.x
+    return x
+
+
+def fit_schedule(sweep: LQRSweep, form: str = "power", *, lut_points: int = 64) -> ScheduleFit:
+    """Fit an N2(k) law to a sweep's design range and report its worst relative error.
+
+    Parameters
+    ----------
+    sweep : LQRSweep
+        Gains over the stiffness range ``[sweep.k[0], sweep.k[-1]]``.
+    form : {"power", "rational", "rational2", "exact", "lut"}
+        Law to fit (see the module docstring).
+    lut_points : int
+        Entries of the uniform lookup table (``lut`` form, and exported with every fit), >= 2.
+
+    Returns
+    -------
+    ScheduleFit
+
+    Raises
+    ------
+    ConfigError
+        For an unknown form or ``lut_points < 2``.
+    DesignError
+        If the sweep spans no range (a single stiffness) or the fit fails.
+
+    Examples
+    --------
+    >>> from nsea_control import Config, lqr_sweep
+    >>> fit = fit_schedule(lqr_sweep(Config()), "power")
+    >>> fit.max_rel_error < 0.01
+    True
+    """
+    if form not in FORMS:
+        raise ConfigError("form", f"unknown schedule form {form!r}", ", ".join(FORMS), "argument")
+    if int(lut_points) != lut_points or lut_points < 2:
+        raise ConfigError("lut_points", f"{lut_points!r} is too small", "integer >= 2", "argument")
+    k_min, k_max = float(sweep.k[0]), float(sweep.k[-1])
+    if not k_max > k_min:
+        raise DesignError(f"schedule fit needs a stiffness range, got k_min = k_max = {k_min:g} Nm/rad")
+    k_dense = np.unique(np.concatenate([np.geomspace(k_min, k_max, _N_DENSE), sweep.k]))
+    N2_dense = exact_N2(sweep, k_dense)
+    lut_k = np.linspace(k_min, k_max, int(lut_points))
+    lut_N2 = exact_N2(sweep, lut_k)
+    N1 = float(sweep.N1[0])
+    if form == "lut":
+        params = {"k_first": k_min, "dk": (k_max - k_min) / (lut_points - 1), "n": float(lut_points)}
+        approx = _lut_eval(k_dense, k_min, params["dk"], lut_N2)
+    else:
+        func, names = _MODELS[form]
+        if form == "exact":
+            _, c, b = linear_coefficients(sweep.actuator, 1.0, input=sweep.input)
+            x = np.array([N1, c, float(b), sweep.lqr.Q_matrix[1, 1] / sweep.lqr.R])
+        else:
+            x = _fit_params(form, k_dense, N2_dense)
+        params = {n: float(v) for n, v in zip(names, x, strict=True)}
+        approx = func(x, k_dense)
+    rel = np.abs(approx / N2_dense - 1.0)
+    if not np.all(np.isfinite(rel)):
+        raise DesignError(f"schedule fit {form!r} failed: non-finite values over the range")
+    worst = int(np.argmax(rel))
+    return ScheduleFit(
+        form=form, params=params, k_min=k_min, k_max=k_max, max_rel_error=float(rel[worst]),
+        k_worst=float(k_dense[worst]), N1=N1, N_FF=sweep.N_FF, lut_k=lut_k, lut_N2=lut_N2,
+    )
