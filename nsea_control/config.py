@@ -74,8 +74,11 @@ def _flatten_sections(raw: dict[str, Any], prefix: str = "") -> dict[str, dict[s
             out.update(_flatten_sections(value, prefix=path + "."))
         else:
             known = sorted({s.split(".")[0] if not prefix else s for s in SECTIONS})
-            raise ConfigError(path, "unknown section or key" + _suggest(path, SECTIONS),
-                              "sections " + ", ".join(f"[{s}]" for s in known))
+            raise ConfigError(
+                path,
+                "unknown section or key" + _suggest(path, SECTIONS),
+                "sections " + ", ".join(f"[{s}]" for s in known),
+            )
     return out
 
 
@@ -98,12 +101,20 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     dotted = dotted.strip()
     section, _, key = dotted.rpartition(".")
     if section not in SECTIONS:
-        raise ConfigError(dotted, "unknown section" + _suggest(section, SECTIONS),
-                          "sections " + ", ".join(SECTIONS), "--set")
+        raise ConfigError(
+            dotted,
+            "unknown section" + _suggest(section, SECTIONS),
+            "sections " + ", ".join(SECTIONS),
+            "--set",
+        )
     fields = _section_fields(section)
     if key not in fields:
-        raise ConfigError(dotted, "unknown key" + _suggest(key, fields),
-                          f"keys of [{section}]: " + ", ".join(fields), "--set")
+        raise ConfigError(
+            dotted,
+            "unknown key" + _suggest(key, fields),
+            f"keys of [{section}]: " + ", ".join(fields),
+            "--set",
+        )
     try:
         value = tomllib.loads(f"v = {value_text.strip()}")["v"]
     except tomllib.TOMLDecodeError:
@@ -118,8 +129,11 @@ def _build(sections: dict[str, dict[str, Any]], base_dir: Path, source: str, nam
         fields = _section_fields(path)
         for key in table:
             if key not in fields:
-                raise ConfigError(f"{path}.{key}", "unknown key" + _suggest(key, fields),
-                                  f"keys of [{path}]: " + ", ".join(fields))
+                raise ConfigError(
+                    f"{path}.{key}",
+                    "unknown key" + _suggest(key, fields),
+                    f"keys of [{path}]: " + ", ".join(fields),
+                )
         values = dict(table)
         for key in values:
             if (path, key) in _PATH_FIELDS and isinstance(values[key], str):
@@ -129,9 +143,7 @@ def _build(sections: dict[str, dict[str, Any]], base_dir: Path, source: str, nam
     return Config(**kwargs, source=source, name=name)
 
 
-def load_config(
-    path_or_name: str | Path | None = None, overrides: Iterable[str] = ()
-) -> Config:
+def load_config(path_or_name: str | Path | None = None, overrides: Iterable[str] = ()) -> Config:
     """Load and validate a config.
 
     Parameters

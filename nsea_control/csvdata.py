@@ -59,21 +59,37 @@ def read_numeric_csv(
             if len(fields) != len(columns) or any(
                 f not in accepted for f, accepted in zip(fields, columns, strict=True)
             ):
-                raise ConfigError(f"line {lineno}", f"header {','.join(fields)!r} not recognised",
-                                  f"header {allowed_header}", src)
+                raise ConfigError(
+                    f"line {lineno}",
+                    f"header {','.join(fields)!r} not recognised",
+                    f"header {allowed_header}",
+                    src,
+                )
             names = fields
             continue
         if len(fields) != len(columns):
-            raise ConfigError(f"line {lineno}", f"expected {len(columns)} fields, got {len(fields)} "
-                              f"({','.join(fields)!r})", f"{len(columns)} numbers", src)
+            raise ConfigError(
+                f"line {lineno}",
+                f"expected {len(columns)} fields, got {len(fields)} ({','.join(fields)!r})",
+                f"{len(columns)} numbers",
+                src,
+            )
         try:
             values = [float(f) for f in fields]
         except ValueError:
-            raise ConfigError(f"line {lineno}", f"not a number in {','.join(fields)!r}",
-                              f"{len(columns)} finite numbers", src) from None
+            raise ConfigError(
+                f"line {lineno}",
+                f"not a number in {','.join(fields)!r}",
+                f"{len(columns)} finite numbers",
+                src,
+            ) from None
         if not all(math.isfinite(v) for v in values):
-            raise ConfigError(f"line {lineno}", f"non-finite value in {','.join(fields)!r}",
-                              f"{len(columns)} finite numbers", src)
+            raise ConfigError(
+                f"line {lineno}",
+                f"non-finite value in {','.join(fields)!r}",
+                f"{len(columns)} finite numbers",
+                src,
+            )
         rows.append(values)
     if names is None:
         raise ConfigError("line 1", "no header row", f"header {allowed_header}", src)

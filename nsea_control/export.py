@@ -73,7 +73,7 @@ def json_text(data: Mapping[str, Any]) -> str:
 
 
 def csv_text(columns: Mapping[str, Sequence[Any] | np.ndarray]) -> str:
-    """CSV text with one column per entry of ``columns`` (equal lengths), floats at full precision."""
+    """CSV text, one column per entry of ``columns`` (equal lengths), floats at full precision."""
     names = list(columns)
     arrays = [np.asarray(columns[n]) for n in names]
     buf = io.StringIO()
@@ -110,7 +110,9 @@ class OutputDir:
     def __enter__(self) -> OutputDir:
         parent = self.directory.resolve().parent
         parent.mkdir(parents=True, exist_ok=True)
-        self._staging = Path(tempfile.mkdtemp(prefix=f".{self.directory.name}.staging.", dir=parent))
+        self._staging = Path(
+            tempfile.mkdtemp(prefix=f".{self.directory.name}.staging.", dir=parent)
+        )
         return self
 
     def path_for(self, name: str) -> Path:
@@ -154,12 +156,18 @@ def _c_expression(fit: ScheduleFit) -> tuple[str, bool]:
     if fit.form == "rational":
         return f"({p['a0']} + {p['a1']} * k) / (1.0 + {p['b1']} * k)", False
     if fit.form == "rational2":
-        return (f"({p['a0']} + k * ({p['a1']} + {p['a2']} * k)) / "
-                f"(1.0 + k * ({p['b1']} + {p['b2']} * k))"), False
+        return (
+            f"({p['a0']} + k * ({p['a1']} + {p['a2']} * k)) / "
+            f"(1.0 + k * ({p['b1']} + {p['b2']} * k))"
+        ), False
     if fit.form == "exact":
-        body = (f"2.0 * {p['beta']} * k * {p['N1']} + "
-                f"({p['beta']} * k) * ({p['beta']} * k) * {p['q2_over_R']}")
-        return (f"({body}) / (sqrt({p['c']} * {p['c']} + {body}) + {p['c']}) / ({p['beta']} * k)"), True
+        body = (
+            f"2.0 * {p['beta']} * k * {p['N1']} + "
+            f"({p['beta']} * k) * ({p['beta']} * k) * {p['q2_over_R']}"
+        )
+        return (
+            f"({body}) / (sqrt({p['c']} * {p['c']} + {body}) + {p['c']}) / ({p['beta']} * k)"
+        ), True
     return "nsea_N2_lut(k)", False
 
 
@@ -175,7 +183,7 @@ def schedule_header(fit: ScheduleFit, *, config_name: str = "", input_unit: str 
     expr, needs_math = _c_expression(fit)
     n = fit.lut_k.size
     dk = (fit.k_max - fit.k_min) / (n - 1)
-    rows = [", ".join(_c(v) for v in fit.lut_N2[j:j + 4]) for j in range(0, n, 4)]
+    rows = [", ".join(_c(v) for v in fit.lut_N2[j : j + 4]) for j in range(0, n, 4)]
     table = ",\n        ".join(rows)
     includes = "#include <math.h>\n" if needs_math else ""
     return f"""\
@@ -229,7 +237,9 @@ static inline double nsea_N2(double k)
 """
 
 
-def schedule_json(fit: ScheduleFit, *, config_name: str = "", input_unit: str = "A") -> dict[str, Any]:
+def schedule_json(
+    fit: ScheduleFit, *, config_name: str = "", input_unit: str = "A"
+) -> dict[str, Any]:
     """The schedule as a JSON-ready dict: gains, fitted law and lookup table."""
     return {
         "generator": f"nsea-control {__version__}",

@@ -133,15 +133,27 @@ class LQRSweep:
 def _validated_grid(k) -> np.ndarray:
     k = np.asarray(k, dtype=float)
     if k.ndim != 1 or k.size == 0:
-        raise ConfigError("k", f"needs a non-empty 1-D grid, got shape {k.shape}",
-                          "strictly increasing positive stiffnesses", "argument")
+        raise ConfigError(
+            "k",
+            f"needs a non-empty 1-D grid, got shape {k.shape}",
+            "strictly increasing positive stiffnesses",
+            "argument",
+        )
     if not np.all(np.isfinite(k)) or np.any(k <= 0):
-        raise ConfigError("k", "has a non-positive or non-finite stiffness",
-                          "strictly increasing positive stiffnesses", "argument")
+        raise ConfigError(
+            "k",
+            "has a non-positive or non-finite stiffness",
+            "strictly increasing positive stiffnesses",
+            "argument",
+        )
     if k.size > 1 and np.any(np.diff(k) <= 0):
         i = int(np.flatnonzero(np.diff(k) <= 0)[0])
-        raise ConfigError("k", f"not strictly increasing at index {i + 1} ({k[i]:g} then {k[i + 1]:g})",
-                          "strictly increasing positive stiffnesses", "argument")
+        raise ConfigError(
+            "k",
+            f"not strictly increasing at index {i + 1} ({k[i]:g} then {k[i + 1]:g})",
+            "strictly increasing positive stiffnesses",
+            "argument",
+        )
     return k
 
 
@@ -186,19 +198,29 @@ def lqr_sweep(config: Config, k=None, engine: str | None = None) -> LQRSweep:
             try:
                 K, _, _ = ct.lqr(linear_plant(act, float(kj)), Q, R)
             except (ValueError, np.linalg.LinAlgError, ct.ControlArgument) as exc:
-                raise DesignError(f"python-control lqr failed at k = {kj:g} Nm/rad: {exc}") from None
+                raise DesignError(
+                    f"python-control lqr failed at k = {kj:g} Nm/rad: {exc}"
+                ) from None
             N1[j], N2[j] = K[0, 0], K[0, 1]
     poles = _quadratic_roots(c + b * N2, a + b * N1)
     # eq 9 generalised: N_FF = N1 + a/b, with a/b = 1/(g_m n) for current input
     N_FF = float(N1[0] + a[0] / b[0])
     if not math.isfinite(N_FF) or np.any(poles.real >= 0):
         raise DesignError("LQR design is not stabilising on the grid (check lqr.Q and lqr.R)")
-    return LQRSweep(k=k, N1=N1, N2=N2, N_FF=N_FF, poles=poles, engine=engine, actuator=act,
-                    lqr=weights, input=act.input)
+    return LQRSweep(
+        k=k,
+        N1=N1,
+        N2=N2,
+        N_FF=N_FF,
+        poles=poles,
+        engine=engine,
+        actuator=act,
+        lqr=weights,
+        input=act.input,
+    )
 
 
 def _quadratic_roots(p1: np.ndarray, p0: np.ndarray) -> np.ndarray:
     """Roots of ``s^2 + p1 s + p0`` per entry, shape (n, 2), complex, sorted by imaginary part."""
     disc = np.sqrt((p1 * p1 / 4.0 - p0).astype(complex))
     return np.stack([-p1 / 2.0 - disc, -p1 / 2.0 + disc], axis=-1)
-

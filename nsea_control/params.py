@@ -120,19 +120,37 @@ def _check_value(value: Any, meta: dict, key: str) -> Any:
             raise ConfigError(key, f"expected a list, got {value!r}", _range_text(meta))
         items = list(value)
         if kind == "strs":
-            return tuple(_check_value(v, {**meta, "kind": "str"}, f"{key}[{i}]") for i, v in enumerate(items))
+            return tuple(
+                _check_value(v, {**meta, "kind": "str"}, f"{key}[{i}]") for i, v in enumerate(items)
+            )
         if kind == "floats":
-            return tuple(_check_value(v, {**meta, "kind": "float"}, f"{key}[{i}]") for i, v in enumerate(items))
+            return tuple(
+                _check_value(v, {**meta, "kind": "float"}, f"{key}[{i}]")
+                for i, v in enumerate(items)
+            )
         width = 2
         rows = []
         for i, row in enumerate(items):
-            if isinstance(row, str) or not isinstance(row, Sequence | np.ndarray) or len(row) != width:
-                raise ConfigError(key, f"entry {i} must be a list of {width} numbers, got {row!r}",
-                                  "[[a, b], ...]")
-            rows.append(tuple(_check_value(v, {**meta, "kind": "float"}, f"{key}[{i}][{j}]")
-                              for j, v in enumerate(row)))
+            if (
+                isinstance(row, str)
+                or not isinstance(row, Sequence | np.ndarray)
+                or len(row) != width
+            ):
+                raise ConfigError(
+                    key,
+                    f"entry {i} must be a list of {width} numbers, got {row!r}",
+                    "[[a, b], ...]",
+                )
+            rows.append(
+                tuple(
+                    _check_value(v, {**meta, "kind": "float"}, f"{key}[{i}][{j}]")
+                    for j, v in enumerate(row)
+                )
+            )
         if kind == "matrix2" and len(rows) != 2:
-            raise ConfigError(key, f"expected a 2x2 matrix, got {len(rows)} rows", "[[q11, q12], [q21, q22]]")
+            raise ConfigError(
+                key, f"expected a 2x2 matrix, got {len(rows)} rows", "[[q11, q12], [q21, q22]]"
+            )
         return tuple(rows)
     raise AssertionError(f"unknown field kind {kind}")  # pragma: no cover
 
@@ -195,10 +213,13 @@ class ActuatorParams(_Params):
     """Viscous friction at the motor shaft [Nms/rad]."""
     g_m: float = _param(5.25e-2, lo=0, hi=100, lo_open=True, unit="Nm/A", doc="torque constant")
     """Motor torque constant [Nm/A]."""
-    n: float = _param(43.0, lo=0, hi=1e5, lo_open=True, doc="gear ratio (motor turns per output turn)")
+    n: float = _param(
+        43.0, lo=0, hi=1e5, lo_open=True, doc="gear ratio (motor turns per output turn)"
+    )
     """Gear ratio [-]."""
-    input: str = _param("current", "str", choices=("current", "torque"),
-                        doc="control input of the linear model")
+    input: str = _param(
+        "current", "str", choices=("current", "torque"), doc="control input of the linear model"
+    )
     """Control input: motor current ``i`` [A] or motor torque ``tau_m`` [Nm]."""
 
     @property
@@ -213,28 +234,46 @@ class LQRParams(_Params):
 
     SECTION: ClassVar[str] = "lqr"
 
-    Q: tuple = _param([[1.0, 0.0], [0.0, 7e-5]], "matrix2", lo=-1e12, hi=1e12,
-                      doc="state weight on [tau, tau_dot], symmetric positive semi-definite")
+    Q: tuple = _param(
+        [[1.0, 0.0], [0.0, 7e-5]],
+        "matrix2",
+        lo=-1e12,
+        hi=1e12,
+        doc="state weight on [tau, tau_dot], symmetric positive semi-definite",
+    )
     """State weight, 2x2 symmetric positive semi-definite [1/Nm^2, 1/(Nm/s)^2]."""
     R: float = _param(5e-2, lo=0, hi=1e12, lo_open=True, doc="input weight")
     """Input weight [1/A^2] (or [1/Nm^2] for torque input)."""
-    engine: str = _param("closed-form", "str", choices=("closed-form", "python-control"),
-                         doc="Riccati solver of the sweep")
+    engine: str = _param(
+        "closed-form",
+        "str",
+        choices=("closed-form", "python-control"),
+        doc="Riccati solver of the sweep",
+    )
     """Sweep engine: exact closed form of this 2x2 plant, or python-control ``lqr``."""
 
     def _check(self) -> None:
         Q = np.array(self.Q, dtype=float)
         scale = max(np.abs(Q).max(), 1e-300)
         if abs(Q[0, 1] - Q[1, 0]) > 1e-12 * scale:
-            self._fail("Q", f"not symmetric (Q12 = {Q[0, 1]:g}, Q21 = {Q[1, 0]:g})",
-                       "symmetric 2x2 with eigenvalues >= 0")
+            self._fail(
+                "Q",
+                f"not symmetric (Q12 = {Q[0, 1]:g}, Q21 = {Q[1, 0]:g})",
+                "symmetric 2x2 with eigenvalues >= 0",
+            )
         eig = np.linalg.eigvalsh(Q)
         if eig.min() < -1e-12 * scale:
-            self._fail("Q", f"not positive semi-definite (eigenvalues {eig[0]:g}, {eig[1]:g})",
-                       "symmetric 2x2 with eigenvalues >= 0")
+            self._fail(
+                "Q",
+                f"not positive semi-definite (eigenvalues {eig[0]:g}, {eig[1]:g})",
+                "symmetric 2x2 with eigenvalues >= 0",
+            )
         if eig.max() <= 0:
-            self._fail("Q", "is zero: the LQR would not control anything",
-                       "symmetric 2x2 with eigenvalues >= 0, not all zero")
+            self._fail(
+                "Q",
+                "is zero: the LQR would not control anything",
+                "symmetric 2x2 with eigenvalues >= 0, not all zero",
+            )
 
     @property
     def Q_matrix(self) -> np.ndarray:
@@ -248,19 +287,34 @@ class ScheduleParams(_Params):
 
     SECTION: ClassVar[str] = "schedule"
 
-    k_min: float = _param(30.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="lowest stiffness of the grid")
+    k_min: float = _param(
+        30.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="lowest stiffness of the grid"
+    )
     """Lowest stiffness of the grid [Nm/rad]."""
-    k_max: float = _param(300.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="highest stiffness of the grid")
+    k_max: float = _param(
+        300.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="highest stiffness of the grid"
+    )
     """Highest stiffness of the grid [Nm/rad]."""
     n_points: int = _param(100, "int", lo=2, hi=100_000_000, doc="number of grid points")
     """Number of grid points [-]."""
     spacing: str = _param("linear", "str", choices=("linear", "log"), doc="grid spacing")
     """Grid spacing between ``k_min`` and ``k_max``."""
-    k_values: tuple | None = _param(None, "?floats", lo=0, hi=1e9, lo_open=True, unit="Nm/rad",
-                                    doc="explicit grid, strictly increasing (replaces k_min/k_max/n_points)")
+    k_values: tuple | None = _param(
+        None,
+        "?floats",
+        lo=0,
+        hi=1e9,
+        lo_open=True,
+        unit="Nm/rad",
+        doc="explicit grid, strictly increasing (replaces k_min/k_max/n_points)",
+    )
     """Explicit stiffness grid [Nm/rad]; when given it replaces the regular grid."""
-    fit: str = _param("power", "str", choices=("power", "rational", "rational2", "exact", "lut"),
-                      doc="N2(k) law exported as nsea_N2")
+    fit: str = _param(
+        "power",
+        "str",
+        choices=("power", "rational", "rational2", "exact", "lut"),
+        doc="N2(k) law exported as nsea_N2",
+    )
     """Form of the exported N2(k) law (see :mod:`nsea_control.schedule`)."""
     lut_points: int = _param(64, "int", lo=2, hi=65536, doc="entries of the exported lookup table")
     """Entries of the exported lookup table [-]."""
@@ -269,17 +323,25 @@ class ScheduleParams(_Params):
         if self.k_values is not None:
             k = np.asarray(self.k_values)
             if k.size < 2:
-                self._fail("k_values", f"needs at least 2 points, got {k.size}",
-                           "strictly increasing list of >= 2 positive stiffnesses")
+                self._fail(
+                    "k_values",
+                    f"needs at least 2 points, got {k.size}",
+                    "strictly increasing list of >= 2 positive stiffnesses",
+                )
             bad = np.flatnonzero(np.diff(k) <= 0)
             if bad.size:
                 i = int(bad[0])
-                self._fail("k_values", f"not strictly increasing at index {i + 1} "
-                           f"({k[i]:g} then {k[i + 1]:g})",
-                           "strictly increasing list of >= 2 positive stiffnesses")
+                self._fail(
+                    "k_values",
+                    f"not strictly increasing at index {i + 1} ({k[i]:g} then {k[i + 1]:g})",
+                    "strictly increasing list of >= 2 positive stiffnesses",
+                )
         elif self.k_max <= self.k_min:
-            self._fail("k_max", f"{self.k_max:g} is not above k_min = {self.k_min:g}",
-                       f"k_max > k_min = {self.k_min:g} Nm/rad")
+            self._fail(
+                "k_max",
+                f"{self.k_max:g} is not above k_min = {self.k_min:g}",
+                f"k_max > k_min = {self.k_min:g} Nm/rad",
+            )
 
     def grid(self) -> np.ndarray:
         """The stiffness grid [Nm/rad], shape (n_points,)."""
@@ -296,21 +358,38 @@ class ProfileParams(_Params):
 
     SECTION: ClassVar[str] = "profile"
 
-    kind: str = _param("sinh", "str", choices=("sinh", "polynomial", "table", "element"),
-                       doc="profile family")
+    kind: str = _param(
+        "sinh", "str", choices=("sinh", "polynomial", "table", "element"), doc="profile family"
+    )
     """``sinh``: ``tau = k0 lam sinh(alpha/lam)``; ``polynomial``: odd polynomial ``coeffs``;
     ``table``: (alpha, tau) CSV ``csv``; ``element``: the magnet element of ``[element]``."""
     k0: float = _param(30.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="base stiffness (sinh)")
     """Base stiffness of the sinh profile [Nm/rad]."""
-    lam: float = _param(0.0413, lo=0, hi=100, lo_open=True, unit="rad", doc="progression length (sinh)")
+    lam: float = _param(
+        0.0413, lo=0, hi=100, lo_open=True, unit="rad", doc="progression length (sinh)"
+    )
     """Progression length of the sinh profile [rad]."""
-    alpha_max_deg: float = _param(10.0, lo=0, hi=180, lo_open=True, hi_open=True, unit="deg",
-                                  doc="end of the valid deflection range (sinh, polynomial)")
+    alpha_max_deg: float = _param(
+        10.0,
+        lo=0,
+        hi=180,
+        lo_open=True,
+        hi_open=True,
+        unit="deg",
+        doc="end of the valid deflection range (sinh, polynomial)",
+    )
     """Largest valid deflection [deg]."""
-    coeffs: tuple | None = _param(None, "?floats", lo=-1e12, hi=1e12,
-                                  doc="odd polynomial coefficients c1, c3, c5, ... of alpha^1, alpha^3, ...")
+    coeffs: tuple | None = _param(
+        None,
+        "?floats",
+        lo=-1e12,
+        hi=1e12,
+        doc="odd polynomial coefficients c1, c3, c5, ... of alpha^1, alpha^3, ...",
+    )
     """Odd polynomial ``tau = sum_j coeffs[j] alpha^(2j+1)`` [Nm/rad^(2j+1)]."""
-    csv: str | None = _param(None, "?str", doc="path of the (alpha, tau) table, relative to the config")
+    csv: str | None = _param(
+        None, "?str", doc="path of the (alpha, tau) table, relative to the config"
+    )
     """Path of the table profile CSV (relative paths resolve against the config file)."""
 
     def _check(self) -> None:
@@ -335,39 +414,92 @@ class ElementParams(_Params):
     """Magnet shape: rectangular box or arc segment."""
     N: int = _param(3, "int", lo=1, hi=200, doc="magnet segments per half")
     """Magnet segments per half [-]."""
-    alpha_max_deg: float = _param(10.0, lo=0, hi=180, lo_open=True, hi_open=True, unit="deg",
-                                  doc="deflection at which a magnet pair touches")
+    alpha_max_deg: float = _param(
+        10.0,
+        lo=0,
+        hi=180,
+        lo_open=True,
+        hi_open=True,
+        unit="deg",
+        doc="deflection at which a magnet pair touches",
+    )
     """Deflection at which a pair touches [deg]."""
     R2_mm: float = _param(60.0, lo=0, hi=10_000, lo_open=True, unit="mm", doc="outer magnet radius")
     """Outer radius of the magnets [mm]."""
-    R1_mm: float | None = _param(None, "?float", lo=0, hi=10_000, unit="mm",
-                                 doc="inner magnet radius (default R2 - b for box)")
+    R1_mm: float | None = _param(
+        None,
+        "?float",
+        lo=0,
+        hi=10_000,
+        unit="mm",
+        doc="inner magnet radius (default R2 - b for box)",
+    )
     """Inner radius of the magnets [mm]."""
-    a_mm: float | None = _param(None, "?float", lo=0, hi=10_000, lo_open=True, unit="mm",
-                                doc="box thickness along the magnetisation (default: largest that fits, eq 3)")
+    a_mm: float | None = _param(
+        None,
+        "?float",
+        lo=0,
+        hi=10_000,
+        lo_open=True,
+        unit="mm",
+        doc="box thickness along the magnetisation (default: largest that fits, eq 3)",
+    )
     """Box thickness along the magnetisation [mm]."""
-    b_mm: float | None = _param(None, "?float", lo=0, hi=10_000, lo_open=True, unit="mm",
-                                doc="box radial length (default R2/2)")
+    b_mm: float | None = _param(
+        None,
+        "?float",
+        lo=0,
+        hi=10_000,
+        lo_open=True,
+        unit="mm",
+        doc="box radial length (default R2/2)",
+    )
     """Box radial length [mm]."""
     h_mm: float = _param(12.0, lo=0, hi=10_000, lo_open=True, unit="mm", doc="axial magnet height")
     """Axial height of the magnets [mm]."""
-    beta_deg: float | None = _param(None, "?float", lo=0, hi=180, lo_open=True, unit="deg",
-                                    doc="arc angle of one magnet (default beta_max, eq 1)")
+    beta_deg: float | None = _param(
+        None,
+        "?float",
+        lo=0,
+        hi=180,
+        lo_open=True,
+        unit="deg",
+        doc="arc angle of one magnet (default beta_max, eq 1)",
+    )
     """Angle of one arc magnet [deg]."""
-    grade: str = _param("N52", "str", choices=("N35", "N38", "N40", "N42", "N45", "N48", "N50", "N52"),
-                        doc="NdFeB grade (sets the remanence)")
+    grade: str = _param(
+        "N52",
+        "str",
+        choices=("N35", "N38", "N40", "N42", "N45", "N48", "N50", "N52"),
+        doc="NdFeB grade (sets the remanence)",
+    )
     """Magnet grade."""
-    force_source: str = _param("physics", "str", choices=("physics", "vendor"), doc="pair force data")
+    force_source: str = _param(
+        "physics", "str", choices=("physics", "vendor"), doc="pair force data"
+    )
     """Pair force from magnet physics or a vendor table."""
-    vendor_csv: str | None = _param(None, "?str", doc="gap_mm,force_N table (force_source = 'vendor')")
+    vendor_csv: str | None = _param(
+        None, "?str", doc="gap_mm,force_N table (force_source = 'vendor')"
+    )
     """Vendor force table path (relative paths resolve against the config file)."""
-    quoted_max_force_N: float | None = _param(None, "?float", lo=0, hi=1e7, lo_open=True, unit="N",
-                                              doc="scale the pair force to this contact force")
+    quoted_max_force_N: float | None = _param(
+        None,
+        "?float",
+        lo=0,
+        hi=1e7,
+        lo_open=True,
+        unit="N",
+        doc="scale the pair force to this contact force",
+    )
     """Quoted maximum repelling force the pair force is scaled to [N]."""
 
     def _check(self) -> None:
         if self.force_source == "vendor" and not self.vendor_csv:
-            self._fail("vendor_csv", "is required for force_source = 'vendor'", "path of a gap_mm,force_N CSV")
+            self._fail(
+                "vendor_csv",
+                "is required for force_source = 'vendor'",
+                "path of a gap_mm,force_N CSV",
+            )
 
 
 @dataclass(frozen=True)
@@ -376,22 +508,39 @@ class ControllerParams(_Params):
 
     SECTION: ClassVar[str] = "controller"
 
-    schedule: str = _param("exact", "str", choices=("exact", "fit", "lut"),
-                           doc="N2(k) law of the gain-scheduled controller")
+    schedule: str = _param(
+        "exact",
+        "str",
+        choices=("exact", "fit", "lut"),
+        doc="N2(k) law of the gain-scheduled controller",
+    )
     """N2(k) law used by the scheduled controller in simulation."""
-    k_low: float = _param(30.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="design stiffness of 'low'")
+    k_low: float = _param(
+        30.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="design stiffness of 'low'"
+    )
     """Design stiffness of the fixed-gain ``low`` controller [Nm/rad]."""
-    k_high: float = _param(300.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="design stiffness of 'high'")
+    k_high: float = _param(
+        300.0, lo=0, hi=1e9, lo_open=True, unit="Nm/rad", doc="design stiffness of 'high'"
+    )
     """Design stiffness of the fixed-gain ``high`` controller [Nm/rad]."""
     sampled: bool = _param(False, "bool", doc="simulate a sampled controller")
     """Simulate the sampled (discrete, ZOH) controller instead of the continuous one."""
-    rate_hz: float = _param(200.0, lo=0, hi=1e6, lo_open=True, unit="Hz", doc="controller rate when sampled")
+    rate_hz: float = _param(
+        200.0, lo=0, hi=1e6, lo_open=True, unit="Hz", doc="controller rate when sampled"
+    )
     """Controller rate of the sampled controller [Hz]."""
-    derivative_filter_hz: float = _param(50.0, lo=0, hi=1e6, lo_open=True, unit="Hz",
-                                         doc="cut-off of the torque-rate filter when sampled")
+    derivative_filter_hz: float = _param(
+        50.0,
+        lo=0,
+        hi=1e6,
+        lo_open=True,
+        unit="Hz",
+        doc="cut-off of the torque-rate filter when sampled",
+    )
     """First-order filter cut-off on the torque-rate estimate of the sampled controller [Hz]."""
-    current_limit_A: float = _param(_INF, lo=0, hi=_INF, lo_open=True, unit="A",
-                                    doc="motor current limit (inf: none)")
+    current_limit_A: float = _param(
+        _INF, lo=0, hi=_INF, lo_open=True, unit="A", doc="motor current limit (inf: none)"
+    )
     """Motor current saturation [A]."""
 
 
@@ -403,10 +552,13 @@ class SimulationParams(_Params):
 
     dt_s: float = _param(1e-4, lo=0, hi=1e-2, lo_open=True, unit="s", doc="fixed integration step")
     """Fixed integration step [s]."""
-    settle_periods: int = _param(4, "int", lo=1, hi=1000,
-                                 doc="sine periods discarded before the fundamental is read")
+    settle_periods: int = _param(
+        4, "int", lo=1, hi=1000, doc="sine periods discarded before the fundamental is read"
+    )
     """Periods simulated before the steady-state periods of a sine test [-]."""
-    measure_periods: int = _param(2, "int", lo=1, hi=1000, doc="sine periods the fundamental is read from")
+    measure_periods: int = _param(
+        2, "int", lo=1, hi=1000, doc="sine periods the fundamental is read from"
+    )
     """Steady-state periods analysed in a sine test [-]."""
 
 
@@ -416,15 +568,22 @@ class StepParams(_Params):
 
     SECTION: ClassVar[str] = "experiments.step"
 
-    levels_Nm: tuple = _param([[0.0, 1.0], [4.0, 5.0], [9.0, 10.0]], "pairs", lo=-1e6, hi=1e6,
-                              unit="Nm", doc="(from, to) torque pairs")
+    levels_Nm: tuple = _param(
+        [[0.0, 1.0], [4.0, 5.0], [9.0, 10.0]],
+        "pairs",
+        lo=-1e6,
+        hi=1e6,
+        unit="Nm",
+        doc="(from, to) torque pairs",
+    )
     """Torque steps as (from, to) pairs [Nm]."""
     t_step_s: float = _param(0.05, lo=0, hi=1e3, unit="s", doc="time of the step")
     """Time of the step [s]."""
     duration_s: float = _param(0.6, lo=0, hi=1e3, lo_open=True, unit="s", doc="simulated time")
     """Length of each simulation [s]."""
-    controllers: tuple = _param(["gs", "low", "high"], "strs", choices=("gs", "low", "high"),
-                                doc="controllers to compare")
+    controllers: tuple = _param(
+        ["gs", "low", "high"], "strs", choices=("gs", "low", "high"), doc="controllers to compare"
+    )
     """Controllers to compare: gain-scheduled, fixed low-k, fixed high-k."""
 
     def _check(self) -> None:
@@ -433,8 +592,11 @@ class StepParams(_Params):
         if not self.controllers:
             self._fail("controllers", "is empty", "non-empty subset of 'gs', 'low', 'high'")
         if self.t_step_s >= self.duration_s:
-            self._fail("t_step_s", f"{self.t_step_s:g} is not before duration_s = {self.duration_s:g}",
-                       f"0 <= t_step_s < {self.duration_s:g} s")
+            self._fail(
+                "t_step_s",
+                f"{self.t_step_s:g} is not before duration_s = {self.duration_s:g}",
+                f"0 <= t_step_s < {self.duration_s:g} s",
+            )
 
 
 @dataclass(frozen=True)
@@ -443,8 +605,12 @@ class _SweepParams(_Params):
 
     def _check(self) -> None:
         if self.f_max_hz <= self.f_min_hz:  # type: ignore[attr-defined]
-            self._fail("f_max_hz", f"{self.f_max_hz:g} is not above f_min_hz = "  # type: ignore[attr-defined]
-                       f"{self.f_min_hz:g}", f"f_max_hz > {self.f_min_hz:g} Hz")  # type: ignore[attr-defined]
+            self._fail(
+                "f_max_hz",
+                f"{self.f_max_hz:g} is not above f_min_hz = "  # type: ignore[attr-defined]
+                f"{self.f_min_hz:g}",
+                f"f_max_hz > {self.f_min_hz:g} Hz",
+            )  # type: ignore[attr-defined]
 
     def freqs(self) -> np.ndarray:
         """Log-spaced test frequencies [Hz], shape (n_freqs,)."""
@@ -457,7 +623,9 @@ class TrackingParams(_SweepParams):
 
     SECTION: ClassVar[str] = "experiments.tracking"
 
-    offsets_Nm: tuple = _param([0.0, 9.0], "floats", lo=-1e6, hi=1e6, unit="Nm", doc="torque offsets")
+    offsets_Nm: tuple = _param(
+        [0.0, 9.0], "floats", lo=-1e6, hi=1e6, unit="Nm", doc="torque offsets"
+    )
     """Torque offsets of the sine reference [Nm]."""
     amplitude_Nm: float = _param(1.0, lo=0, hi=1e6, lo_open=True, unit="Nm", doc="sine amplitude")
     """Amplitude of the sine reference [Nm]."""
@@ -471,14 +639,22 @@ class TrackingParams(_SweepParams):
 
 @dataclass(frozen=True)
 class TransparencyParams(_SweepParams):
-    """Transparency experiment: constant torque reference, imposed output motion (SPEC section 5)."""
+    """Transparency: constant torque reference, imposed output motion (SPEC section 5)."""
 
     SECTION: ClassVar[str] = "experiments.transparency"
 
-    tau_refs_Nm: tuple = _param([0.0, 9.0], "floats", lo=-1e6, hi=1e6, unit="Nm", doc="torque references")
+    tau_refs_Nm: tuple = _param(
+        [0.0, 9.0], "floats", lo=-1e6, hi=1e6, unit="Nm", doc="torque references"
+    )
     """Constant torque references [Nm]."""
-    velocity_amplitude_rad_s: float = _param(0.5, lo=0, hi=1e4, lo_open=True, unit="rad/s",
-                                             doc="amplitude of the imposed output velocity")
+    velocity_amplitude_rad_s: float = _param(
+        0.5,
+        lo=0,
+        hi=1e4,
+        lo_open=True,
+        unit="rad/s",
+        doc="amplitude of the imposed output velocity",
+    )
     """Amplitude of the imposed sinusoidal output velocity [rad/s]."""
     f_min_hz: float = _param(0.5, lo=0, hi=1e5, lo_open=True, unit="Hz", doc="lowest frequency")
     """Lowest test frequency [Hz]."""

@@ -85,9 +85,14 @@ def linear_plant(actuator: ActuatorParams, k: float, *, input: str | None = None
     A = np.array([[0.0, 1.0], [-float(a), -c]])
     B = np.array([[0.0], [float(b)]])
     return ct.ss(
-        A, B, np.eye(2), np.zeros((2, 1)),
-        states=["tau", "tau_dot"], outputs=["tau", "tau_dot"],
-        inputs=["i" if input == "current" else "tau_m"], name=f"sea_k{k:g}",
+        A,
+        B,
+        np.eye(2),
+        np.zeros((2, 1)),
+        states=["tau", "tau_dot"],
+        outputs=["tau", "tau_dot"],
+        inputs=["i" if input == "current" else "tau_m"],
+        name=f"sea_k{k:g}",
     )
 
 
@@ -135,6 +140,10 @@ def nonlinear_iosystem(actuator: ActuatorParams, profile: Profile) -> ct.Nonline
         return np.array([float(profile.tau(alpha, extrapolate=True)), alpha])
 
     return ct.nlsys(
-        updfcn, outfcn, inputs=["i", "q"], states=["theta", "omega"], outputs=["tau", "alpha"],
+        updfcn,
+        outfcn,
+        inputs=["i", "q"],
+        states=["theta", "omega"],
+        outputs=["tau", "alpha"],
         name="nsea",
     )

@@ -39,7 +39,9 @@ _RANGE_TOL = 1e-12
 def _positive(name: str, value: float) -> float:
     value = float(value)
     if not (math.isfinite(value) and value > 0):
-        raise ConfigError(name, f"{value!r} is not a positive finite number", "value > 0", "argument")
+        raise ConfigError(
+            name, f"{value!r} is not a positive finite number", "value > 0", "argument"
+        )
     return value
 
 
@@ -219,8 +221,9 @@ class PolynomialProfile(Profile):
     def __init__(self, coeffs, alpha_max: float) -> None:
         c = np.asarray(coeffs, dtype=float).ravel()
         if c.size == 0 or not np.all(np.isfinite(c)):
-            raise ConfigError("coeffs", "needs at least one finite coefficient", "finite numbers",
-                              "argument")
+            raise ConfigError(
+                "coeffs", "needs at least one finite coefficient", "finite numbers", "argument"
+            )
         self.coeffs = c
         self.alpha_max = _positive("alpha_max", alpha_max)
         self.alpha_min = -self.alpha_max
@@ -228,9 +231,10 @@ class PolynomialProfile(Profile):
         a = np.linspace(0.0, self.alpha_max, 2001)
         k = self._k(a)
         if np.any(k <= 0):
-            bad = float(a[np.argmax(k <= 0)])
+            j = int(np.argmax(k <= 0))
+            bad = float(a[j])
             raise DesignError(
-                f"profile.coeffs: polynomial is not monotonic: stiffness {float(k[np.argmax(k <= 0)]):.4g} "
+                f"profile.coeffs: polynomial is not monotonic: stiffness {float(k[j]):.4g} "
                 f"Nm/rad at alpha = {bad:.4g} rad (allowed: stiffness > 0 on |alpha| <= alpha_max)"
             )
 
@@ -270,14 +274,22 @@ class TableProfile(Profile):
         a = np.asarray(alpha, dtype=float).ravel()
         t = np.asarray(tau, dtype=float).ravel()
         if a.size != t.size or a.size < 2:
-            raise ConfigError("alpha, tau", f"need equal lengths >= 2, got {a.size} and {t.size}",
-                              ">= 2 points", source)
+            raise ConfigError(
+                "alpha, tau",
+                f"need equal lengths >= 2, got {a.size} and {t.size}",
+                ">= 2 points",
+                source,
+            )
         for name, v in (("alpha", a), ("tau", t)):
             bad = np.flatnonzero(np.diff(v) <= 0)
             if bad.size:
                 i = int(bad[0])
-                raise ConfigError(f"point {i + 2}", f"{name} not strictly increasing "
-                                  f"({v[i]:g} then {v[i + 1]:g})", f"strictly increasing {name}", source)
+                raise ConfigError(
+                    f"point {i + 2}",
+                    f"{name} not strictly increasing ({v[i]:g} then {v[i + 1]:g})",
+                    f"strictly increasing {name}",
+                    source,
+                )
         if a[0] == 0.0 and t[0] == 0.0:
             a = np.concatenate([-a[:0:-1], a])
             t = np.concatenate([-t[:0:-1], t])
@@ -341,8 +353,12 @@ def profile_from_config(config) -> Profile:
     if p.kind == "table":
         return TableProfile.from_csv(p.csv)
     if config.element is None:
-        raise ConfigError("profile.kind", "'element' needs an [element] section", "[element] present",
-                          config.source)
+        raise ConfigError(
+            "profile.kind",
+            "'element' needs an [element] section",
+            "[element] present",
+            config.source,
+        )
     from .element import element_profile
 
     return element_profile(config.element)

@@ -193,14 +193,20 @@ def fit_schedule(sweep: LQRSweep, form: str = "power", *, lut_points: int = 64) 
         raise ConfigError("lut_points", f"{lut_points!r} is too small", "integer >= 2", "argument")
     k_min, k_max = float(sweep.k[0]), float(sweep.k[-1])
     if not k_max > k_min:
-        raise DesignError(f"schedule fit needs a stiffness range, got k_min = k_max = {k_min:g} Nm/rad")
+        raise DesignError(
+            f"schedule fit needs a stiffness range, got k_min = k_max = {k_min:g} Nm/rad"
+        )
     k_dense = np.unique(np.concatenate([np.geomspace(k_min, k_max, _N_DENSE), sweep.k]))
     N2_dense = exact_N2(sweep, k_dense)
     lut_k = np.linspace(k_min, k_max, int(lut_points))
     lut_N2 = exact_N2(sweep, lut_k)
     N1 = float(sweep.N1[0])
     if form == "lut":
-        params = {"k_first": k_min, "dk": (k_max - k_min) / (lut_points - 1), "n": float(lut_points)}
+        params = {
+            "k_first": k_min,
+            "dk": (k_max - k_min) / (lut_points - 1),
+            "n": float(lut_points),
+        }
         approx = _lut_eval(k_dense, k_min, params["dk"], lut_N2)
     else:
         func, names = _MODELS[form]
@@ -216,6 +222,14 @@ def fit_schedule(sweep: LQRSweep, form: str = "power", *, lut_points: int = 64) 
         raise DesignError(f"schedule fit {form!r} failed: non-finite values over the range")
     worst = int(np.argmax(rel))
     return ScheduleFit(
-        form=form, params=params, k_min=k_min, k_max=k_max, max_rel_error=float(rel[worst]),
-        k_worst=float(k_dense[worst]), N1=N1, N_FF=sweep.N_FF, lut_k=lut_k, lut_N2=lut_N2,
+        form=form,
+        params=params,
+        k_min=k_min,
+        k_max=k_max,
+        max_rel_error=float(rel[worst]),
+        k_worst=float(k_dense[worst]),
+        N1=N1,
+        N_FF=sweep.N_FF,
+        lut_k=lut_k,
+        lut_N2=lut_N2,
     )

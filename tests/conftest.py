@@ -7,7 +7,7 @@ import pytest
 
 matplotlib.use("Agg")
 
-from nsea_control import Config, load_config, lqr_sweep  # noqa: E402
+from nsea_control import Config, load_config, lqr_sweep
 
 
 @pytest.fixture(scope="session")

@@ -13,23 +13,42 @@ from ..config import load_config, shipped_configs
 from ..export import OutputDir, json_text
 from ..params import Config
 
-__all__ = ["add_config_arguments", "config_from_args", "format_table", "save_figure", "summary_header"]
+__all__ = [
+    "add_config_arguments",
+    "config_from_args",
+    "format_table",
+    "save_figure",
+    "summary_header",
+]
 
 
 def add_config_arguments(parser: argparse.ArgumentParser, *, default_out: str | None) -> None:
     """Add ``CONFIG``, ``--set`` and (when ``default_out`` is given) ``--out``."""
     parser.add_argument(
-        "config", nargs="?", default="paper_sim", metavar="CONFIG",
-        help="config file (.toml) or shipped config name: " + ", ".join(shipped_configs())
+        "config",
+        nargs="?",
+        default="paper_sim",
+        metavar="CONFIG",
+        help="config file (.toml) or shipped config name: "
+        + ", ".join(shipped_configs())
         + " (default: paper_sim)",
     )
     parser.add_argument(
-        "--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
         help="override a config field, validated like the file (repeatable), e.g. --set lqr.R=0.1",
     )
     if default_out is not None:
-        parser.add_argument("--out", type=Path, default=Path(default_out), metavar="DIR",
-                            help=f"output folder (default: {default_out})")
+        parser.add_argument(
+            "--out",
+            type=Path,
+            default=Path(default_out),
+            metavar="DIR",
+            help=f"output folder (default: {default_out})",
+        )
 
 
 def config_from_args(args: argparse.Namespace) -> Config:
@@ -70,7 +89,9 @@ def format_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
         return str(v)
 
     cells = [[cell(v) for v in row] for row in rows]
-    widths = [max(len(h), *(len(r[j]) for r in cells)) if cells else len(h) for j, h in enumerate(headers)]
+    widths = [
+        max(len(h), *(len(r[j]) for r in cells)) if cells else len(h) for j, h in enumerate(headers)
+    ]
     lines = ["  ".join(h.rjust(w) for h, w in zip(headers, widths, strict=True))]
     lines.append("  ".join("-" * w for w in widths))
     lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in cells]

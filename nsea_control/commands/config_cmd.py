@@ -16,8 +16,11 @@ DESCRIPTION = "Validate CONFIG (with --set overrides) and print it as TOML that 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser, default_out=None)
     parser.add_argument("--list", action="store_true", help="list the shipped configs and exit")
-    parser.add_argument("--fields", action="store_true",
-                        help="document every section and field (unit, allowed range) and exit")
+    parser.add_argument(
+        "--fields",
+        action="store_true",
+        help="document every section and field (unit, allowed range) and exit",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -35,10 +35,18 @@ Sweep the LQR of the linear model (eq 8) over the config's stiffness grid, fit t
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser, default_out="results/gains")
-    parser.add_argument("--engine", choices=ENGINES, default=None,
-                        help="Riccati solver (default: [lqr] engine of the config)")
-    parser.add_argument("--fit", choices=FORMS, default=None,
-                        help="N2(k) law to export (default: [schedule] fit of the config)")
+    parser.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default=None,
+        help="Riccati solver (default: [lqr] engine of the config)",
+    )
+    parser.add_argument(
+        "--fit",
+        choices=FORMS,
+        default=None,
+        help="N2(k) law to export (default: [schedule] fit of the config)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -54,33 +62,48 @@ def run(args: argparse.Namespace) -> int:
     from ..plotting import plot_gains
 
     with OutputDir(args.out) as out:
-        out.write_text("gains.csv", csv_text({
-            "k_Nm_per_rad": sweep.k, "N1": sweep.N1, "N2": sweep.N2, "N2_fit": fit(sweep.k),
-        }))
+        out.write_text(
+            "gains.csv",
+            csv_text(
+                {
+                    "k_Nm_per_rad": sweep.k,
+                    "N1": sweep.N1,
+                    "N2": sweep.N2,
+                    "N2_fit": fit(sweep.k),
+                }
+            ),
+        )
         out.write_text("schedule.h", schedule_header(fit, config_name=config.name, input_unit=unit))
-        out.write_text("schedule.json", json_text(schedule_json(fit, config_name=config.name,
-                                                                input_unit=unit)))
+        out.write_text(
+            "schedule.json", json_text(schedule_json(fit, config_name=config.name, input_unit=unit))
+        )
         save_figure(out, "gains.png", plot_gains(sweep, fit=fit))
         summary = summary_header(config, NAME, started)
-        summary.update({
-            "N1": float(sweep.N1[0]),
-            "N_FF": sweep.N_FF,
-            "k_min": float(sweep.k[0]),
-            "k_max": float(sweep.k[-1]),
-            "n_points": int(sweep.k.size),
-            "engine": sweep.engine,
-            "input": sweep.input,
-            "fit": {"form": fit.form, "params": fit.params, "max_rel_error": fit.max_rel_error},
-            "fit_errors": fit_errors,
-        })
+        summary.update(
+            {
+                "N1": float(sweep.N1[0]),
+                "N_FF": sweep.N_FF,
+                "k_min": float(sweep.k[0]),
+                "k_max": float(sweep.k[-1]),
+                "n_points": int(sweep.k.size),
+                "engine": sweep.engine,
+                "input": sweep.input,
+                "fit": {"form": fit.form, "params": fit.params, "max_rel_error": fit.max_rel_error},
+                "fit_errors": fit_errors,
+            }
+        )
         write_summary(out, summary)
 
     show = np.unique(np.linspace(0, sweep.k.size - 1, min(sweep.k.size, 5)).round().astype(int))
-    rows = [(float(sweep.k[j]), float(sweep.N1[j]), float(sweep.N2[j]), float(fit(sweep.k[j])))
-            for j in show]
+    rows = [
+        (float(sweep.k[j]), float(sweep.N1[j]), float(sweep.N2[j]), float(fit(sweep.k[j])))
+        for j in show
+    ]
     print(format_table(["k [Nm/rad]", f"N1 [{unit}/Nm]", f"N2 [{unit}s/Nm]", "N2_fit"], rows))
-    print(f"N_FF = {sweep.N_FF:.6g} {unit}/Nm; {fit.form} fit worst relative error "
-          f"{100 * fit.max_rel_error:.3g} % at k = {fit.k_worst:.4g} Nm/rad ({sweep.engine} engine)")
+    print(
+        f"N_FF = {sweep.N_FF:.6g} {unit}/Nm; {fit.form} fit worst relative error "
+        f"{100 * fit.max_rel_error:.3g} % at k = {fit.k_worst:.4g} Nm/rad ({sweep.engine} engine)"
+    )
     print("laws: " + ", ".join(f"{f} {100 * e:.2g} %" for f, e in fit_errors.items()))
     print(f"results in {args.out}/ (summary.json, gains.csv, schedule.h, schedule.json, gains.png)")
     return 0

@@ -1,9 +1,4 @@
-"""All figures of the toolbox (matplotlib). Computation modules never import this one.
-
-Convention: every function takes the result object(s) and ``ax=None``; with ``ax=None`` it makes
-a new :class:`matplotlib.figure.Figure` (no pyplot state, safe in scripts and servers), otherwise it
-draws into the given axes. It returns the figure.
-"""
+"""Figures of the gain schedule."""
 
 from __future__ import annotations
 
@@ -13,22 +8,9 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-__all__ = ["new_axes", "plot_gains", "save_figure"]
+from .base import new_axes
 
-
-def new_axes(ax: Axes | None = None, *, nrows: int = 1, ncols: int = 1, figsize=(7.0, 4.5),
-             sharex: bool = False) -> tuple[Figure, Axes | np.ndarray]:
-    """``(figure, axes)``: the given axes and its figure, or a new figure with a grid of axes."""
-    if ax is not None:
-        return ax.figure, ax
-    fig = Figure(figsize=figsize, layout="constrained")
-    axes = fig.subplots(nrows, ncols, sharex=sharex, squeeze=True)
-    return fig, axes
-
-
-def save_figure(fig: Figure, path, *, dpi: int = 130) -> None:
-    """Save ``fig`` as PNG at ``path``."""
-    fig.savefig(path, dpi=dpi, format="png")
+__all__ = ["plot_gains"]
 
 
 def plot_gains(sweep, *, fit=None, ax: Axes | Sequence[Axes] | None = None) -> Figure:
@@ -61,8 +43,13 @@ def plot_gains(sweep, *, fit=None, ax: Axes | Sequence[Axes] | None = None) -> F
     ax2.plot(sweep.k, sweep.N2, color="C1", lw=2, label="N2 (LQR)")
     if fit is not None:
         k_dense = np.linspace(sweep.k[0], sweep.k[-1], 400)
-        ax2.plot(k_dense, fit(k_dense), "k--", lw=1.3,
-                 label=f"{fit.form} fit (max rel. error {100 * fit.max_rel_error:.2g} %)")
+        ax2.plot(
+            k_dense,
+            fit(k_dense),
+            "k--",
+            lw=1.3,
+            label=f"{fit.form} fit (max rel. error {100 * fit.max_rel_error:.2g} %)",
+        )
     ax2.set_xlabel("stiffness k [Nm/rad]")
     ax2.set_ylabel(f"N2 [{unit} s/Nm]")
     ax2.legend(loc="best")
