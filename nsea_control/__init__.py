@@ -35,9 +35,11 @@ from .profile import (
     TableProfile,
     profile_from_config,
 )
+from .report import STUDIES, Report, ReportTable, StudyOutcome, build_report, write_report
 from .schedule import ScheduleFit, exact_N2, fit_schedule
 
 __all__ = [
+    "STUDIES",
     "ActuatorParams",
     "Config",
     "ConfigError",
@@ -51,16 +53,20 @@ __all__ = [
     "Profile",
     "ProfileParams",
     "ProfileRangeError",
+    "Report",
+    "ReportTable",
     "ScheduleFit",
     "ScheduleParams",
     "SimulationError",
     "SimulationParams",
     "SinhProfile",
     "StepParams",
+    "StudyOutcome",
     "TableProfile",
     "TrackingParams",
     "TransparencyParams",
     "__version__",
+    "build_report",
     "dump_config",
     "exact_N2",
     "fit_schedule",
@@ -72,4 +78,5 @@ __all__ = [
     "nonlinear_rhs",
     "profile_from_config",
     "shipped_configs",
+    "write_report",
 ]

@@ -16,7 +16,7 @@ from .exceptions import NseaError
 
 __all__ = ["build_parser", "main"]
 
-COMMANDS = ("gains", "config_cmd")
+COMMANDS = ("gains", "report", "config_cmd")
 """Modules of :mod:`nsea_control.commands`, in the order ``nsea --help`` lists them."""
 
 

@@ -1,0 +1,73 @@
+"""``nsea report``: every study that applies to a config, in one self-contained HTML page."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from ..report import STUDIES, StudyOutcome, build_report, write_report
+from ._common import add_config_arguments, config_from_args
+
+NAME = "report"
+HELP = "run every study that applies to a config and write one self-contained HTML report"
+DESCRIPTION = """\
+Run, for CONFIG, every study that applies: element (magnet element curves, when the config has
+an [element] section), gains (LQR schedule), step, bode (torque tracking) and transparency; a
+study that cannot run on this config is skipped with the reason (page, summary and stdout).
+Write into DIR:
+  report.html    one self-contained page: tables and figures of every study (figures embedded
+                 as PNG, no network needed), the config, the toolbox version and the run time
+  summary.json   config, version, created_utc, runtime_s, success, studies{study: {status,
+                 reason, runtime_s}}, skipped{study: reason}, and the studies' summaries under
+                 element, gains, step, bode, transparency (null when not run)
+  <table>.csv    the data of every table;  <study>_<i>.png  every figure
+Exit status: 0 when every study ran or was skipped for a reason, 1 when a study failed
+(an internal error; the page is still written), 2 for a user error (nothing written).
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_config_arguments(parser, default_out="results/report")
+    parser.add_argument(
+        "--only",
+        default=None,
+        metavar="STUDY[,STUDY...]",
+        help="run only these studies (of " + ", ".join(STUDIES) + ")",
+    )
+    parser.add_argument(
+        "--no-progress", action="store_true", help="no progress bar (one line per study remains)"
+    )
+
+
+def _line(outcome: StudyOutcome) -> None:
+    from tqdm.auto import tqdm
+
+    note = f"  {outcome.reason}" if outcome.reason else ""
+    tqdm.write(
+        f"  {outcome.name:<13s}{outcome.status:<12s}{outcome.runtime_s:6.2f} s{note}",
+        file=sys.stdout,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    started = time.perf_counter()
+    config = config_from_args(args)
+    studies = None if args.only is None else [s for s in args.only.split(",") if s.strip()]
+    print(f"nsea report {config.name}:", flush=True)
+    report = build_report(
+        config,
+        studies=studies if studies is not None else None,
+        progress=not args.no_progress,
+        on_study=_line,
+    )
+    page = write_report(report, args.out)
+    skipped = [o for o in report.outcomes if not o.ran]
+    if skipped:
+        print("not run: " + "; ".join(f"{o.name} ({o.status})" for o in skipped))
+    total = time.perf_counter() - started
+    print(f"report: {page.resolve()}  ({total:.1f} s; summary.json, CSV and PNG in {args.out}/)")
+    if not report.success:
+        print("error: a study failed: " + report.message, file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,53 @@
+"""Figures the report needs that no study provides itself."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from .base import new_axes
+
+__all__ = ["plot_profile"]
+
+
+def plot_profile(
+    profile, *, title: str = "", n: int = 401, ax: Sequence[Axes] | None = None
+) -> Figure:
+    """Torque and stiffness of an element profile over its deflection range.
+
+    Parameters
+    ----------
+    profile : Profile
+        Any :class:`~nsea_control.profile.Profile` (``curve(n)`` gives alpha [rad], tau [Nm],
+        k [Nm/rad]).
+    title : str
+        Figure title.
+    n : int
+        Number of deflections drawn.
+    ax : pair of Axes, optional
+        Axes for torque and stiffness; new figure when omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if ax is None:
+        fig, (ax1, ax2) = new_axes(nrows=2, sharex=True, figsize=(7.0, 5.5))
+    else:
+        ax1, ax2 = ax
+        fig = ax1.figure
+    alpha, tau, k = profile.curve(n)
+    deg = [math.degrees(a) for a in alpha]
+    ax1.plot(deg, tau, color="C0", lw=2)
+    ax1.set_ylabel("torque tau [Nm]")
+    ax1.grid(True, alpha=0.3)
+    if title:
+        ax1.set_title(title)
+    ax2.plot(deg, k, color="C1", lw=2)
+    ax2.set_xlabel("deflection alpha [deg]")
+    ax2.set_ylabel("stiffness k [Nm/rad]")
+    ax2.grid(True, alpha=0.3)
+    return fig

@@ -1,0 +1,284 @@
+"""Tests of the whole-study report: outcomes, summary, self-contained page, CLI, browser check."""
+
+from __future__ import annotations
+
+import base64
+import json
+import re
+import shutil
+import subprocess
+from html.parser import HTMLParser
+
+import pytest
+
+import nsea_control
+import nsea_control.report as report_mod
+from nsea_control import STUDIES, ConfigError, SimulationError, build_report, load_config
+from nsea_control.cli import main
+from nsea_control.report import ReportTable, _records_tables, report_html
+
+# Small grids keep the simulation studies quick; the report takes grids from the config.
+QUICK = [
+    "experiments.tracking.n_freqs=4",
+    "experiments.transparency.n_freqs=4",
+    "experiments.step.duration_s=0.3",
+]
+SIM = {"step": "step_study", "bode": "tracking_study", "transparency": "transparency_study"}
+RECORD_KEYS = {
+    "step": {"controller", "tau_from_Nm", "tau_to_Nm", "rise_time_s", "settling_time_s"},
+    "bode": {"plant", "offset_Nm", "bandwidth_hz"},
+    "transparency": {"plant", "tau_ref_Nm", "freq_hz", "error_amp_Nm"},
+}
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def quick_config():
+    return load_config("paper_sim", overrides=QUICK)
+
+
+@pytest.fixture(scope="module")
+def quick_report(quick_config):
+    return build_report(quick_config, progress=False)
+
+
+@pytest.fixture(scope="module")
+def quick_page(quick_report):
+    return quick_report.to_html()
+
+
+class _PageParser(HTMLParser):
+    """Collects images, external references and the rows of every table."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.images: list[str] = []
+        self.external: list[str] = []
+        self.tables: list[int] = []
+        self._depth = 0
+        self._in_body = False
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        for key in ("src", "href"):
+            v = a.get(key) or ""
+            if re.match(r"^(https?:)?//", v):
+                self.external.append(v)
+        if tag == "link":
+            self.external.append(a.get("href") or "<link>")
+        if tag == "img":
+            self.images.append(a.get("src") or "")
+        if tag == "table":
+            self.tables.append(0)
+        if tag == "tbody":
+            self._in_body = True
+        if tag == "tr" and self._in_body:
+            self.tables[-1] += 1
+
+    def handle_endtag(self, tag):
+        if tag == "tbody":
+            self._in_body = False
+
+
+def test_outcomes_cover_every_study(quick_report):
+    assert tuple(o.name for o in quick_report.outcomes) == STUDIES
+    assert quick_report["gains"].status == "ran"
+    # paper_sim has no [element] section: skipped, with the reason
+    element = quick_report["element"]
+    assert element.status == "skipped"
+    assert "[element]" in element.reason
+    assert quick_report.success
+
+
+@pytest.mark.parametrize("study", sorted(SIM))
+def test_simulation_studies_run_or_are_declared_unavailable(quick_report, study):
+    outcome = quick_report[study]
+    if hasattr(nsea_control, SIM[study]):
+        assert outcome.status == "ran", outcome.reason
+        records = outcome.summary["results"]
+        assert records
+        assert RECORD_KEYS[study] <= set(records[0])
+        assert outcome.tables
+        assert all(t.rows for t in outcome.tables)
+    else:
+        assert outcome.status == "unavailable"
+        assert "issue 4" in outcome.reason
+        assert outcome.summary is None
+        assert not outcome.tables
+        assert not outcome.figures()
+
+
+def test_summary_merges_studies(quick_report):
+    d = quick_report.to_dict()
+    for key in STUDIES:
+        assert key in d
+        assert d["studies"][key]["status"] in report_mod.STATUSES
+    assert d["element"] is None
+    assert "element" in d["skipped"]
+    assert d["gains"]["N_FF"] == pytest.approx(4.494, rel=1e-3)
+    assert set(d["gains"]["fit_errors"]) >= {"power", "exact", "lut"}
+    assert d["version"] == nsea_control.__version__
+    assert d["config_name"] == "paper_sim"
+    json.dumps(d, allow_nan=False)
+
+
+def test_page_is_self_contained(quick_report, quick_page):
+    parser = _PageParser()
+    parser.feed(quick_page)
+    assert parser.external == []
+    assert "<script src" not in quick_page
+    ran = [o for o in quick_report.outcomes if o.ran]
+    assert len(parser.images) >= len(ran)
+    for src in parser.images:
+        prefix = "data:image/png;base64,"
+        assert src.startswith(prefix)
+        assert base64.b64decode(src[len(prefix) :]).startswith(PNG_MAGIC)
+    assert parser.tables
+    assert all(n > 0 for n in parser.tables), parser.tables
+
+
+def test_page_shows_config_version_runtime_and_skips(quick_report, quick_page):
+    assert "[experiments.tracking]" in quick_page
+    assert "n_freqs = 4" in quick_page
+    assert f"nsea-control {nsea_control.__version__}" in quick_page
+    assert re.search(r"run time</th><td>[0-9.]+ s", quick_page)
+    assert "Not run (skipped)" in quick_page
+    assert "no [element] section" in quick_page
+    for o in quick_report.outcomes:
+        assert f'id="{o.name}" data-status="{o.status}"' in quick_page
+
+
+def test_study_errors_skip_or_fail_without_hiding_others(monkeypatch, quick_config):
+    def bad_level(config):
+        raise SimulationError("step level 0 -> 99 Nm is beyond the profile's range")
+
+    def crash(config):
+        raise RuntimeError("boom")
+
+    monkeypatch.setitem(report_mod._RUNNERS, "step", bad_level)
+    monkeypatch.setitem(report_mod._RUNNERS, "bode", crash)
+    rep = build_report(quick_config, studies=["gains", "step", "bode"], progress=False)
+    assert [o.status for o in rep.outcomes] == ["ran", "skipped", "failed"]
+    assert "99 Nm" in rep["step"].reason
+    assert rep["bode"].reason == "internal error: RuntimeError: boom"
+    assert not rep.success
+    assert "step skipped" in rep.message
+    page = report_html(rep, {})
+    assert "internal error: RuntimeError: boom" in page
+
+
+def test_unknown_study_is_a_config_error(quick_config):
+    with pytest.raises(ConfigError, match="unknown study 'steps'"):
+        build_report(quick_config, studies=["gains", "steps"], progress=False)
+
+
+def test_records_pivot_lists_per_frequency():
+    records = [
+        {
+            "plant": "nonlinear",
+            "tau_ref_Nm": 0.0,
+            "freq_hz": [1.0, 2.0],
+            "error_amp_Nm": [0.1, 0.2],
+        },
+        {
+            "plant": "linear_k30",
+            "tau_ref_Nm": 9.0,
+            "freq_hz": [1.0, 2.0],
+            "error_amp_Nm": [0.3, 0.4],
+        },
+    ]
+    main_table, per_freq = _records_tables("transparency", "T", records)
+    assert main_table.headers == ("plant", "tau_ref_Nm")
+    assert per_freq.headers[0] == "freq_hz"
+    assert per_freq.rows == ((1, 0.1, 0.3), (2, 0.2, 0.4))
+    assert "nonlinear 0.0: error_amp_Nm" in per_freq.headers
+
+
+def test_table_columns():
+    t = ReportTable("x", "X", ("a", "b"), ((1, "u"), (2, "v")))
+    assert t.columns() == {"a": [1, 2], "b": ["u", "v"]}
+
+
+def test_cli_writes_page_summary_and_data(tmp_path, capsys):
+    out = tmp_path / "rep"
+    args = ["report", "paper_sim", "--out", str(out), "--only", "element,gains", "--no-progress"]
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "element      skipped" in text
+    assert "gains        ran" in text
+    assert f"{(out / 'report.html').resolve()}" in text
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["studies"]["element"]["status"] == "skipped"
+    assert "element" in summary["skipped"]
+    assert summary["gains"]["n_points"] == 100
+    for name in summary["files"]:
+        assert (out / name).is_file(), name
+    assert (out / "gains.csv").read_text().startswith("k [Nm/rad],")
+    assert (out / "gains_1.png").read_bytes().startswith(PNG_MAGIC)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--only", "gains,bogus"], "unknown study 'bogus'"),
+        (["--set", "lqr.R=-1"], "lqr.R"),
+    ],
+)
+def test_cli_user_errors_exit_2_and_write_nothing(tmp_path, capsys, args, message):
+    out = tmp_path / "rep"
+    assert main(["report", "paper_sim", "--out", str(out), "--no-progress", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert err[0].startswith("error: ")
+    assert message in err[0]
+    assert not out.exists()
+
+
+def _chromium() -> str | None:
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def test_page_renders_in_headless_browser(tmp_path, quick_report):
+    browser = _chromium()
+    if browser is None:
+        pytest.skip(
+            "no chromium on PATH: install it with `make browser` (Debian package chromium) "
+            "to check the page in a headless browser"
+        )
+    page = report_mod.write_report(quick_report, tmp_path / "rep")
+    cmd = [
+        browser,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--disable-extensions",
+        f"--user-data-dir={tmp_path / 'profile'}",
+        "--virtual-time-budget=5000",
+        "--dump-dom",
+        page.resolve().as_uri(),
+    ]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60, check=False)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    body = re.search(r"<body([^>]*)>", proc.stdout)
+    assert body, proc.stdout[:500]
+    attrs = dict(re.findall(r'(data-[a-z-]+)="([^"]*)"', body.group(1)))
+    assert attrs.get("data-check") == "done", attrs
+    n_images = sum(len(o.figures()) for o in quick_report.outcomes)
+    assert int(attrs["data-images-total"]) == n_images > 0
+    assert attrs["data-images-loaded"] == attrs["data-images-total"]
+    n_tables = 2 + sum(len(o.tables) for o in quick_report.outcomes)  # + meta, overview
+    assert int(attrs["data-tables-total"]) == n_tables
+    assert attrs["data-tables-empty"] == "0"
+    rows = [int(n) for n in re.findall(r'<table[^>]*data-rows="(\d+)"', proc.stdout)]
+    assert len(rows) == n_tables
+    assert min(rows) > 0
+    assert 'data-loaded="0"' not in proc.stdout
