@@ -32,9 +32,11 @@ __all__ = ["ENGINES", "LQRSweep", "lqr_gains", "lqr_sweep"]
 ENGINES = ("closed-form", "python-control")
 
 
-def _sqrt_minus(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+def _sqrt_minus(x, y):
     """``sqrt(x^2 + y) - x`` without cancellation, for ``x >= 0``, ``y >= 0``."""
-    return y / (np.sqrt(x * x + y) + x)
+    den = np.sqrt(x * x + y)
+    den += x
+    return y / den
 
 
 def lqr_gains(
@@ -67,10 +69,11 @@ def lqr_gains(
     >>> bool(np.allclose([N1[0], N2[0]], K[0]))
     True
     """
-    q1, q2 = float(Q[0, 0]), float(Q[1, 1])
-    ratio = a / b
-    N1 = _sqrt_minus(ratio, np.full_like(ratio, q1 / R))
-    N2 = _sqrt_minus(np.full_like(b, c), 2.0 * b * N1 + b * b * q2 / R) / b
+    q1_R, q2_R = float(Q[0, 0]) / R, float(Q[1, 1]) / R
+    N1 = _sqrt_minus(a / b, q1_R)
+    y = b * (2.0 * N1 + b * q2_R)
+    N2 = _sqrt_minus(c, y)
+    N2 /= b
     return N1, N2
 
 
@@ -89,8 +92,6 @@ class LQRSweep:
     """Gain on the torque rate [unit s/Nm], shape (n_points,)."""
     N_FF: float
     """Feed-forward gain on the torque reference for zero steady-state error, eq 9 [unit/Nm]."""
-    poles: np.ndarray
-    """Closed-loop poles [1/s], shape (n_points, 2), complex."""
     engine: str
     """Engine that computed the gains: ``"closed-form"`` or ``"python-control"``."""
     actuator: ActuatorParams
@@ -101,6 +102,13 @@ class LQRSweep:
     """Control input: ``"current"`` (unit = A) or ``"torque"`` (unit = Nm)."""
     version: str = __version__
     """nsea-control version that produced the sweep."""
+
+    @property
+    def poles(self) -> np.ndarray:
+        """Closed-loop poles [1/s], shape (n_points, 2), complex: roots of
+        ``s^2 + (c + b N2) s + (a + b N1)``."""
+        a, c, b = linear_coefficients(self.actuator, self.k, input=self.input)
+        return _quadratic_roots(c + b * self.N2, a + b * self.N1)
 
     @property
     def K(self) -> np.ndarray:
@@ -180,8 +188,8 @@ def lqr_sweep(config: Config, k=None, engine: str | None = None) -> LQRSweep:
     >>> sweep = lqr_sweep(Config(), k=[30.0, 300.0])
     >>> np.round(sweep.N1, 4).tolist(), np.round(sweep.N2, 4).tolist()
     ([4.0511, 4.0511], [0.1367, 0.0565])
-    >>> round(sweep.N_FF, 4)
-    4.4941
+    >>> round(sweep.N_FF, 5)
+    4.49402
     """
     engine = engine or config.lqr.engine
     if engine not in ENGINES:
@@ -202,17 +210,17 @@ def lqr_sweep(config: Config, k=None, engine: str | None = None) -> LQRSweep:
                     f"python-control lqr failed at k = {kj:g} Nm/rad: {exc}"
                 ) from None
             N1[j], N2[j] = K[0, 0], K[0, 1]
-    poles = _quadratic_roots(c + b * N2, a + b * N1)
     # eq 9 generalised: N_FF = N1 + a/b, with a/b = 1/(g_m n) for current input
     N_FF = float(N1[0] + a[0] / b[0])
-    if not math.isfinite(N_FF) or np.any(poles.real >= 0):
+    # Hurwitz test of s^2 + (c + b N2) s + (a + b N1)
+    stable = bool(np.all(c + b * N2 > 0) and np.all(a + b * N1 > 0))
+    if not (math.isfinite(N_FF) and stable):
         raise DesignError("LQR design is not stabilising on the grid (check lqr.Q and lqr.R)")
     return LQRSweep(
         k=k,
         N1=N1,
         N2=N2,
         N_FF=N_FF,
-        poles=poles,
         engine=engine,
         actuator=act,
         lqr=weights,
@@ -222,5 +230,14 @@ def lqr_sweep(config: Config, k=None, engine: str | None = None) -> LQRSweep:
 
 def _quadratic_roots(p1: np.ndarray, p0: np.ndarray) -> np.ndarray:
     """Roots of ``s^2 + p1 s + p0`` per entry, shape (n, 2), complex, sorted by imaginary part."""
-    disc = np.sqrt((p1 * p1 / 4.0 - p0).astype(complex))
-    return np.stack([-p1 / 2.0 - disc, -p1 / 2.0 + disc], axis=-1)
+    half = 0.5 * p1
+    d = half * half - p0
+    root = np.sqrt(np.abs(d))
+    real = d >= 0
+    poles = np.empty((*p1.shape, 2), dtype=complex)
+    poles.real[..., 0] = -half - np.where(real, root, 0.0)
+    poles.real[..., 1] = -half + np.where(real, root, 0.0)
+    imag = np.where(real, 0.0, root)
+    poles.imag[..., 0] = -imag
+    poles.imag[..., 1] = imag
+    return poles

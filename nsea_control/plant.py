@@ -92,7 +92,7 @@ def linear_plant(actuator: ActuatorParams, k: float, *, input: str | None = None
         states=["tau", "tau_dot"],
         outputs=["tau", "tau_dot"],
         inputs=["i" if input == "current" else "tau_m"],
-        name=f"sea_k{k:g}",
+        name="sea_k" + f"{k:g}".replace(".", "p").replace("-", "m"),
     )
 
 

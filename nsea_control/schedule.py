@@ -29,7 +29,7 @@ from .exceptions import ConfigError, DesignError
 from .lqr import LQRSweep, lqr_gains
 from .plant import linear_coefficients
 
-__all__ = ["FORMS", "ScheduleFit", "exact_N2", "fit_schedule"]
+__all__ = ["FORMS", "ScheduleFit", "exact_N2", "fit_schedule", "profile_coverage"]
 
 FORMS = ("power", "rational", "rational2", "exact", "lut")
 _N_DENSE = 2001
@@ -233,3 +233,41 @@ def fit_schedule(sweep: LQRSweep, form: str = "power", *, lut_points: int = 64) 
         lut_k=lut_k,
         lut_N2=lut_N2,
     )
+
+
+def profile_coverage(profile, k_min: float, k_max: float) -> dict[str, Any]:
+    """How a stiffness range maps onto an element profile's torque range.
+
+    Parameters
+    ----------
+    profile : Profile
+        Element profile.
+    k_min, k_max : float
+        Design range of the schedule [Nm/rad].
+
+    Returns
+    -------
+    dict
+        ``profile_k_min``/``profile_k_max``: stiffness range of the profile [Nm/rad];
+        ``tau_range_Nm``: its torque range; ``tau_at_k_min_Nm``/``tau_at_k_max_Nm``: smallest
+        torque magnitude [Nm] at which the profile reaches ``k_min``/``k_max`` (``None`` if it
+        never does); ``covers_profile``: whether ``[k_min, k_max]`` spans every stiffness the
+        profile reaches (else the scheduled law extrapolates beyond the design range).
+    """
+    _alpha, tau, k = profile.curve(4001)
+
+    def torque_reaching(level: float) -> float | None:
+        reached = np.flatnonzero(k >= level)
+        if reached.size == 0:
+            return None
+        return float(np.min(np.abs(tau[reached])))
+
+    return {
+        "profile": profile.describe(),
+        "profile_k_min": float(k.min()),
+        "profile_k_max": float(k.max()),
+        "tau_range_Nm": [float(tau[0]), float(tau[-1])],
+        "tau_at_k_min_Nm": torque_reaching(k_min),
+        "tau_at_k_max_Nm": torque_reaching(k_max),
+        "covers_profile": bool(k.min() >= k_min and k.max() <= k_max),
+    }

@@ -9,7 +9,8 @@ import numpy as np
 
 from ..export import OutputDir, csv_text, json_text, schedule_header, schedule_json
 from ..lqr import ENGINES, lqr_sweep
-from ..schedule import FORMS, fit_schedule
+from ..profile import profile_from_config
+from ..schedule import FORMS, fit_schedule, profile_coverage
 from ._common import (
     add_config_arguments,
     config_from_args,
@@ -26,6 +27,7 @@ Sweep the LQR of the linear model (eq 8) over the config's stiffness grid, fit t
 ([schedule] fit), and write into DIR:
   gains.csv      k_Nm_per_rad,N1,N2,N2_fit per grid point
   summary.json   N1, N_FF, k_min, k_max, n_points, engine, fit{form,params,max_rel_error},
+                 profile_coverage (torque range where the profile reaches the grid),
                  fit_errors (worst relative error of every law)
   schedule.h     C99 header: NSEA_N1, NSEA_N_FF, nsea_N2(k) (the fit), nsea_N2_lut(k) (table)
   schedule.json  the same schedule for scripts
@@ -52,7 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     config = config_from_args(args)
+    profile = profile_from_config(config)
     sweep = lqr_sweep(config, engine=args.engine)
+    coverage = profile_coverage(profile, float(sweep.k[0]), float(sweep.k[-1]))
     form = args.fit or config.schedule.fit
     lut_points = config.schedule.lut_points
     fit = fit_schedule(sweep, form, lut_points=lut_points)
@@ -103,6 +107,13 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"N_FF = {sweep.N_FF:.6g} {unit}/Nm; {fit.form} fit worst relative error "
         f"{100 * fit.max_rel_error:.3g} % at k = {fit.k_worst:.4g} Nm/rad ({sweep.engine} engine)"
+    )
+    reach = coverage["tau_at_k_max_Nm"]
+    print(
+        f"profile {coverage['profile']['kind']}: stiffness {coverage['profile_k_min']:.4g} to "
+        f"{coverage['profile_k_max']:.4g} Nm/rad over {coverage['tau_range_Nm'][0]:.4g} to "
+        f"{coverage['tau_range_Nm'][1]:.4g} Nm; k_max = {sweep.k[-1]:.4g} Nm/rad "
+        + (f"is reached at |tau| = {reach:.4g} Nm" if reach is not None else "is never reached")
     )
     print("laws: " + ", ".join(f"{f} {100 * e:.2g} %" for f, e in fit_errors.items()))
     print(f"results in {args.out}/ (summary.json, gains.csv, schedule.h, schedule.json, gains.png)")

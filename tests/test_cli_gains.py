@@ -1,0 +1,169 @@
+"""`nsea gains` and the CLI conventions: outputs, summary keys, one-line errors, exit 2."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from nsea_control.cli import main
+
+
+def run(capsys, *argv):
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_gains_writes_every_promised_file_with_its_keys(tmp_path, capsys):
+    status, out, _ = run(capsys, "gains", "paper_sim", "--out", str(tmp_path / "g"))
+    assert status == 0
+    files = {p.name for p in (tmp_path / "g").iterdir()}
+    assert files == {"gains.csv", "summary.json", "schedule.h", "schedule.json", "gains.png"}
+    summary = json.loads((tmp_path / "g" / "summary.json").read_text())
+    assert {"N1", "N_FF", "k_min", "k_max", "n_points", "engine", "fit"} <= set(summary)
+    assert set(summary["fit"]) >= {"form", "params", "max_rel_error"}
+    assert summary["k_min"] == 30
+    assert summary["k_max"] == 300
+    assert summary["n_points"] == 100
+    assert summary["fit"]["max_rel_error"] < 0.01
+    assert summary["N_FF"] == pytest.approx(summary["N1"] + 1 / (5.25e-2 * 43))
+    with open(tmp_path / "g" / "gains.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["k_Nm_per_rad", "N1", "N2", "N2_fit"]
+    table = np.array(rows[1:], dtype=float)
+    assert table.shape == (100, 4)
+    np.testing.assert_allclose(table[:, 3], table[:, 2], rtol=0.01)
+    assert (tmp_path / "g" / "gains.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "N_FF" in out
+    assert "results in" in out
+
+
+def test_gains_with_python_control_engine_gives_the_same_table(tmp_path, capsys):
+    assert run(capsys, "gains", "--out", str(tmp_path / "a"))[0] == 0
+    assert run(capsys, "gains", "--engine", "python-control", "--out", str(tmp_path / "b"))[0] == 0
+    a = np.loadtxt(tmp_path / "a" / "gains.csv", delimiter=",", skiprows=1)
+    b = np.loadtxt(tmp_path / "b" / "gains.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(a[:, :3], b[:, :3], rtol=1e-9)
+    assert json.loads((tmp_path / "b" / "summary.json").read_text())["engine"] == "python-control"
+
+
+def test_set_overrides_reach_the_design(tmp_path, capsys):
+    status, _, _ = run(
+        capsys,
+        "gains",
+        "--set",
+        "schedule.n_points=7",
+        "--set",
+        "lqr.R=0.1",
+        "--out",
+        str(tmp_path / "g"),
+    )
+    assert status == 0
+    summary = json.loads((tmp_path / "g" / "summary.json").read_text())
+    assert summary["n_points"] == 7
+    assert summary["N1"] == pytest.approx(
+        np.sqrt(1 / (5.25e-2 * 43) ** 2 + 10) - 1 / (5.25e-2 * 43)
+    )
+
+
+BAD_CONFIGS = {
+    "Q not PSD": ("[lqr]\nQ = [[1, 0], [0, -1]]\n", "lqr.Q"),
+    "R zero": ("[lqr]\nR = 0\n", "lqr.R"),
+    "negative inertia": ("[actuator]\nI_m = -8e-5\n", "actuator.I_m"),
+    "zero gear ratio": ("[actuator]\nn = 0\n", "actuator.n"),
+    "empty grid": ("[schedule]\nk_values = []\n", "schedule.k_values"),
+    "decreasing grid": ("[schedule]\nk_values = [300, 30]\n", "schedule.k_values"),
+    "typo key": ("[lqr]\nQq = 1\n", "lqr.Qq"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_CONFIGS))
+def test_bad_config_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, case):
+    text, key = BAD_CONFIGS[case]
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(text)
+    out_dir = tmp_path / "out"
+    out_dir.mkdir()
+    (out_dir / "summary.json").write_text("earlier")
+    status, _out, err = run(capsys, "gains", str(cfg), "--out", str(out_dir))
+    assert status == 2
+    assert err.count("\n") == 1
+    assert err.startswith(f"error: {cfg}: {key}: ")
+    assert "(allowed: " in err
+    assert [p.name for p in out_dir.iterdir()] == ["summary.json"]
+    assert (out_dir / "summary.json").read_text() == "earlier"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml", "out"]
+
+
+def test_malformed_profile_csv_names_the_line_and_exits_2(tmp_path, capsys):
+    (tmp_path / "p.csv").write_text("alpha_rad,tau_Nm\n0,0\n0.1;3\n")
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[profile]\nkind = "table"\ncsv = "p.csv"\n')
+    from nsea_control import load_config, profile_from_config
+    from nsea_control.exceptions import ConfigError
+
+    with pytest.raises(ConfigError, match=r"p\.csv: line 3: expected 2 fields"):
+        profile_from_config(load_config(cfg))
+    status, _, err = run(capsys, "gains", str(cfg), "--out", str(tmp_path / "o"))
+    assert status == 2
+    assert "p.csv: line 3:" in err
+    assert err.count("\n") == 1
+    assert not (tmp_path / "o").exists()
+
+
+def test_bad_set_value_exits_2(tmp_path, capsys):
+    status, _, err = run(
+        capsys, "gains", "--set", "schedule.k_min=-3", "--out", str(tmp_path / "o")
+    )
+    assert status == 2
+    assert err.startswith("error: --set: schedule.k_min: -3 is out of range")
+
+
+def test_every_subcommand_has_complete_help(capsys):
+    from nsea_control.cli import COMMANDS, build_parser
+
+    parser = build_parser()
+    names = [c.replace("_cmd", "") for c in COMMANDS]
+    with pytest.raises(SystemExit) as exc:
+        parser.parse_args(["--help"])
+    assert exc.value.code == 0
+    top = capsys.readouterr().out
+    for name in names:
+        assert name in top
+        with pytest.raises(SystemExit):
+            parser.parse_args([name, "--help"])
+        text = capsys.readouterr().out
+        assert "CONFIG" in text
+        assert "--set" in text
+
+
+def test_config_command_prints_a_config_that_reads_back(tmp_path, capsys):
+    status, out, _ = run(capsys, "config", "paper_sim", "--set", "lqr.R=0.3")
+    assert status == 0
+    (tmp_path / "c.toml").write_text(out)
+    from nsea_control import load_config
+
+    assert load_config(tmp_path / "c.toml").lqr.R == 0.3
+
+
+@pytest.mark.skipif(
+    shutil.which("nsea") is None
+    and not (sys.prefix and shutil.which("nsea", path=f"{sys.prefix}/bin")),
+    reason="console script not installed",
+)
+def test_console_script_runs_and_exits_2_on_user_error(tmp_path):
+    exe = shutil.which("nsea", path=f"{sys.prefix}/bin") or shutil.which("nsea")
+    ok = subprocess.run(
+        [exe, "gains", "--out", str(tmp_path / "g")], capture_output=True, text=True
+    )
+    assert ok.returncode == 0, ok.stderr
+    bad = subprocess.run([exe, "gains", "--set", "lqr.R=0"], capture_output=True, text=True)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == [bad.stderr.strip()]
+    assert "Traceback" not in bad.stderr
