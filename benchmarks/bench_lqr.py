@@ -16,13 +16,16 @@ from nsea_control import Config, lqr_sweep
 from nsea_control.plant import linear_plant
 
 
-def median_time(func, repeats: int) -> float:
-    times = []
+def interleaved_medians(funcs, repeats: int) -> list[float]:
+    """Median wall time of each function, the repeats interleaved so that load spikes of the
+    shared machine hit every contender alike."""
+    times: list[list[float]] = [[] for _ in funcs]
     for _ in range(repeats):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+        for j, func in enumerate(funcs):
+            start = time.perf_counter()
+            func()
+            times[j].append(time.perf_counter() - start)
+    return [statistics.median(t) for t in times]
 
 
 def main() -> int:
@@ -32,9 +35,14 @@ def main() -> int:
     k_big = np.linspace(30.0, 300.0, 1_000_000)
     plants = [linear_plant(cfg.actuator, float(k)) for k in k_small]
 
-    t_engine = median_time(lambda: lqr_sweep(cfg, k=k_small, engine="python-control"), 5)
-    t_lqr_only = median_time(lambda: [ct.lqr(p, Q, R) for p in plants], 5)
-    t_closed = median_time(lambda: lqr_sweep(cfg, k=k_big, engine="closed-form"), 7)
+    t_engine, t_lqr_only, t_closed = interleaved_medians(
+        [
+            lambda: lqr_sweep(cfg, k=k_small, engine="python-control"),
+            lambda: [ct.lqr(p, Q, R) for p in plants],
+            lambda: lqr_sweep(cfg, k=k_big, engine="closed-form"),
+        ],
+        repeats=7,
+    )
 
     per_engine = t_engine / k_small.size
     per_lqr = t_lqr_only / k_small.size
