@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_CONFIG ?= paper_sim
 
-.PHONY: install demo test bench lint format clean
+.PHONY: install demo browser test bench lint format clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -16,10 +16,25 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/nsea gains $(DEMO_CONFIG) --out results/gains
-	@echo "demo results: $(CURDIR)/results/gains/ (summary.json, gains.csv, schedule.h, gains.png)"
+	$(BIN)/nsea report $(DEMO_CONFIG) --out results/report
+	@echo "demo report: $(CURDIR)/results/report/report.html (open it in a browser; summary.json beside it)"
+
+# Headless chromium for the report's browser test (tests/test_report.py skips without it).
+# Installs Debian's chromium when missing (needs root or password-less sudo); never fails.
+browser:
+	@if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; then \
+		echo "chromium: $$(command -v chromium || command -v chromium-browser)"; \
+	elif ! command -v apt-get >/dev/null 2>&1; then \
+		echo "chromium: no apt-get here; the browser test will be skipped"; \
+	else \
+		SUDO=""; [ "$$(id -u)" = 0 ] || SUDO="sudo -n"; \
+		{ $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq chromium; } >/dev/null 2>&1 \
+			&& echo "chromium: installed" \
+			|| echo "chromium: could not be installed; the browser test will be skipped"; \
+	fi
 
 test: $(STAMP)
+	-@timeout 240 $(MAKE) --no-print-directory browser || echo "chromium: install timed out; the browser test will be skipped"
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
