@@ -28,6 +28,7 @@ __all__ = [
     "atomic_write_text",
     "csv_text",
     "json_text",
+    "mat_bytes",
     "schedule_header",
     "schedule_json",
 ]
@@ -81,6 +82,23 @@ def csv_text(columns: Mapping[str, Sequence[Any] | np.ndarray]) -> str:
     writer.writerow(names)
     for row in zip(*arrays, strict=True):
         writer.writerow([repr(float(v)) if isinstance(v, float | np.floating) else v for v in row])
+    return buf.getvalue()
+
+
+def mat_bytes(variables: Mapping[str, Any]) -> bytes:
+    """MATLAB ``.mat`` (v5) file contents holding ``variables`` (arrays and scalars).
+
+    Examples
+    --------
+    >>> import scipy.io
+    >>> data = scipy.io.loadmat(io.BytesIO(mat_bytes({"k": np.array([30.0, 300.0])})))
+    >>> data["k"].ravel().tolist()
+    [30.0, 300.0]
+    """
+    import scipy.io
+
+    buf = io.BytesIO()
+    scipy.io.savemat(buf, {name: np.asarray(v) for name, v in variables.items()}, oned_as="column")
     return buf.getvalue()
 
 

@@ -10,6 +10,7 @@ import sys
 
 import numpy as np
 import pytest
+import scipy.io
 
 from nsea_control.cli import main
 
@@ -24,7 +25,14 @@ def test_gains_writes_every_promised_file_with_its_keys(tmp_path, capsys):
     status, out, _ = run(capsys, "gains", "paper_sim", "--out", str(tmp_path / "g"))
     assert status == 0
     files = {p.name for p in (tmp_path / "g").iterdir()}
-    assert files == {"gains.csv", "summary.json", "schedule.h", "schedule.json", "gains.png"}
+    assert files == {
+        "gains.csv",
+        "summary.json",
+        "schedule.h",
+        "schedule.json",
+        "gains.png",
+        "gains.mat",
+    }
     summary = json.loads((tmp_path / "g" / "summary.json").read_text())
     assert {"N1", "N_FF", "k_min", "k_max", "n_points", "engine", "fit"} <= set(summary)
     assert set(summary["fit"]) >= {"form", "params", "max_rel_error"}
@@ -40,6 +48,11 @@ def test_gains_writes_every_promised_file_with_its_keys(tmp_path, capsys):
     assert table.shape == (100, 4)
     np.testing.assert_allclose(table[:, 3], table[:, 2], rtol=0.01)
     assert (tmp_path / "g" / "gains.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    mat = scipy.io.loadmat(tmp_path / "g" / "gains.mat")
+    np.testing.assert_allclose(mat["N2"].ravel(), table[:, 2], rtol=1e-15)
+    assert float(mat["N_FF"].squeeze()) == pytest.approx(summary["N_FF"], rel=1e-15)
+    coverage = summary["profile_coverage"]
+    assert coverage["tau_at_k_max_Nm"] == pytest.approx(12.34, abs=0.01)  # sinh: k = 300 at 12.3 Nm
     assert "N_FF" in out
     assert "results in" in out
 

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from ..export import OutputDir, csv_text, json_text, schedule_header, schedule_json
+from ..export import OutputDir, csv_text, json_text, mat_bytes, schedule_header, schedule_json
 from ..lqr import ENGINES, lqr_sweep
 from ..profile import profile_from_config
 from ..schedule import FORMS, fit_schedule, profile_coverage
@@ -31,6 +31,7 @@ Sweep the LQR of the linear model (eq 8) over the config's stiffness grid, fit t
                  fit_errors (worst relative error of every law)
   schedule.h     C99 header: NSEA_N1, NSEA_N_FF, nsea_N2(k) (the fit), nsea_N2_lut(k) (table)
   schedule.json  the same schedule for scripts
+  gains.mat      k, N1, N2, N2_fit, N_FF, lut_k, lut_N2 for MATLAB (load('gains.mat'))
   gains.png      N1 and N2 over k, the fit dashed
 """
 
@@ -81,6 +82,20 @@ def run(args: argparse.Namespace) -> int:
         out.write_text(
             "schedule.json", json_text(schedule_json(fit, config_name=config.name, input_unit=unit))
         )
+        out.write_bytes(
+            "gains.mat",
+            mat_bytes(
+                {
+                    "k": sweep.k,
+                    "N1": sweep.N1,
+                    "N2": sweep.N2,
+                    "N2_fit": fit(sweep.k),
+                    "N_FF": sweep.N_FF,
+                    "lut_k": fit.lut_k,
+                    "lut_N2": fit.lut_N2,
+                }
+            ),
+        )
         save_figure(out, "gains.png", plot_gains(sweep, fit=fit))
         summary = summary_header(config, NAME, started)
         summary.update(
@@ -94,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
                 "input": sweep.input,
                 "fit": {"form": fit.form, "params": fit.params, "max_rel_error": fit.max_rel_error},
                 "fit_errors": fit_errors,
+                "profile_coverage": coverage,
             }
         )
         write_summary(out, summary)
@@ -116,5 +132,5 @@ def run(args: argparse.Namespace) -> int:
         + (f"is reached at |tau| = {reach:.4g} Nm" if reach is not None else "is never reached")
     )
     print("laws: " + ", ".join(f"{f} {100 * e:.2g} %" for f, e in fit_errors.items()))
-    print(f"results in {args.out}/ (summary.json, gains.csv, schedule.h, schedule.json, gains.png)")
+    print(f"results in {args.out}/ (" + ", ".join(out.written) + ")")
     return 0
