@@ -353,12 +353,51 @@ def _study_gains(config: Config) -> dict[str, Any]:
             for f, s in fits.items()
         ),
     )
+    tables = [gains, errors]
+    coverage = _coverage(config, sweep)
+    if coverage is not None:
+        summary["profile_coverage"] = coverage
+        reach = coverage["tau_at_k_max_Nm"]
+        tables.append(
+            ReportTable(
+                "gains_coverage",
+                "Design range of the schedule on the element profile",
+                ("quantity", "value"),
+                (
+                    ("profile", str(coverage["profile"].get("kind", ""))),
+                    ("profile stiffness min [Nm/rad]", coverage["profile_k_min"]),
+                    ("profile stiffness max [Nm/rad]", coverage["profile_k_max"]),
+                    (
+                        "profile torque range [Nm]",
+                        " to ".join(f"{v:.4g}" for v in coverage["tau_range_Nm"]),
+                    ),
+                    ("|tau| where k reaches k_max [Nm]", "never" if reach is None else reach),
+                    ("schedule covers the profile", bool(coverage["covers_profile"])),
+                ),
+            )
+        )
     return {
         "result": sweep,
         "summary": summary,
-        "tables": (gains, errors),
+        "tables": tuple(tables),
         "plot": lambda: [sweep.plot(fit=fit)],
     }
+
+
+def _coverage(config: Config, sweep: Any) -> dict[str, Any] | None:
+    """How the schedule's stiffness range maps onto the config's profile (None if unknown)."""
+    from . import schedule
+
+    func = getattr(schedule, "profile_coverage", None)
+    if func is None:
+        return None
+    try:
+        from .profile import profile_from_config
+
+        profile = profile_from_config(config)
+    except (NseaError, ImportError):
+        return None
+    return func(profile, float(sweep.k[0]), float(sweep.k[-1]))
 
 
 def _element_summary(result: Any, profile: Any) -> dict[str, Any]:
@@ -369,7 +408,7 @@ def _element_summary(result: Any, profile: Any) -> dict[str, Any]:
             if isinstance(d, Mapping):
                 return _plain_summary(d)
     alpha_max = float(profile.alpha_max)
-    a_peak = alpha_max - math.radians(0.5)
+    a_peak = alpha_max - K_MARGIN
     return {
         "peak_torque_Nm": float(profile.tau_max),
         "k0_Nm_per_rad": float(profile.k(0.0)),
@@ -383,8 +422,9 @@ def _study_element(config: Config) -> dict[str, Any]:
     if config.element is None:
         raise _NotApplicable("the config has no [element] section (no magnet element to design)")
     element_profile = _api("element_profile", ("element",), "issue 3")
-    result = element_profile(config.element)
-    profile = getattr(result, "profile", result)
+    profile = element_profile(config.element)
+    metrics = getattr(profile, "metrics", None)
+    result = metrics() if callable(metrics) else profile
     summary = _element_summary(result, profile)
     rows = tuple((k, _num(v)) for k, v in summary.items() if not isinstance(v, Mapping | list))
     tables = [
@@ -392,11 +432,28 @@ def _study_element(config: Config) -> dict[str, Any]:
             "element", "Figures of merit of the magnet element", ("quantity", "value"), rows
         )
     ]
-    alpha, tau, k = profile.curve(11)
+    geometry = getattr(result, "geometry", None)
+    if isinstance(geometry, Mapping) and geometry:
+        tables.append(
+            ReportTable(
+                "element_geometry",
+                "Geometry of the magnet element (config units)",
+                ("quantity", "value"),
+                tuple(
+                    (k, _num(v))
+                    for k, v in geometry.items()
+                    if isinstance(v, int | float | str | bool | np.generic)
+                ),
+            )
+        )
+    a_end = float(profile.alpha_max) - K_MARGIN
+    alpha = np.linspace(0.0, a_end, 11)
+    tau, k = profile.tau(alpha), profile.k(alpha)
     tables.append(
         ReportTable(
             "element_profile",
-            "Torque and stiffness over deflection (net antagonistic element)",
+            "Torque and stiffness over deflection (net antagonistic element, odd in alpha; "
+            "up to alpha_max - 0.5 deg: k is unbounded at contact)",
             ("alpha [deg]", "tau [Nm]", "k [Nm/rad]"),
             tuple(
                 (math.degrees(float(a)), float(t), float(s))
@@ -408,13 +465,19 @@ def _study_element(config: Config) -> dict[str, Any]:
     def plot() -> list[Any]:
         p = getattr(result, "plot", None)
         if callable(p):
-            return _figures(p())
+            try:
+                return _figures(p())
+            except ImportError:  # the element's figure is not in this build
+                pass
         from .plotting.report import plot_profile
 
-        return [plot_profile(profile, title=f"Magnet element ({config.name})")]
+        return [plot_profile(profile, title=f"Magnet element ({config.name})", k_margin=K_MARGIN)]
 
     return {"result": result, "summary": summary, "tables": tuple(tables), "plot": plot}
 
+
+K_MARGIN = math.radians(0.5)
+"""Stiffness is shown up to ``alpha_max - K_MARGIN`` [rad]: it is unbounded at contact (SPEC 2)."""
 
 _SIM_APIS = {
     "step": ("step_study", "Step metrics per torque level and controller"),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import json
+import math
 import re
 import shutil
 import subprocess
@@ -146,6 +147,65 @@ def test_page_shows_config_version_runtime_and_skips(quick_report, quick_page):
     assert "no [element] section" in quick_page
     for o in quick_report.outcomes:
         assert f'id="{o.name}" data-status="{o.status}"' in quick_page
+
+
+ELEMENT_TOML = """
+[element]
+shape = "box"
+N = 3
+alpha_max_deg = 10.0
+R1_mm = 30.0
+R2_mm = 60.0
+a_mm = 12.0
+b_mm = 30.0
+h_mm = 12.0
+grade = "N52"
+quoted_max_force_N = 90.0
+
+[profile]
+kind = "element"
+"""
+
+
+def _has_element_api() -> bool:
+    try:
+        from nsea_control.element import element_profile  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def test_element_study_runs_on_a_config_with_a_magnet_element(tmp_path):
+    path = tmp_path / "proto.toml"
+    path.write_text(ELEMENT_TOML)
+    rep = build_report(load_config(path), studies=["element", "gains"], progress=False)
+    outcome = rep["element"]
+    if not _has_element_api():
+        assert outcome.status == "unavailable"
+        assert "issue 3" in outcome.reason
+        return
+    assert outcome.status == "ran", outcome.reason
+    s = outcome.summary
+    # the prototype of SPEC section 2: about +-10 Nm, k0 >= 20 Nm/rad, 10 deg
+    assert 5 < s["peak_torque_Nm"] < 20
+    assert s["k0_Nm_per_rad"] > 20
+    assert s["alpha_max_deg"] == pytest.approx(10.0)
+    assert s["k_max_Nm_per_rad"] > s["k0_Nm_per_rad"]
+    profile = next(t for t in outcome.tables if t.name == "element_profile")
+    assert all(math.isfinite(v) for row in profile.rows for v in row)
+    assert len(outcome.figures()) >= 1
+    assert rep["gains"].status == "ran"
+
+
+@pytest.mark.skipif(not hasattr(nsea_control, "step_study"), reason="step_study (issue 4) absent")
+def test_config_usable_by_some_studies_runs_those_and_says_why(tmp_path):
+    # a step level beyond the profile's torque range (+-42 Nm): the step study refuses it
+    cfg = load_config("paper_sim", overrides=[*QUICK, "experiments.step.levels_Nm=[[0, 50]]"])
+    rep = build_report(cfg, studies=["gains", "step"], progress=False)
+    assert rep["gains"].status == "ran"
+    assert rep["step"].status == "skipped"
+    assert "50" in rep["step"].reason
+    assert "step" in rep.to_dict()["skipped"]
 
 
 def test_study_errors_skip_or_fail_without_hiding_others(monkeypatch, quick_config):

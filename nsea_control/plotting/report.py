@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
+import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
@@ -14,7 +14,12 @@ __all__ = ["plot_profile"]
 
 
 def plot_profile(
-    profile, *, title: str = "", n: int = 401, ax: Sequence[Axes] | None = None
+    profile,
+    *,
+    title: str = "",
+    n: int = 401,
+    k_margin: float = 0.0,
+    ax: Sequence[Axes] | None = None,
 ) -> Figure:
     """Torque and stiffness of an element profile over its deflection range.
 
@@ -27,6 +32,9 @@ def plot_profile(
         Figure title.
     n : int
         Number of deflections drawn.
+    k_margin : float
+        Stiffness is drawn only where ``|alpha| <= alpha_max - k_margin`` [rad] (a magnet
+        element's stiffness is unbounded at contact).
     ax : pair of Axes, optional
         Axes for torque and stiffness; new figure when omitted.
 
@@ -40,13 +48,14 @@ def plot_profile(
         ax1, ax2 = ax
         fig = ax1.figure
     alpha, tau, k = profile.curve(n)
-    deg = [math.degrees(a) for a in alpha]
+    deg = np.degrees(alpha)
     ax1.plot(deg, tau, color="C0", lw=2)
     ax1.set_ylabel("torque tau [Nm]")
     ax1.grid(True, alpha=0.3)
     if title:
         ax1.set_title(title)
-    ax2.plot(deg, k, color="C1", lw=2)
+    keep = np.abs(alpha) <= max(abs(profile.alpha_min), abs(profile.alpha_max)) - k_margin
+    ax2.plot(np.degrees(alpha[keep]), k[keep], color="C1", lw=2)
     ax2.set_xlabel("deflection alpha [deg]")
     ax2.set_ylabel("stiffness k [Nm/rad]")
     ax2.grid(True, alpha=0.3)
