@@ -106,6 +106,8 @@ class StudyOutcome:
     """Why the study did not run (empty when it ran)."""
     runtime_s: float = 0.0
     """Wall time of the study [s]."""
+    headline: str = ""
+    """The study's key result in one line (empty unless it ran)."""
     summary: dict[str, Any] | None = None
     """The study's summary (what its own command writes to ``summary.json``), None unless ran."""
     tables: tuple[ReportTable, ...] = ()
@@ -171,13 +173,14 @@ class Report:
     def to_dict(self) -> dict[str, Any]:
         """The report's ``summary.json`` content.
 
-        Keys: ``config``, ``config_name``, ``version``, ``created_utc``, ``runtime_s`` [s],
-        ``success``; ``studies`` = ``{study: {"status", "reason", "runtime_s"}}``; ``skipped`` =
-        ``{study: "status: reason"}`` for every study that did not run; and one key per study
-        (``element``, ``gains``, ``step``, ``bode``, ``transparency``) holding that study's summary,
-        or ``None`` when it did not run.
+        Keys: ``command`` (``"report"``), ``config``, ``config_name``, ``version``,
+        ``created_utc``, ``runtime_s`` [s], ``success``; ``studies`` = ``{study: {"status",
+        "reason", "headline", "runtime_s"}}``; ``skipped`` = ``{study: "status: reason"}`` for
+        every study that did not run; and one key per study (``element``, ``gains``, ``step``,
+        ``bode``, ``transparency``) holding that study's summary, or ``None`` when it did not run.
         """
         out: dict[str, Any] = {
+            "command": "report",
             "config": self.config.source,
             "config_name": self.config.name,
             "version": self.version,
@@ -185,7 +188,12 @@ class Report:
             "runtime_s": round(self.runtime_s, 4),
             "success": self.success,
             "studies": {
-                o.name: {"status": o.status, "reason": o.reason, "runtime_s": round(o.runtime_s, 4)}
+                o.name: {
+                    "status": o.status,
+                    "reason": o.reason,
+                    "headline": o.headline,
+                    "runtime_s": round(o.runtime_s, 4),
+                }
                 for o in self.outcomes
             },
             "skipped": self.not_run,
@@ -376,7 +384,13 @@ def _study_gains(config: Config) -> dict[str, Any]:
                 ),
             )
         )
+    headline = (
+        f"N1 = {summary['N1']:.4g} {unit}/Nm, N_FF = {sweep.N_FF:.4g} {unit}/Nm, N2 "
+        f"{sweep.N2[0]:.3g} to {sweep.N2[-1]:.3g} {unit} s/Nm over k = {sweep.k[0]:g} to "
+        f"{sweep.k[-1]:g} Nm/rad; {form} law within {100 * fit.max_rel_error:.2g} %"
+    )
     return {
+        "headline": headline,
         "result": sweep,
         "summary": summary,
         "tables": tuple(tables),
@@ -473,7 +487,23 @@ def _study_element(config: Config) -> dict[str, Any]:
 
         return [plot_profile(profile, title=f"Magnet element ({config.name})", k_margin=K_MARGIN)]
 
-    return {"result": result, "summary": summary, "tables": tuple(tables), "plot": plot}
+    headline = ", ".join(
+        f"{label} {summary[key]:.4g} {unit}"
+        for key, label, unit in (
+            ("peak_torque_Nm", "peak torque", "Nm"),
+            ("k0_Nm_per_rad", "k0", "Nm/rad"),
+            ("k_max_Nm_per_rad", "k_max (alpha_max - 0.5 deg)", "Nm/rad"),
+            ("alpha_max_deg", "range", "deg"),
+        )
+        if isinstance(summary.get(key), int | float)
+    )
+    return {
+        "headline": headline,
+        "result": result,
+        "summary": summary,
+        "tables": tuple(tables),
+        "plot": plot,
+    }
 
 
 K_MARGIN = math.radians(0.5)
@@ -527,6 +557,7 @@ def _run_one(name: str, config: Config) -> StudyOutcome:
         "ran",
         "",
         time.perf_counter() - t0,
+        headline=out.get("headline", ""),
         summary=out["summary"],
         tables=tuple(out["tables"]),
         result=out["result"],
@@ -737,7 +768,7 @@ def report_html(report: Report, figures: Mapping[str, Sequence[bytes]]) -> str:
         parts.append(
             f'<tr><td><a href="#{o.name}">{esc(o.name)}</a></td>'
             f'<td><span class="status {o.status}">{o.status}</span></td>'
-            f'<td>{o.runtime_s:.2f}</td><td class="t">{esc(o.reason)}</td></tr>'
+            f'<td>{o.runtime_s:.2f}</td><td class="t">{esc(o.reason or o.headline)}</td></tr>'
         )
     parts.append("</tbody></table>")
     missing = [o for o in report.outcomes if not o.ran]
@@ -753,7 +784,8 @@ def report_html(report: Report, figures: Mapping[str, Sequence[bytes]]) -> str:
         if not o.ran:
             parts.append(f'<p class="note">Not run ({o.status}): {esc(o.reason)}</p></section>')
             continue
-        parts.append(f"<p>Run time {o.runtime_s:.2f} s.</p>")
+        lead = f"{esc(o.headline)}. " if o.headline else ""
+        parts.append(f"<p>{lead}Run time {o.runtime_s:.2f} s.</p>")
         parts += [_table_html(t) for t in o.tables]
         for i, png in enumerate(figures.get(o.name, ())):
             data = base64.b64encode(png).decode("ascii")

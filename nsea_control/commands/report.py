@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _line(outcome: StudyOutcome) -> None:
     from tqdm.auto import tqdm
 
-    note = f"  {outcome.reason}" if outcome.reason else ""
+    note = f"  {outcome.reason or outcome.headline}"
     tqdm.write(
         f"  {outcome.name:<13s}{outcome.status:<12s}{outcome.runtime_s:6.2f} s{note}",
         file=sys.stdout,
@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"nsea report {config.name}:", flush=True)
     report = build_report(
         config,
-        studies=studies if studies is not None else None,
+        studies=studies,
         progress=not args.no_progress,
         on_study=_line,
     )
