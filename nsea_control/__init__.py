@@ -6,6 +6,12 @@ simulation studies. See ``SPEC.md`` for the model and ``README.md`` for a quicks
 
 from ._version import __version__
 from .config import dump_config, load_config, shipped_configs
+from .controllers import (
+    TorqueController,
+    controllers_from_config,
+    fixed_gain_controller,
+    scheduled_controller,
+)
 from .exceptions import (
     ConfigError,
     DesignError,
@@ -13,7 +19,16 @@ from .exceptions import (
     ProfileRangeError,
     SimulationError,
 )
+from .experiments import (
+    StepStudy,
+    TrackingStudy,
+    TransparencyStudy,
+    step_study,
+    tracking_study,
+    transparency_study,
+)
 from .lqr import LQRSweep, lqr_gains, lqr_sweep
+from .metrics import StepMetrics, bandwidth, fundamental, step_metrics
 from .params import (
     ActuatorParams,
     Config,
@@ -37,6 +52,13 @@ from .profile import (
 )
 from .report import STUDIES, Report, ReportTable, StudyOutcome, build_report, write_report
 from .schedule import ScheduleFit, exact_N2, fit_schedule
+from .simulate import (
+    SimulationResult,
+    SineSignal,
+    SineVelocityMotion,
+    StepSignal,
+    simulate,
+)
 
 __all__ = [
     "STUDIES",
@@ -59,17 +81,30 @@ __all__ = [
     "ScheduleParams",
     "SimulationError",
     "SimulationParams",
+    "SimulationResult",
+    "SineSignal",
+    "SineVelocityMotion",
     "SinhProfile",
+    "StepMetrics",
     "StepParams",
+    "StepSignal",
+    "StepStudy",
     "StudyOutcome",
     "TableProfile",
+    "TorqueController",
     "TrackingParams",
+    "TrackingStudy",
     "TransparencyParams",
+    "TransparencyStudy",
     "__version__",
+    "bandwidth",
     "build_report",
+    "controllers_from_config",
     "dump_config",
     "exact_N2",
     "fit_schedule",
+    "fixed_gain_controller",
+    "fundamental",
     "linear_plant",
     "load_config",
     "lqr_gains",
@@ -77,6 +112,12 @@ __all__ = [
     "nonlinear_iosystem",
     "nonlinear_rhs",
     "profile_from_config",
+    "scheduled_controller",
     "shipped_configs",
+    "simulate",
+    "step_metrics",
+    "step_study",
+    "tracking_study",
+    "transparency_study",
     "write_report",
 ]

@@ -16,7 +16,16 @@ from .exceptions import NseaError
 
 __all__ = ["build_parser", "main"]
 
-COMMANDS = ("gains", "report", "config_cmd")
+COMMANDS = (
+    "gains",
+    "element",
+    "design_space",
+    "step",
+    "bode",
+    "transparency",
+    "report",
+    "config_cmd",
+)
 """Modules of :mod:`nsea_control.commands`, in the order ``nsea --help`` lists them."""
 
 

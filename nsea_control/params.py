@@ -492,8 +492,18 @@ class ElementParams(_Params):
         doc="scale the pair force to this contact force",
     )
     """Quoted maximum repelling force the pair force is scaled to [N]."""
+    density_kg_m3: float = _param(
+        7500.0, lo=0, hi=30_000, lo_open=True, unit="kg/m^3", doc="magnet density (mass)"
+    )
+    """Magnet density, for the magnet mass [kg/m^3] (sintered NdFeB: 7500)."""
 
     def _check(self) -> None:
+        if self.alpha_max_deg >= 180.0 / self.N:
+            self._fail(
+                "alpha_max_deg",
+                f"{self.alpha_max_deg:g} deg leaves no room for magnets with N = {self.N}",
+                f"alpha_max < pi/N = {180.0 / self.N:.6g} deg",
+            )
         if self.force_source == "vendor" and not self.vendor_csv:
             self._fail(
                 "vendor_csv",

@@ -589,7 +589,9 @@ def _simulate_rk4(
     if progress:
         from tqdm import tqdm
 
-        steps = tqdm(steps, desc="simulating", unit="block", leave=False, mininterval=0.5)
+        steps = tqdm(
+            steps, desc="simulating", unit="block", leave=False, mininterval=0.5, disable=None
+        )
     loop = _loop_scalar if scalar else _loop_batch
     with np.errstate(all="ignore"):
         r, stop_step, a_min, a_max = loop(

@@ -7,6 +7,36 @@ all are re-exported here.
 """
 
 from .base import new_axes, save_figure
+from .element import (
+    plot_beta_max,
+    plot_element,
+    plot_force_curve,
+    plot_measured_fit,
+    plot_n_study,
+    plot_r2_study,
+    plot_slice_vs_3d,
+)
 from .gains import plot_gains
+from .simulation import (
+    plot_simulation,
+    plot_step_study,
+    plot_tracking_study,
+    plot_transparency_study,
+)
 
-__all__ = ["new_axes", "plot_gains", "save_figure"]
+__all__ = [
+    "new_axes",
+    "plot_beta_max",
+    "plot_element",
+    "plot_force_curve",
+    "plot_gains",
+    "plot_measured_fit",
+    "plot_n_study",
+    "plot_r2_study",
+    "plot_simulation",
+    "plot_slice_vs_3d",
+    "plot_step_study",
+    "plot_tracking_study",
+    "plot_transparency_study",
+    "save_figure",
+]

@@ -1,0 +1,76 @@
+"""``nsea bode``: torque-tracking frequency response and -3 dB bandwidth."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from ..experiments import tracking_study
+from ..export import OutputDir, csv_text
+from ._common import (
+    add_config_arguments,
+    config_from_args,
+    format_table,
+    save_figure,
+    summary_header,
+    write_summary,
+)
+
+NAME = "bode"
+HELP = "stepped-sine torque tracking: Bode plot and -3 dB bandwidth of the three plants"
+DESCRIPTION = """\
+Simulate the stepped-sine torque reference of [experiments.tracking] (default offsets 0 and 9 Nm,
+1 Nm amplitude, 30 log-spaced frequencies over 0.5-60 Hz) on the non-linear actuator with the
+gain-scheduled controller and on linear SEAs with k = k_low and k = k_high (own LQR each), read
+the fundamental of the steady-state torque, and write into DIR:
+  summary.json   results: one record per (plant, offset) with plant (nonlinear|linear_k30|
+                 linear_k300), offset_Nm, bandwidth_hz (-3 dB below the lowest-frequency gain,
+                 refined between grid points), linearised_bandwidth_hz (python-control
+                 bandwidth of the closed loop linearised at the offset), hit_range_limit
+  bode.csv       plant,offset_Nm,freq_hz,gain_db,phase_deg,linearised_gain_db,linearised_phase_deg
+  bode.png       Bode magnitude and phase
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_config_arguments(parser, default_out="results/bode")
+
+
+def run(args: argparse.Namespace) -> int:
+    started = time.perf_counter()
+    config = config_from_args(args)
+    study = tracking_study(config)
+    data = study.to_dict()
+    n_p, n_o, n_f = study.response.shape
+    lin = study.linearised_response
+    lin_phase = np.degrees(np.unwrap(np.angle(lin), axis=-1))
+    columns = {
+        "plant": np.repeat(np.array(study.plants), n_o * n_f),
+        "offset_Nm": np.tile(np.repeat(study.offsets, n_f), n_p),
+        "freq_hz": np.tile(study.freqs_hz, n_p * n_o),
+        "gain_db": 20 * np.log10(study.gain).ravel(),
+        "phase_deg": study.phase_deg.ravel(),
+        "linearised_gain_db": 20 * np.log10(np.abs(lin)).ravel(),
+        "linearised_phase_deg": lin_phase.ravel(),
+    }
+    with OutputDir(args.out) as out:
+        out.write_text("bode.csv", csv_text(columns))
+        save_figure(out, "bode.png", study.plot())
+        summary = summary_header(config, NAME, started)
+        summary.update({k: v for k, v in data.items() if k not in ("config", "gain", "phase_deg")})
+        write_summary(out, summary)
+    rows = [
+        (
+            r["plant"],
+            r["offset_Nm"],
+            r["bandwidth_hz"],
+            r["linearised_bandwidth_hz"],
+            "range limit hit" if r["hit_range_limit"] else ("NaN/inf" if r["nonfinite"] else "ok"),
+        )
+        for r in data["results"]
+    ]
+    print(format_table(["plant", "offset [Nm]", "BW [Hz]", "linearised BW [Hz]", "status"], rows))
+    print(f"results in {args.out}/ (summary.json, bode.csv, bode.png)")
+    return 0

@@ -1,0 +1,81 @@
+"""``nsea step``: step responses of the compared controllers at several torque levels."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from ..experiments import step_study
+from ..export import OutputDir, csv_text
+from ._common import (
+    add_config_arguments,
+    config_from_args,
+    format_table,
+    save_figure,
+    summary_header,
+    write_summary,
+)
+
+NAME = "step"
+HELP = "step responses of the GS, low and high controllers on the non-linear actuator"
+DESCRIPTION = """\
+Simulate the torque steps of [experiments.step] (default 0->1, 4->5, 9->10 Nm at t = 0.05 s,
+0.6 s long, from equilibrium) for each controller on the non-linear actuator (eq 7) and write
+into DIR:
+  summary.json   results: one record per (controller, level) with controller (gs|low|high),
+                 tau_from_Nm, tau_to_Nm, rise_time_s (10-90 %), settling_time_s (2 % band, from
+                 the step), overshoot_pct, steady_state_error_Nm, hit_range_limit, stable,
+                 nonfinite; plus t_step_s, dt_s, success, message
+  step.csv       t_s and the torque of every scenario (tau_<controller>_<from>_<to>_Nm)
+  step.png       step responses per torque region
+An unstable loop is reported in its row (status UNSTABLE), not as an error.
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_config_arguments(parser, default_out="results/step")
+
+
+def _status(rec: dict) -> str:
+    if rec["nonfinite"]:
+        return "NaN/inf (stopped)"
+    if not rec["stable"]:
+        return "UNSTABLE"
+    if rec["hit_range_limit"]:
+        return "range limit hit"
+    return "ok"
+
+
+def run(args: argparse.Namespace) -> int:
+    started = time.perf_counter()
+    config = config_from_args(args)
+    study = step_study(config)
+    data = study.to_dict()
+    sim = study.simulation
+    columns = {"t_s": sim.t[0]}
+    for j, name in enumerate(study.controller):
+        key = f"tau_{name}_{study.tau_from[j]:g}_{study.tau_to[j]:g}_Nm"
+        columns[key] = sim.tau[j]
+    with OutputDir(args.out) as out:
+        out.write_text("step.csv", csv_text(columns))
+        save_figure(out, "step.png", study.plot())
+        summary = summary_header(config, NAME, started)
+        summary.update({k: v for k, v in data.items() if k != "config"})
+        write_summary(out, summary)
+    rows = [
+        (
+            r["controller"],
+            f"{r['tau_from_Nm']:g} -> {r['tau_to_Nm']:g}",
+            1e3 * r["rise_time_s"],
+            1e3 * r["settling_time_s"],
+            r["overshoot_pct"],
+            r["steady_state_error_Nm"],
+            _status(r),
+        )
+        for r in data["results"]
+    ]
+    headers = ["controller", "step [Nm]", "rise [ms]", "settle [ms]", "overshoot [%]",
+               "ss error [Nm]", "status"]  # fmt: skip
+    print(format_table(headers, rows))
+    print(f"results in {args.out}/ (summary.json, step.csv, step.png)")
+    return 0
