@@ -12,6 +12,15 @@ from .controllers import (
     fixed_gain_controller,
     scheduled_controller,
 )
+from .element import (
+    ElementGeometry,
+    ElementMetrics,
+    ElementProfile,
+    ForceCurve,
+    element_geometry,
+    element_metrics,
+    element_profile,
+)
 from .exceptions import (
     ConfigError,
     DesignError,
@@ -44,10 +53,12 @@ from .params import (
 )
 from .plant import linear_plant, nonlinear_iosystem, nonlinear_rhs
 from .profile import (
+    MeasuredFit,
     PolynomialProfile,
     Profile,
     SinhProfile,
     TableProfile,
+    fit_measured_profile,
     profile_from_config,
 )
 from .report import STUDIES, Report, ReportTable, StudyOutcome, build_report, write_report
@@ -67,9 +78,14 @@ __all__ = [
     "ConfigError",
     "ControllerParams",
     "DesignError",
+    "ElementGeometry",
+    "ElementMetrics",
     "ElementParams",
+    "ElementProfile",
+    "ForceCurve",
     "LQRParams",
     "LQRSweep",
+    "MeasuredFit",
     "NseaError",
     "PolynomialProfile",
     "Profile",
@@ -101,7 +117,11 @@ __all__ = [
     "build_report",
     "controllers_from_config",
     "dump_config",
+    "element_geometry",
+    "element_metrics",
+    "element_profile",
     "exact_N2",
+    "fit_measured_profile",
     "fit_schedule",
     "fixed_gain_controller",
     "fundamental",

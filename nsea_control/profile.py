@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,10 +27,12 @@ from .csvdata import read_numeric_csv
 from .exceptions import ConfigError, DesignError, ProfileRangeError
 
 __all__ = [
+    "MeasuredFit",
     "PolynomialProfile",
     "Profile",
     "SinhProfile",
     "TableProfile",
+    "fit_measured_profile",
     "profile_from_config",
 ]
 
@@ -362,3 +365,125 @@ def profile_from_config(config) -> Profile:
     from .element import element_profile
 
     return element_profile(config.element)
+
+
+@dataclass(frozen=True)
+class MeasuredFit:
+    """Odd, monotonic polynomial fitted to measured (deflection, torque) points."""
+
+    alpha: np.ndarray = field(repr=False)
+    """Measured deflections [rad], shape (n,)."""
+    tau: np.ndarray = field(repr=False)
+    """Measured torques [Nm], shape (n,)."""
+    coeffs: tuple
+    """Coefficients of ``alpha^1, alpha^3, ...`` [Nm/rad^(2j+1)]."""
+    alpha_max: float
+    """Range of the fitted profile ``[-alpha_max, alpha_max]`` [rad] (largest measured |alpha|)."""
+    residual_rms: float
+    """Root-mean-square fit residual [Nm]."""
+    residual_max: float
+    """Largest absolute fit residual [Nm]."""
+    constrained: bool
+    """True when the unconstrained fit was not monotonic and non-negative coefficients were
+    imposed (which makes the profile monotonic and progressive)."""
+
+    @property
+    def profile(self) -> PolynomialProfile:
+        """The fitted profile, usable by the controller and the simulator."""
+        return PolynomialProfile(self.coeffs, self.alpha_max)
+
+    @property
+    def residuals(self) -> np.ndarray:
+        """Measured minus fitted torque [Nm], shape (n,)."""
+        return self.tau - self.profile.tau(self.alpha)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "coeffs": list(self.coeffs),
+            "alpha_max_deg": math.degrees(self.alpha_max),
+            "residual_rms_Nm": self.residual_rms,
+            "residual_max_Nm": self.residual_max,
+            "constrained": self.constrained,
+            "n_points": int(self.alpha.size),
+        }
+
+    def plot(self, model: Profile | None = None, ax=None):
+        """Measured points, the fit and (optionally) a model's prediction; returns the figure."""
+        from .plotting import plot_measured_fit
+
+        return plot_measured_fit(self, model=model, ax=ax)
+
+
+def fit_measured_profile(alpha, tau, *, degree: int = 5) -> MeasuredFit:
+    """Fit an odd, monotonic polynomial to a static characterisation (paper Sec. VI).
+
+    ``tau = c1 alpha + c3 alpha^3 + ... + c_degree alpha^degree`` by least squares. When the
+    least-squares polynomial is not monotonic over the measured range, the fit is repeated with
+    non-negative coefficients (monotonic and progressive by construction).
+
+    Parameters
+    ----------
+    alpha : array_like, shape (n,)
+        Measured deflections [rad] (one-sided or both signs).
+    tau : array_like, shape (n,)
+        Measured torques [Nm].
+    degree : int
+        Highest (odd) power.
+
+    Returns
+    -------
+    MeasuredFit
+
+    Raises
+    ------
+    ConfigError
+        For mismatched or too few points, or an even or non-positive degree.
+
+    Examples
+    --------
+    >>> a = np.radians(np.arange(0, 11))
+    >>> fit = fit_measured_profile(a, 30 * a + 4000 * a**3)
+    >>> [round(c, 6) for c in fit.coeffs], fit.residual_max < 1e-9
+    ([30.0, 4000.0, 0.0], True)
+    """
+    from scipy.optimize import lsq_linear
+
+    a = np.asarray(alpha, dtype=float).ravel()
+    t = np.asarray(tau, dtype=float).ravel()
+    if a.size != t.size:
+        raise ConfigError(
+            "alpha, tau", f"lengths differ ({a.size} and {t.size})", "equal lengths", "argument"
+        )
+    if degree < 1 or degree % 2 == 0:
+        raise ConfigError("degree", f"{degree} is not a positive odd number", "1, 3, 5, ...")
+    n_coef = (degree + 1) // 2
+    if a.size < n_coef or not (np.all(np.isfinite(a)) and np.all(np.isfinite(t))):
+        raise ConfigError(
+            "alpha, tau",
+            f"need >= {n_coef} finite points for degree {degree}, got {a.size}",
+            f">= {n_coef} finite points",
+            "argument",
+        )
+    alpha_max = float(np.max(np.abs(a)))
+    if alpha_max <= 0:
+        raise ConfigError("alpha", "all deflections are zero", "some alpha != 0", "argument")
+    powers = 2 * np.arange(n_coef) + 1
+    scale = alpha_max**powers  # fit in alpha/alpha_max for conditioning
+    X = (a[:, None] / alpha_max) ** powers
+    c_scaled = np.linalg.lstsq(X, t, rcond=None)[0]
+    grid = np.linspace(0.0, 1.0, 2001)
+    k_scaled = (grid[:, None] ** (powers - 1) * powers) @ c_scaled
+    constrained = bool(np.any(k_scaled <= 0))
+    if constrained:
+        c_scaled = lsq_linear(X, t, bounds=(0.0, np.inf)).x
+    coeffs = c_scaled / scale
+    res = t - X @ c_scaled
+    return MeasuredFit(
+        alpha=a,
+        tau=t,
+        coeffs=tuple(float(c) for c in coeffs),
+        alpha_max=alpha_max,
+        residual_rms=float(np.sqrt(np.mean(res * res))),
+        residual_max=float(np.max(np.abs(res))),
+        constrained=constrained,
+    )

@@ -1,0 +1,156 @@
+"""``nsea element``: torque, stiffness and figures of merit of a magnet element (slice or 3-D)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+from ..exceptions import ConfigError
+from ..export import OutputDir, csv_text
+from ._common import (
+    add_config_arguments,
+    config_from_args,
+    format_table,
+    save_figure,
+    summary_header,
+    write_summary,
+)
+
+NAME = "element"
+HELP = "magnet element: torque and stiffness curves, figures of merit, optional 3-D check"
+DESCRIPTION = """\
+Build the magnet element of the config's [element] section (geometry eqs 1-3, pair force from
+physics or a vendor table, optionally scaled to quoted_max_force_N), evaluate the slice model
+(eqs 4-6) and write into DIR:
+  summary.json   peak_torque_Nm, k0_Nm_per_rad, k_max_Nm_per_rad (at alpha_max - 0.5 deg: k is
+                 unbounded at contact), stiffness_ratio (k_max/k0), alpha_max_deg, n_magnets,
+                 magnet_volume_mm3 (one magnet), magnet_mass_kg (all), element_volume_mm3
+                 (pi R2^2 h), torque_density_Nm_per_mm3, stiffness_density_Nm_per_rad_mm3
+                 (per element volume), geometry, force;
+                 with --method 3d also peak_torque_3d_Nm, k0_3d_Nm_per_rad,
+                 slice_vs_3d_max_rel_diff (largest |tau_3d - tau_slice| over
+                 |alpha| <= alpha_max - 0.5 deg relative to the slice peak) and
+                 slice_vs_3d_alpha_worst_deg
+  profile.csv    alpha_rad,tau_Nm,k_Nm_per_rad (401 deflections)
+  element.png    torque and stiffness over deflection
+  slice_vs_3d.csv, slice_vs_3d.png   (--method 3d) both torques and their difference
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_config_arguments(parser, default_out="results/element")
+    for action in parser._actions:
+        if action.dest == "config":
+            action.default = "prototype_box"
+            action.help = action.help.replace("default: paper_sim", "default: prototype_box")
+    parser.add_argument(
+        "--method",
+        choices=("slice", "3d"),
+        default="slice",
+        help="slice model only, or also the full 3-D magpylib check (default: slice)",
+    )
+    parser.add_argument(
+        "--n-alpha",
+        type=int,
+        default=41,
+        metavar="N",
+        help="deflections of the 3-D check over [-alpha_max, alpha_max] (default: 41)",
+    )
+    parser.add_argument(
+        "--no-cache", action="store_true", help="do not read or write the force-curve disk cache"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    started = time.perf_counter()
+    config = config_from_args(args)
+    if config.element is None:
+        raise ConfigError(
+            "element",
+            "the config has no [element] section",
+            "a config with [element], e.g. prototype_box, arc_r40, arc_r63",
+            config.source,
+        )
+    if args.n_alpha < 3:
+        raise ConfigError("--n-alpha", f"{args.n_alpha} is too small", ">= 3", "argument")
+    from ..element import element_profile
+    from ..plotting import plot_element
+
+    profile = element_profile(config.element, use_cache=not args.no_cache)
+    metrics = profile.metrics()
+    comparison = None
+    if args.method == "3d":
+        from ..element.field3d import slice_vs_3d
+
+        comparison = slice_vs_3d(profile, n_alpha=args.n_alpha, progress=True)
+
+    out_dir = Path(args.out)
+    with OutputDir(out_dir) as out:
+        out.write_text(
+            "profile.csv",
+            csv_text(
+                {"alpha_rad": metrics.alpha, "tau_Nm": metrics.tau, "k_Nm_per_rad": metrics.k}
+            ),
+        )
+        save_figure(out, "element.png", plot_element(metrics))
+        summary = summary_header(config, NAME, started)
+        summary["method"] = args.method
+        summary.update(metrics.summary())
+        if comparison is not None:
+            c = comparison.to_dict()
+            for key in (
+                "peak_torque_3d_Nm",
+                "k0_3d_Nm_per_rad",
+                "slice_vs_3d_max_rel_diff",
+                "slice_vs_3d_alpha_worst_deg",
+            ):
+                summary[key] = c[key]
+            summary["engine_3d"] = comparison.engine
+            out.write_text(
+                "slice_vs_3d.csv",
+                csv_text(
+                    {
+                        "alpha_rad": comparison.alpha,
+                        "tau_slice_Nm": comparison.tau_slice,
+                        "tau_3d_Nm": comparison.tau_3d,
+                    }
+                ),
+            )
+            save_figure(out, "slice_vs_3d.png", comparison.plot())
+        summary["geometry"] = metrics.geometry
+        summary["force"] = {**metrics.force, **profile.force.inputs}
+        summary["runtime_s"] = round(time.perf_counter() - started, 4)
+        write_summary(out, summary)
+
+    g = profile.geometry
+    rows = [
+        ("peak torque", metrics.peak_torque, "Nm"),
+        ("k0", metrics.k0, "Nm/rad"),
+        ("k_max (alpha_max - 0.5 deg)", metrics.k_max, "Nm/rad"),
+        ("stiffness ratio", metrics.stiffness_ratio, "-"),
+        ("alpha_max", metrics.alpha_max_deg, "deg"),
+        ("magnets", metrics.n_magnets, "-"),
+        ("magnet volume (one)", metrics.magnet_volume * 1e9, "mm^3"),
+        ("torque density", metrics.torque_density * 1e-9, "Nm/mm^3"),
+        ("stiffness density", metrics.stiffness_density * 1e-9, "Nm/(rad mm^3)"),
+    ]
+    if comparison is not None:
+        rows += [
+            ("peak torque (3-D)", comparison.peak_torque_3d, "Nm"),
+            ("k0 (3-D)", comparison.k0_3d, "Nm/rad"),
+            ("slice vs 3-D max diff", 100 * comparison.max_rel_diff, "% of peak"),
+        ]
+    print(format_table(["quantity", "value", "unit"], rows))
+    print(
+        f"{g.shape} element, N = {g.N}, R1..R2 = {g.R1 * 1e3:.4g}..{g.R2 * 1e3:.4g} mm, "
+        f"force {profile.force.source} (scale {profile.force.scale:.4g})"
+        + (
+            f"; 3-D worst at {math.degrees(comparison.alpha_worst):.3g} deg"
+            if comparison is not None
+            else ""
+        )
+    )
+    print(f"results in {out_dir}/ (summary.json, profile.csv, element.png)")
+    return 0
