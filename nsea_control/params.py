@@ -570,6 +570,18 @@ class SimulationParams(_Params):
         2, "int", lo=1, hi=1000, doc="sine periods the fundamental is read from"
     )
     """Steady-state periods analysed in a sine test [-]."""
+    method: str = _param(
+        "rk4", "str", choices=("rk4", "solve_ivp"), doc="integrator (solve_ivp: scipy reference)"
+    )
+    """Integrator: batch fixed-step RK4, or the scipy ``solve_ivp`` reference (slow)."""
+    steps_per_period: int = _param(
+        200, "int", lo=20, hi=1_000_000, doc="least integration steps per sine period"
+    )
+    """Fewest integration steps per period of a sine test [-]."""
+    sine_max_dt_s: float = _param(
+        4e-3, lo=0, hi=1e-1, lo_open=True, unit="s", doc="largest integration step of sine tests"
+    )
+    """Largest integration step of a sine test [s] (bounds the step at low frequencies)."""
 
 
 @dataclass(frozen=True)
