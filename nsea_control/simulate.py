@@ -870,9 +870,12 @@ def _simulate_solve_ivp(
             # stop just before a jump so that the right-hand side never sees it
             end = hi_t if last else hi_t - 1e-10
             sel = (t_eval >= lo - 1e-12) & ((t_eval <= hi_t) if last else (t_eval < hi_t - 1e-12))
-            sol = solve_ivp(
-                fun, (lo, end), x, method="DOP853", rtol=rtol, atol=atol, dense_output=True
-            )
+            # trial steps of the adaptive solver may overflow the profile: they are rejected
+            with np.errstate(all="ignore"):
+                sol = solve_ivp(
+                    fun, (lo, end), x, method="DOP853", rtol=rtol, atol=atol, dense_output=True,
+                    first_step=min(float(dt[b]), end - lo),
+                )  # fmt: skip
             if sol.status != 0 or not np.all(np.isfinite(sol.y)):
                 nonfinite[b] = True
                 t_nonfinite[b] = lo
