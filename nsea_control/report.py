@@ -268,11 +268,7 @@ def _records_tables(name: str, title: str, records: Sequence[Mapping[str, Any]])
         values = [k for k in list_keys if k != axis]
         axes = [tuple(r.get(axis) or ()) for r in records]
         if values and axes and all(np.allclose(a, axes[0]) for a in axes if len(a) == len(axes[0])):
-            ident = [k for k in scalar_keys if not isinstance(records[0].get(k), float)]
-            ident += [k for k in scalar_keys if k.endswith("_Nm") and k not in ident]
-            labels = [
-                " ".join(f"{r.get(k)}" for k in ident) or str(i) for i, r in enumerate(records)
-            ]
+            labels = [_record_label(r, scalar_keys) or str(i) for i, r in enumerate(records)]
             headers = [axis]
             cols = []
             for label, r in zip(labels, records, strict=True):
@@ -293,10 +289,95 @@ def _records_tables(name: str, title: str, records: Sequence[Mapping[str, Any]])
     return tables
 
 
+def _record_label(record: Mapping[str, Any], keys: Sequence[str]) -> str:
+    """``"nonlinear 9 Nm"``: the text fields and torque levels that identify a record."""
+    words = [str(record[k]) for k in keys if isinstance(record.get(k), str)]
+    words += [
+        f"{record[k]:g} Nm"
+        for k in keys
+        if k.endswith("_Nm")
+        and isinstance(record.get(k), int | float)
+        and not isinstance(record.get(k), bool)
+    ]
+    return " ".join(words)
+
+
+def _grouped(records: Sequence[Mapping[str, Any]], group: str, value: Callable, unit: str) -> str:
+    """``"a 1/2 unit, b 3/4 unit"``: ``value(record)`` per record, grouped by ``record[group]``."""
+    groups: dict[str, list[str]] = {}
+    for r in records:
+        v = value(r)
+        text = "n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.3g}"
+        groups.setdefault(str(r.get(group)), []).append(text)
+    return ", ".join(f"{g} {'/'.join(v)} {unit}" for g, v in groups.items())
+
+
+def _sim_headline(name: str, records: Sequence[Mapping[str, Any]]) -> str:
+    """One line of key numbers of a simulation study's records."""
+    if not records:
+        return ""
+    flags = sum(bool(r.get("hit_range_limit")) for r in records)
+    bad = sum(bool(r.get("nonfinite")) or r.get("stable") is False for r in records)
+    try:
+        if name == "step":
+            levels = "/".join(
+                dict.fromkeys(f"{r['tau_from_Nm']:g}->{r['tau_to_Nm']:g}" for r in records)
+            )
+            text = f"rise time (10-90 %) at {levels} Nm: " + _grouped(
+                records, "controller", lambda r: 1e3 * r["rise_time_s"], "ms"
+            )
+            text += "; overshoot " + _grouped(
+                records, "controller", lambda r: r["overshoot_pct"], "%"
+            )
+        elif name == "bode":
+            offsets = "/".join(dict.fromkeys(f"{r['offset_Nm']:g}" for r in records))
+            text = f"-3 dB bandwidth at offsets {offsets} Nm: " + _grouped(
+                records, "plant", lambda r: r["bandwidth_hz"], "Hz"
+            )
+        else:
+            refs = "/".join(dict.fromkeys(f"{r['tau_ref_Nm']:g}" for r in records))
+            text = f"peak torque error at tau_ref {refs} Nm: " + _grouped(
+                records, "plant", lambda r: max(r["error_amp_Nm"]), "Nm"
+            )
+    except (KeyError, TypeError, ValueError):
+        text = f"{len(records)} scenarios"
+    if flags:
+        text += f"; {flags} scenario(s) reached the end of the spring's range"
+    if bad:
+        text += f"; {bad} scenario(s) unstable or non-finite"
+    return text
+
+
+def _bode_table(result: Any, records: Sequence[Mapping[str, Any]]) -> ReportTable | None:
+    """Gain [dB] and phase [deg] per frequency of every plant and offset, when available."""
+    try:
+        f = np.asarray(result.freqs_hz, dtype=float)
+        gain = np.asarray(result.gain, dtype=float).reshape(len(records), f.size)
+        phase = np.asarray(result.phase_deg, dtype=float).reshape(len(records), f.size)
+    except (AttributeError, TypeError, ValueError):
+        return None
+    keys = list(records[0])
+    labels = [_record_label(r, keys) for r in records]
+    headers = ["freq [Hz]"]
+    headers += [f"{lab}: gain [dB]" for lab in labels]
+    headers += [f"{lab}: phase [deg]" for lab in labels]
+    with np.errstate(divide="ignore"):
+        db = 20 * np.log10(gain)
+    rows = tuple(
+        (float(f[i]), *(float(v) for v in db[:, i]), *(float(v) for v in phase[:, i]))
+        for i in range(f.size)
+    )
+    return ReportTable(
+        "bode_response", "Closed-loop torque tracking response (fundamental)", tuple(headers), rows
+    )
+
+
 def _plain_summary(d: Mapping[str, Any]) -> dict[str, Any]:
     """A study's ``to_dict()`` without its time series: keeps records and small values."""
     out: dict[str, Any] = {}
     for k, v in d.items():
+        if k == "config":  # the report's own config, shown once on the page
+            continue
         if isinstance(v, np.ndarray):
             v = v.tolist()
         if isinstance(v, list) and len(v) > 200 and not isinstance(v[0], dict):
@@ -524,10 +605,20 @@ def _study_sim(name: str, config: Config) -> dict[str, Any]:
     records = list(d.get("results", []))
     summary = _plain_summary(d)
     summary["results"] = records
+    tables = _records_tables(name, title, records)
+    if name == "bode" and records:
+        extra = _bode_table(result, records)
+        if extra is not None:
+            tables.append(extra)
+    success = d.get("success", True)
+    headline = _sim_headline(name, records)
+    if success is False:
+        headline = f"not all scenarios succeeded ({d.get('message', '')}); " + headline
     return {
+        "headline": headline,
         "result": result,
         "summary": summary,
-        "tables": tuple(_records_tables(name, title, records)),
+        "tables": tuple(tables),
         "plot": lambda: _figures(result.plot()),
     }
 
@@ -679,8 +770,9 @@ def _table_html(t: ReportTable) -> str:
         for row in t.rows
     )
     return (
-        f'<table data-name="{html.escape(t.name)}"><caption>{html.escape(t.title)}</caption>\n'
-        f"<thead><tr>{head}</tr></thead>\n<tbody>\n{body}\n</tbody></table>"
+        f'<div class="scroll"><table data-name="{html.escape(t.name)}">'
+        f"<caption>{html.escape(t.title)}</caption>\n"
+        f"<thead><tr>{head}</tr></thead>\n<tbody>\n{body}\n</tbody></table></div>"
     )
 
 
@@ -695,6 +787,7 @@ figure{margin:1em 0}img{max-width:100%;height:auto;border:1px solid #eee}
 .status{display:inline-block;padding:.1em .6em;border-radius:.8em;font-size:.85em;color:#fff}
 .ran{background:#2e7d32}.skipped{background:#ef6c00}.unavailable{background:#757575}
 .failed{background:#c62828}.note{background:#fff8e1;border-left:4px solid #ef6c00;padding:.6em 1em}
+.scroll{overflow-x:auto;max-width:100%}
 pre{background:#f7f7f7;padding:1em;overflow:auto;font-size:.85em}.meta td{text-align:left}
 """
 

@@ -251,7 +251,7 @@ def test_records_pivot_lists_per_frequency():
     assert main_table.headers == ("plant", "tau_ref_Nm")
     assert per_freq.headers[0] == "freq_hz"
     assert per_freq.rows == ((1, 0.1, 0.3), (2, 0.2, 0.4))
-    assert "nonlinear 0.0: error_amp_Nm" in per_freq.headers
+    assert "nonlinear 0 Nm: error_amp_Nm" in per_freq.headers
 
 
 def test_table_columns():
@@ -302,14 +302,15 @@ def _chromium() -> str | None:
     return None
 
 
-def test_page_renders_in_headless_browser(tmp_path, quick_report):
+def test_page_renders_in_headless_browser(tmp_path, quick_report, quick_page):
     browser = _chromium()
     if browser is None:
         pytest.skip(
             "no chromium on PATH: install it with `make browser` (Debian package chromium) "
             "to check the page in a headless browser"
         )
-    page = report_mod.write_report(quick_report, tmp_path / "rep")
+    page = tmp_path / "report.html"
+    page.write_text(quick_page, encoding="utf-8")
     cmd = [
         browser,
         "--headless",
@@ -332,7 +333,7 @@ def test_page_renders_in_headless_browser(tmp_path, quick_report):
     assert body, proc.stdout[:500]
     attrs = dict(re.findall(r'(data-[a-z-]+)="([^"]*)"', body.group(1)))
     assert attrs.get("data-check") == "done", attrs
-    n_images = sum(len(o.figures()) for o in quick_report.outcomes)
+    n_images = quick_page.count("<img ")
     assert int(attrs["data-images-total"]) == n_images > 0
     assert attrs["data-images-loaded"] == attrs["data-images-total"]
     n_tables = 2 + sum(len(o.tables) for o in quick_report.outcomes)  # + meta, overview
