@@ -133,3 +133,15 @@ def test_element_config_gives_a_profile_usable_by_controller_and_simulator():
         p = profile_from_config(load_config(name))
         assert p.geometry.shape == "arc"
         assert p.tau_max > 10.0
+
+
+def test_profile_table_matches_the_slice_model(proto):
+    a = np.random.default_rng(0).uniform(-proto.alpha_max, proto.alpha_max, 2000)
+    tau, k = proto.torque_stiffness(a)
+    assert np.max(np.abs(proto.tau(a) - tau)) < 1e-7 * proto.tau_max
+    inside = np.abs(a) < proto.alpha_max - np.radians(0.05)
+    assert np.allclose(proto.k(a)[inside], k[inside], rtol=1e-6)
+    beyond = np.array([1.05 * proto.alpha_max])
+    assert float(proto.tau(beyond, extrapolate=True)) == pytest.approx(
+        float(proto.torque_stiffness(beyond)[0])
+    )

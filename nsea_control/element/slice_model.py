@@ -50,6 +50,7 @@ K_MAX_MARGIN = math.radians(0.5)
 """Peak stiffness is evaluated this far before contact, ``alpha_max - 0.5 deg`` [rad]."""
 
 _N_SLICES = 48
+_TABLE_POINTS = 2001
 
 
 def _slices(geometry: ElementGeometry, n: int, c: float) -> tuple[np.ndarray, np.ndarray]:
@@ -111,7 +112,12 @@ class ElementProfile(Profile):
     """Torque-deflection profile of a magnet element from the slice model (eqs 4-6).
 
     Valid on ``[-alpha_max, alpha_max]`` (contact at the ends). Usable wherever a profile is
-    (``nsea gains``, the simulator): ``[profile] kind = "element"``.
+    (``nsea gains``, the simulator): ``[profile] kind = "element"``. :meth:`torque_stiffness`,
+    :meth:`curve` and :meth:`metrics` evaluate the slice model itself; the profile interface
+    (``tau``, ``k``, ``alpha_of_tau``, ...) evaluates a cubic Hermite table of it (exact
+    ``tau`` and ``k`` at ``table_points`` nodes clustered towards contact, built on first use),
+    so that a simulator calling it every step pays microseconds, not the slice quadrature;
+    deflections beyond the range (``extrapolate=True``) use the slice model.
 
     Parameters
     ----------
@@ -121,6 +127,8 @@ class ElementProfile(Profile):
         Radial slices of the quadrature.
     arc_coefficient : float
         ``c`` of eq 5.
+    table_points : int
+        Nodes of the evaluation table (< 2: evaluate the slice model on every call).
 
     Examples
     --------
@@ -137,13 +145,16 @@ class ElementProfile(Profile):
         *,
         n_slices: int = _N_SLICES,
         arc_coefficient: float = ARC_COEFFICIENT,
+        table_points: int = _TABLE_POINTS,
     ) -> None:
         self.geometry = geometry
         self.force = force
         self.n_slices = int(n_slices)
         self.arc_coefficient = float(arc_coefficient)
+        self.table_points = int(table_points)
         self.alpha_max = geometry.alpha_max
         self.alpha_min = -geometry.alpha_max
+        self._table = None
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -163,11 +174,34 @@ class ElementProfile(Profile):
             arc_coefficient=self.arc_coefficient,
         )
 
+    def _spline(self):
+        """Cubic Hermite table of (tau, k), nodes clustered towards contact (built once)."""
+        if self._table is None:
+            from scipy.interpolate import CubicHermiteSpline
+
+            u = np.linspace(-1.0, 1.0, self.table_points)
+            nodes = self.alpha_max * np.sin(0.5 * np.pi * u)
+            nodes[0], nodes[-1] = self.alpha_min, self.alpha_max
+            tau, k = self.torque_stiffness(nodes)
+            spline = CubicHermiteSpline(nodes, tau, k)
+            self._table = (spline, spline.derivative())
+        return self._table
+
+    def _evaluate(self, alpha: np.ndarray, which: int) -> np.ndarray:
+        a = np.asarray(alpha, dtype=float)
+        if self.table_points < 2:
+            return self.torque_stiffness(a)[which]
+        out = self._spline()[which](a)
+        outside = np.abs(a) > self.alpha_max
+        if np.any(outside):  # extrapolation: the slice model itself (gaps clipped to contact)
+            out = np.where(outside, self.torque_stiffness(a)[which], out)
+        return out
+
     def _tau(self, alpha: np.ndarray) -> np.ndarray:
-        return self.torque_stiffness(alpha)[0]
+        return self._evaluate(alpha, 0)
 
     def _k(self, alpha: np.ndarray) -> np.ndarray:
-        return self.torque_stiffness(alpha)[1]
+        return self._evaluate(alpha, 1)
 
     def curve(self, n: int = 401) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         alpha = np.linspace(self.alpha_min, self.alpha_max, n)
