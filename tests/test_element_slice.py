@@ -142,6 +142,4 @@ def test_profile_table_matches_the_slice_model(proto):
     inside = np.abs(a) < proto.alpha_max - np.radians(0.05)
     assert np.allclose(proto.k(a)[inside], k[inside], rtol=1e-6)
     beyond = np.array([1.05 * proto.alpha_max])
-    assert float(proto.tau(beyond, extrapolate=True)) == pytest.approx(
-        float(proto.torque_stiffness(beyond)[0])
-    )
+    assert proto.tau(beyond, extrapolate=True) == pytest.approx(proto.torque_stiffness(beyond)[0])
