@@ -117,3 +117,23 @@ def test_non_monotonic_vendor_csv_exits_2_naming_the_line(tmp_path, capsys):
 def test_config_without_element_exits_2(tmp_path, capsys):
     assert main(["element", "paper_sim", "--out", str(tmp_path / "o")]) == 2
     assert "no [element] section" in capsys.readouterr().err
+
+
+def test_nsea_element_fits_measured_data_against_the_model(tmp_path):
+    import numpy as np
+
+    from nsea_control import ElementParams
+    from nsea_control.element import element_profile
+
+    model = element_profile(ElementParams(a_mm=12, b_mm=30, h_mm=12, quoted_max_force_N=90))
+    deg = np.arange(-9.0, 10.0)
+    tau = model.tau(np.radians(deg)) * 0.9  # a "measured" element 10 % softer
+    p = tmp_path / "static.csv"
+    rows = "".join(f"{a:g},{t:.5f}\n" for a, t in zip(deg, tau, strict=True))
+    p.write_text("alpha_deg,tau_Nm\n" + rows)
+    out = tmp_path / "m"
+    assert main(["element", "--measured", str(p), "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["measured_fit_residual_rms_Nm"] < 0.05
+    assert s["measured_fit_coeffs"][0] == pytest.approx(0.9 * s["k0_Nm_per_rad"], rel=0.1)
+    assert (out / "measured_fit.png").is_file()

@@ -36,6 +36,9 @@ physics or a vendor table, optionally scaled to quoted_max_force_N), evaluate th
   profile.csv    alpha_rad,tau_Nm,k_Nm_per_rad (401 deflections)
   element.png    torque and stiffness over deflection
   slice_vs_3d.csv, slice_vs_3d.png   (--method 3d) both torques and their difference
+  measured_fit.png, measured_fit.csv (--measured CSV) odd monotonic polynomial fitted to the
+                 measured (alpha_deg|alpha_rad, tau_Nm) points against the model; summary keys
+                 measured_fit_coeffs, measured_fit_residual_rms_Nm, measured_fit_residual_max_Nm
 """
 
 
@@ -59,6 +62,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="deflections of the 3-D check over [-alpha_max, alpha_max] (default: 41)",
     )
     parser.add_argument(
+        "--measured",
+        type=Path,
+        default=None,
+        metavar="CSV",
+        help="static characterisation to fit and compare (header alpha_deg|alpha_rad,tau_Nm)",
+    )
+    parser.add_argument(
+        "--degree",
+        type=int,
+        default=7,
+        help="highest odd power of the measured-data fit (default: 7)",
+    )
+    parser.add_argument(
         "--no-cache", action="store_true", help="do not read or write the force-curve disk cache"
     )
 
@@ -80,6 +96,18 @@ def run(args: argparse.Namespace) -> int:
 
     profile = element_profile(config.element, use_cache=not args.no_cache)
     metrics = profile.metrics()
+    fit = None
+    if args.measured is not None:
+        import numpy as np
+
+        from ..csvdata import read_numeric_csv
+        from ..profile import fit_measured_profile
+
+        data, names = read_numeric_csv(args.measured, [("alpha_deg", "alpha_rad"), ("tau_Nm",)])
+        alpha_m = data[names[0]]
+        if names[0] == "alpha_deg":
+            alpha_m = np.radians(alpha_m)
+        fit = fit_measured_profile(alpha_m, data["tau_Nm"], degree=args.degree)
     comparison = None
     if args.method == "3d":
         from ..element.field3d import slice_vs_3d
@@ -119,6 +147,23 @@ def run(args: argparse.Namespace) -> int:
                 ),
             )
             save_figure(out, "slice_vs_3d.png", comparison.plot())
+        if fit is not None:
+            summary["measured_fit_coeffs"] = list(fit.coeffs)
+            summary["measured_fit_residual_rms_Nm"] = fit.residual_rms
+            summary["measured_fit_residual_max_Nm"] = fit.residual_max
+            summary["measured_fit_constrained"] = fit.constrained
+            out.write_text(
+                "measured_fit.csv",
+                csv_text(
+                    {
+                        "alpha_rad": fit.alpha,
+                        "tau_measured_Nm": fit.tau,
+                        "tau_fit_Nm": fit.profile.tau(fit.alpha),
+                        "tau_model_Nm": profile.tau(fit.alpha, extrapolate=True),
+                    }
+                ),
+            )
+            save_figure(out, "measured_fit.png", fit.plot(model=profile))
         summary["geometry"] = metrics.geometry
         summary["force"] = {**metrics.force, **profile.force.inputs}
         summary["runtime_s"] = round(time.perf_counter() - started, 4)
@@ -142,6 +187,8 @@ def run(args: argparse.Namespace) -> int:
             ("k0 (3-D)", comparison.k0_3d, "Nm/rad"),
             ("slice vs 3-D max diff", 100 * comparison.max_rel_diff, "% of peak"),
         ]
+    if fit is not None:
+        rows.append(("measured fit rms residual", fit.residual_rms, "Nm"))
     print(format_table(["quantity", "value", "unit"], rows))
     print(
         f"{g.shape} element, N = {g.N}, R1..R2 = {g.R1 * 1e3:.4g}..{g.R2 * 1e3:.4g} mm, "

@@ -138,15 +138,16 @@ def plot_beta_max(study, *, ax=None) -> Figure:
 def plot_n_study(study, *, ax=None) -> Figure:
     """Torque and stiffness over deflection for each N."""
     fig, a1, a2 = _pair(ax)
-    top = 0.0
+    top, bottom = 0.0, np.inf
     for N, m in zip(study.N, study.metrics, strict=True):
         deg = np.degrees(m.alpha)
         a1.plot(deg, m.tau, lw=2, label=f"N = {N}")
         a2.plot(deg, m.k, lw=2, label=f"N = {N}")
-        top = max(top, m.k_max)
+        top, bottom = max(top, m.k_max), min(bottom, m.k0)
     a1.set_ylabel("torque [Nm]")
-    a2.set_ylabel("stiffness [Nm/rad]")
-    a2.set_ylim(0, 1.3 * top)
+    a2.set_ylabel("stiffness [Nm/rad] (log)")
+    a2.set_yscale("log")
+    a2.set_ylim(0.5 * bottom, 2.0 * top)
     a2.set_xlabel("deflection alpha [deg]")
     a1.set_title(study.description, fontsize="small")
     for x in (a1, a2):
