@@ -82,7 +82,7 @@ def box_max_thickness(R2, b, beta):
 
     Examples
     --------
-    >>> round(box_max_thickness(0.060, 0.030, math.radians(50)) * 1e3, 3)
+    >>> round(float(box_max_thickness(0.060, 0.030, math.radians(50))) * 1e3, 3)
     13.989
     """
     return (np.asarray(R2, dtype=float) - b) * np.tan(np.asarray(beta, dtype=float) / 2)

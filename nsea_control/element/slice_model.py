@@ -133,7 +133,8 @@ class ElementProfile(Profile):
     Examples
     --------
     >>> from nsea_control.params import ElementParams
-    >>> p = element_profile(ElementParams(a_mm=12, b_mm=30, h_mm=12, quoted_max_force_N=90))
+    >>> params = ElementParams(a_mm=12, b_mm=30, h_mm=12, quoted_max_force_N=90)
+    >>> p = element_profile(params, use_cache=False)
     >>> float(p.tau(0.0)), bool(p.k(0.0) > 0)
     (0.0, True)
     """
