@@ -593,9 +593,12 @@ def _simulate_rk4(
             steps, desc="simulating", unit="block", leave=False, mininterval=0.5, disable=None
         )
     loop = _loop_scalar if scalar else _loop_batch
+    # integrate delta = theta - n q instead of theta: the imposed motion is then exact, and the
+    # truncation error scales with the (small) deflection, not with the output travel
+    q0 = np.zeros(B) if motion is None else np.broadcast_to(motion(np.zeros(B))[0], (B,))
     with np.errstate(all="ignore"):
         r, stop_step, a_min, a_max = loop(
-            groups, theta0[order].copy(), omega0[order].copy(), dt, n_steps, record_every,
+            groups, (theta0 - n * q0)[order], omega0[order].copy(), dt, n_steps, record_every,
             steps, block, consts, rec, rec_step,
         )  # fmt: skip
     rec_tau, rec_i, rec_alpha = (x[:r].T[inverse] for x in rec)
@@ -620,6 +623,7 @@ def _loop_scalar(groups, theta, omega, dt, n_steps, record_every, steps, block, 
     """RK4 of one continuous scenario on Python floats (no numpy overhead per operation)."""
     g = groups[0]
     inv_n, gm_I, inv_nI, R_I = consts
+    n = 1.0 / inv_n
     theta, omega, h = float(theta[0]), float(omega[0]), float(dt[0])
     h2, h6 = 0.5 * h, h / 6.0
     plant, est, current = g.plant, g.estimates, g.current
@@ -629,7 +633,7 @@ def _loop_scalar(groups, theta, omega, dt, n_steps, record_every, steps, block, 
     isfinite = math.isfinite
 
     def f(th, w, ref, q, qd):
-        alpha = th * inv_n - q
+        alpha = th * inv_n
         tau, k = plant(alpha)
         tau_hat, k_hat = est(alpha, tau, k)
         i = current(ref, tau_hat, k_hat, w * inv_n - qd)
@@ -652,13 +656,17 @@ def _loop_scalar(groups, theta, omega, dt, n_steps, record_every, steps, block, 
                 r += 1
             if j == n_steps or stop >= 0:
                 continue
+            d1 = omega - n * qd[0]
             w2 = omega + h2 * k1
-            k2 = f(theta + h2 * omega, w2, ref[1], q[1], qd[1])[0]
+            k2 = f(theta + h2 * d1, w2, ref[1], q[1], qd[1])[0]
+            d2 = w2 - n * qd[1]
             w3 = omega + h2 * k2
-            k3 = f(theta + h2 * w2, w3, ref[1], q[1], qd[1])[0]
+            k3 = f(theta + h2 * d2, w3, ref[1], q[1], qd[1])[0]
+            d3 = w3 - n * qd[1]
             w4 = omega + h * k3
-            k4 = f(theta + h * w3, w4, ref[2], q[2], qd[2])[0]
-            th_new = theta + h6 * (omega + 2.0 * (w2 + w3) + w4)
+            k4 = f(theta + h * d3, w4, ref[2], q[2], qd[2])[0]
+            d4 = w4 - n * qd[2]
+            th_new = theta + h6 * (d1 + 2.0 * (d2 + d3) + d4)
             w_new = omega + h6 * (k1 + 2.0 * (k2 + k3) + k4)
             if isfinite(th_new) and isfinite(w_new):
                 theta, omega = th_new, w_new
@@ -672,6 +680,7 @@ def _loop_batch(groups, theta, omega, dt, n_steps, record_every, steps, block, c
     """RK4 over the batch, one set of numpy operations per group and stage."""
     B = theta.size
     inv_n, gm_I, inv_nI, R_I = consts
+    n = 1.0 / inv_n
     single = len(groups) == 1
     any_sampled = any(g.sampled for g in groups)
     omega_dot = np.empty(B)
@@ -689,7 +698,7 @@ def _loop_batch(groups, theta, omega, dt, n_steps, record_every, steps, block, c
     stopped_any = False
 
     def rhs(theta, omega, ref, q, qd, want):
-        alpha = theta * inv_n if q is None else theta * inv_n - q
+        alpha = theta * inv_n
         alpha_dot = omega * inv_n if qd is None else omega * inv_n - qd
         for g in groups:
             sl = g.sl
@@ -715,7 +724,7 @@ def _loop_batch(groups, theta, omega, dt, n_steps, record_every, steps, block, c
 
     def sample(theta, omega, ref, q, qd, j):
         first = j == 0
-        alpha = theta * inv_n if q is None else theta * inv_n - q
+        alpha = theta * inv_n
         alpha_dot = omega * inv_n if qd is None else omega * inv_n - qd
         for g in groups:
             if not g.sampled:
@@ -767,13 +776,18 @@ def _loop_batch(groups, theta, omega, dt, n_steps, record_every, steps, block, c
                 r += 1
             if j == n_steps:
                 break
+            moving = qd[0] is not None
+            d1 = omega - n * qd[0] if moving else omega
             w2 = omega + h2 * k1
-            k2 = rhs(theta + h2 * omega, w2, ref[1], q[1], qd[1], False)[0]
+            k2 = rhs(theta + h2 * d1, w2, ref[1], q[1], qd[1], False)[0]
+            d2 = w2 - n * qd[1] if moving else w2
             w3 = omega + h2 * k2
-            k3 = rhs(theta + h2 * w2, w3, ref[1], q[1], qd[1], False)[0]
+            k3 = rhs(theta + h2 * d2, w3, ref[1], q[1], qd[1], False)[0]
+            d3 = w3 - n * qd[1] if moving else w3
             w4 = omega + h * k3
-            k4 = rhs(theta + h * w3, w4, ref[2], q[2], qd[2], False)[0]
-            theta_new = theta + h6 * (omega + 2.0 * (w2 + w3) + w4)
+            k4 = rhs(theta + h * d3, w4, ref[2], q[2], qd[2], False)[0]
+            d4 = w4 - n * qd[2] if moving else w4
+            theta_new = theta + h6 * (d1 + 2.0 * (d2 + d3) + d4)
             omega_new = omega + h6 * (k1 + 2.0 * (k2 + k3) + k4)
             if stopped_any:
                 theta_new = np.where(stopped, theta_frozen, theta_new)
