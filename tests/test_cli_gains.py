@@ -139,21 +139,25 @@ def test_bad_set_value_exits_2(tmp_path, capsys):
 
 
 def test_every_subcommand_has_complete_help(capsys):
+    import argparse
+
     from nsea_control.cli import COMMANDS, build_parser
 
     parser = build_parser()
-    names = [c.replace("_cmd", "") for c in COMMANDS]
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    assert len(sub.choices) == len(COMMANDS)
     with pytest.raises(SystemExit) as exc:
         parser.parse_args(["--help"])
     assert exc.value.code == 0
     top = capsys.readouterr().out
-    for name in names:
+    for name, subparser in sub.choices.items():
         assert name in top
+        assert subparser.description, f"nsea {name} has no description"
+        for action in subparser._actions:
+            assert action.help, f"nsea {name}: option {action.dest} has no help text"
         with pytest.raises(SystemExit):
             parser.parse_args([name, "--help"])
-        text = capsys.readouterr().out
-        assert "CONFIG" in text
-        assert "--set" in text
+        assert "usage: nsea " + name in capsys.readouterr().out
 
 
 def test_config_command_prints_a_config_that_reads_back(tmp_path, capsys):

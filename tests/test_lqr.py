@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import decimal
+
 import control as ct
 import numpy as np
 import pytest
@@ -24,16 +26,20 @@ def test_closed_form_and_python_control_agree_on_every_paper_grid_point(paper_co
     assert exact.N_FF == pytest.approx(general.N_FF, rel=1e-9)
 
 
-@settings(max_examples=60, deadline=None)
+# The design space of geared SEAs, about 1-2 decades around the paper's actuator. Here the
+# general Riccati solver is well conditioned; far outside it python-control loses digits
+# (e.g. 3e-9 relative at I_m = R_m = g_m = 1e-3, n = 1) while the closed form stays exact, which
+# test_closed_form_is_exact_to_rounding_against_50_digit_arithmetic shows over a wider space.
+@settings(max_examples=80, deadline=None)
 @given(
-    I_m=log_uniform(1e-6, 1e-2),
-    R_m=log_uniform(1e-6, 1e-1),
-    g_m=log_uniform(1e-3, 1.0),
-    n=log_uniform(1.0, 300.0),
-    k=log_uniform(1.0, 1e4),
-    q1=log_uniform(1e-2, 1e2),
-    q2=log_uniform(1e-7, 1e-1),
-    R=log_uniform(1e-3, 1e1),
+    I_m=log_uniform(1e-5, 1e-3),
+    R_m=log_uniform(1e-5, 1e-2),
+    g_m=log_uniform(1e-2, 0.5),
+    n=log_uniform(10.0, 200.0),
+    k=log_uniform(3.0, 3e3),
+    q1=log_uniform(1e-1, 1e1),
+    q2=log_uniform(1e-6, 1e-3),
+    R=log_uniform(1e-3, 1.0),
     q12_frac=st.floats(-0.9, 0.9),
     input=st.sampled_from(["current", "torque"]),
 )
@@ -47,6 +53,50 @@ def test_closed_form_equals_python_control_lqr_for_random_positive_parameters(
     N1, N2 = lqr_gains(a, c, b, Q, R)
     K, _, _ = ct.lqr(linear_plant(act, k), Q, R)
     np.testing.assert_allclose([N1[0], N2[0]], K[0], rtol=1e-9)
+
+
+def _riccati_residual_50_digits(a, c, b, q1, q2, R, N1, N2):
+    """Relative residual of A'P + PA - PBB'P/R + Q = 0 for the P behind (N1, N2), in 50 digits."""
+    D = decimal.Decimal
+    with decimal.localcontext() as ctx:
+        ctx.prec = 50
+        a, c, b, q1, q2, R, N1, N2 = (D(float(v)) for v in (a, c, b, q1, q2, R, N1, N2))
+        p2, p3 = N1 * R / b, N2 * R / b  # K = B'P/R
+        s = b * b / R
+        r11 = -2 * a * p2 - s * p2 * p2 + q1
+        r22 = 2 * p2 - 2 * c * p3 - s * p3 * p3 + q2
+        scale = max(abs(q1), abs(q2), abs(2 * a * p2), abs(2 * p2), abs(2 * c * p3))
+        return float(max(abs(r11), abs(r22)) / scale)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    I_m=log_uniform(1e-6, 1e-2),
+    R_m=log_uniform(1e-6, 1e-1),
+    g_m=log_uniform(1e-3, 1.0),
+    n=log_uniform(1.0, 300.0),
+    k=log_uniform(1.0, 1e4),
+    q1=log_uniform(1e-2, 1e2),
+    q2=log_uniform(1e-7, 1e-1),
+    R=log_uniform(1e-3, 1e1),
+)
+def test_closed_form_is_exact_to_rounding_against_50_digit_arithmetic(
+    I_m, R_m, g_m, n, k, q1, q2, R
+):
+    act = ActuatorParams(I_m=I_m, R_m=R_m, g_m=g_m, n=n)
+    a, c, b = linear_coefficients(act, np.array([k]))
+    N1, N2 = lqr_gains(a, c, b, np.diag([q1, q2]), R)
+    assert _riccati_residual_50_digits(a[0], c, b[0], q1, q2, R, N1[0], N2[0]) < 1e-13
+    # stabilising: s^2 + (c + b N2) s + (a + b N1) is Hurwitz
+    assert c + b[0] * N2[0] > 0
+    assert a[0] + b[0] * N1[0] > 0
+
+
+def test_the_50_digit_check_detects_a_wrong_gain():
+    act = ActuatorParams()
+    a, c, b = linear_coefficients(act, np.array([100.0]))
+    N1, N2 = lqr_gains(a, c, b, np.diag([1.0, 7e-5]), 5e-2)
+    assert _riccati_residual_50_digits(a[0], c, b[0], 1.0, 7e-5, 5e-2, N1[0], 2 * N2[0]) > 1e-3
 
 
 def test_N1_is_independent_of_stiffness_and_N2_falls_with_it(paper_sweep):
