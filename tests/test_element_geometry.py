@@ -102,3 +102,11 @@ def test_beta_that_contradicts_alpha_max_is_rejected():
     with pytest.raises(DesignError, match="beta_deg"):
         element_geometry(ElementParams(beta_deg=40))
     assert element_geometry(ElementParams(beta_deg=50)).beta == pytest.approx(math.radians(50))
+
+
+def test_arc_takes_its_radial_width_from_b_and_rejects_a_box_thickness():
+    assert element_geometry(ElementParams(shape="arc", R2_mm=40, b_mm=16)).R1 == pytest.approx(
+        0.024
+    )
+    with pytest.raises(DesignError, match="a_mm"):
+        element_geometry(ElementParams(shape="arc", R2_mm=40, a_mm=5))

@@ -231,7 +231,8 @@ def element_geometry(params) -> ElementGeometry:
     """Geometry of an ``[element]`` section, with its defaults applied.
 
     Defaults: box ``b = R2/2`` (or ``R2 - R1`` when ``R1`` is given), ``a`` the largest that
-    fits (eq 3); arc ``R1 = R2/2``. ``beta_deg`` when given must equal ``beta_max`` (eq 1).
+    fits (eq 3); arc ``R1 = R2 - b`` when ``b`` is given, else ``R2/2`` (``a_mm`` is rejected).
+    ``beta_deg`` when given must equal ``beta_max`` (eq 1).
 
     Parameters
     ----------
@@ -275,7 +276,17 @@ def element_geometry(params) -> ElementGeometry:
             )
         R1 = R2 - b
     else:
-        R1 = p.R1_mm * 1e-3 if p.R1_mm is not None else R2 / 2
+        if p.a_mm is not None:
+            raise DesignError(
+                f"element.a_mm: {p.a_mm:g} mm is a box thickness; arc magnets span beta "
+                "(allowed: omit a_mm for shape = 'arc')"
+            )
+        if p.R1_mm is not None:
+            R1 = p.R1_mm * 1e-3
+        elif p.b_mm is not None:
+            R1 = R2 - p.b_mm * 1e-3
+        else:
+            R1 = R2 / 2
     if p.beta_deg is not None:
         bmax = 180.0 / p.N - p.alpha_max_deg
         if abs(p.beta_deg - bmax) > 1e-6:
