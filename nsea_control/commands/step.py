@@ -37,10 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _status(rec: dict) -> str:
-    if rec["nonfinite"]:
-        return "NaN/inf (stopped)"
     if not rec["stable"]:
-        return "UNSTABLE"
+        return "UNSTABLE (NaN/inf, stopped)" if rec["nonfinite"] else "UNSTABLE"
     if rec["hit_range_limit"]:
         return "range limit hit"
     return "ok"
