@@ -90,6 +90,17 @@ def _run() -> int:
         )
     )
     rows.append(("config -> profile -> tau + k (cache hit)", t_profile * 1e3, ""))
+    one = np.array([0.05])
+    profile.tau(one)  # builds the Hermite table once
+    t_step = _median(lambda: (profile.tau(one), profile.k(one)), 200)
+    t_step_exact = _median(lambda: profile.torque_stiffness(one), 200)
+    rows.append(
+        (
+            "profile tau + k at 1 deflection (a simulator step), Hermite table",
+            t_step * 1e3,
+            f"{t_step_exact / t_step:.1f}x vs the slice quadrature per call",
+        )
+    )
 
     t = time.perf_counter()
     res = slice_vs_3d(profile, n_alpha=41, progress=True)
