@@ -91,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
                 "alpha_max_deg": [m.alpha_max_deg for m in ns.metrics],
             },
             "r2_study": r2.to_dict(),
+            "guidelines": _guidelines(ns, r2),
             "runtime_s": round(time.perf_counter() - started, 4),
         }
         write_summary(out, summary)
@@ -111,5 +112,25 @@ def run(args: argparse.Namespace) -> int:
         for j, r in enumerate(r2.box["R2_mm"])
     ]
     print(format_table(["R2 [mm]", "box peak [Nm]", "arc peak", "box k0", "arc k0"], rows))
+    for line in _guidelines(ns, r2):
+        print(line)
     print(f"results in {args.out}/")
     return 0
+
+
+def _guidelines(ns, r2) -> list[str]:
+    """The design guidelines of SPEC section 2, with this run's figures."""
+    first, last = ns.metrics[0], ns.metrics[-1]
+    box, arc = r2.box, r2.arc
+    return [
+        f"more segments: N {ns.N[0]} -> {ns.N[-1]} raises peak torque "
+        f"{last.peak_torque / first.peak_torque:.3g}x, k0 {last.k0 / first.k0:.3g}x, k_max "
+        f"{last.k_max / first.k_max:.3g}x, but alpha_max falls {first.alpha_max_deg:g} -> "
+        f"{last.alpha_max_deg:g} deg; small N gives the most magnet area per volume "
+        "(N in {1, 2} loads the bearings)",
+        f"radius: R2 {box['R2_mm'][0]:g} -> {box['R2_mm'][-1]:g} mm raises peak torque "
+        f"{box['tau_max_Nm'][-1] / box['tau_max_Nm'][0]:.3g}x (box), "
+        f"{arc['tau_max_Nm'][-1] / arc['tau_max_Nm'][0]:.3g}x (arc); arc / box peak torque "
+        f"{arc['tau_max_Nm'][0] / box['tau_max_Nm'][0]:.3g}x at R2 = {box['R2_mm'][0]:g} mm",
+        "height: torque grows linearly with h (affine for tall magnets, tests/test_element_slice)",
+    ]
