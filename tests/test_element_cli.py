@@ -54,6 +54,7 @@ def test_nsea_element_3d_adds_the_comparison(tmp_path):
     assert (out / "slice_vs_3d.png").is_file()
 
 
+@pytest.mark.slow
 def test_nsea_design_space_writes_the_tables(tmp_path):
     out = tmp_path / "ds"
     assert main(["design-space", "--out", str(out)]) == 0
