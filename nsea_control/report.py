@@ -30,6 +30,7 @@ import base64
 import datetime as _dt
 import html
 import importlib
+import inspect
 import io
 import math
 import re
@@ -597,10 +598,11 @@ _SIM_APIS = {
 }
 
 
-def _study_sim(name: str, config: Config) -> dict[str, Any]:
+def _study_sim(name: str, config: Config, progress: bool) -> dict[str, Any]:
     func_name, title = _SIM_APIS[name]
     func = _api(func_name, ("experiments",), "issue 4")
-    result = func(config)
+    kwargs = {"progress": progress} if "progress" in inspect.signature(func).parameters else {}
+    result = func(config, **kwargs)
     d = result.to_dict()
     records = list(d.get("results", []))
     summary = _plain_summary(d)
@@ -623,19 +625,21 @@ def _study_sim(name: str, config: Config) -> dict[str, Any]:
     }
 
 
-_RUNNERS: dict[str, Callable[[Config], dict[str, Any]]] = {
-    "element": _study_element,
-    "gains": _study_gains,
-    "step": lambda c: _study_sim("step", c),
-    "bode": lambda c: _study_sim("bode", c),
-    "transparency": lambda c: _study_sim("transparency", c),
+_RUNNERS: dict[str, Callable[[Config, bool], dict[str, Any]]] = {
+    "element": lambda c, progress: _study_element(c),
+    "gains": lambda c, progress: _study_gains(c),
+    "step": lambda c, progress: _study_sim("step", c, progress),
+    "bode": lambda c, progress: _study_sim("bode", c, progress),
+    "transparency": lambda c, progress: _study_sim("transparency", c, progress),
 }
+"""Study key -> ``runner(config, progress)`` returning the study's result, summary, tables,
+headline and figure maker; raises to mark the study skipped, unavailable or failed."""
 
 
-def _run_one(name: str, config: Config) -> StudyOutcome:
+def _run_one(name: str, config: Config, progress: bool) -> StudyOutcome:
     t0 = time.perf_counter()
     try:
-        out = _RUNNERS[name](config)
+        out = _RUNNERS[name](config, progress)
     except _Unavailable as exc:
         return StudyOutcome(name, "unavailable", str(exc), time.perf_counter() - t0)
     except (_NotApplicable, NseaError) as exc:
@@ -721,7 +725,7 @@ def build_report(
     bar = tqdm(names, desc="report", unit="study", disable=not progress, leave=False)
     for name in bar:
         bar.set_description(f"report: {name}")
-        outcome = _run_one(name, config)
+        outcome = _run_one(name, config, progress)
         outcomes.append(outcome)
         if on_study is not None:
             on_study(outcome)

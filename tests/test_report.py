@@ -209,10 +209,10 @@ def test_config_usable_by_some_studies_runs_those_and_says_why(tmp_path):
 
 
 def test_study_errors_skip_or_fail_without_hiding_others(monkeypatch, quick_config):
-    def bad_level(config):
+    def bad_level(config, progress):
         raise SimulationError("step level 0 -> 99 Nm is beyond the profile's range")
 
-    def crash(config):
+    def crash(config, progress):
         raise RuntimeError("boom")
 
     monkeypatch.setitem(report_mod._RUNNERS, "step", bad_level)
