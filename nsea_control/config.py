@@ -186,6 +186,8 @@ def load_config(path_or_name: str | Path | None = None, overrides: Iterable[str]
     overridden = set()
     for item in overrides:
         section, key, value = parse_override(item)
+        if (section, key) in _PATH_FIELDS and isinstance(value, str):
+            value = str(Path(value).resolve())  # a path typed on the command line is cwd-relative
         sections.setdefault(section, {})[key] = value
         overridden.add(f"{section}.{key}")
     try:

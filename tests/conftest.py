@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import matplotlib
 import pytest
-
-matplotlib.use("Agg")
 
 from nsea_control import Config, load_config, lqr_sweep
 

@@ -172,6 +172,14 @@ def test_relative_csv_path_resolves_against_the_config_folder(tmp_path):
     assert cfg.profile.csv == str((tmp_path / "sub" / "t.csv").resolve())
 
 
+def test_relative_csv_path_given_with_set_resolves_against_the_working_folder(
+    tmp_path, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    cfg = load_config("paper_sim", overrides=["profile.csv=data/t.csv"])
+    assert cfg.profile.csv == str((tmp_path / "data" / "t.csv").resolve())
+
+
 def test_dump_config_reads_back_to_an_equal_config(tmp_path):
     cfg = load_config("paper_sim", overrides=["lqr.R=0.2", "controller.current_limit_A=5"])
     again = load_config(write(tmp_path, dump_config(cfg)))
