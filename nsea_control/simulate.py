@@ -311,6 +311,12 @@ class _Group:
             else _profile_kernel(_profile_family(ctrls[0].profile), [c.profile for c in ctrls], exp)
         )
         kind, law = _law_kernel(_law_family(ctrls[0]), ctrls, sqrt)
+        self._family = _profile_family(profiles[0])
+        self._profiles = profiles
+        self._exact = (
+            ctrls[0].law == "exact" and ctrls[0].schedule.form == "exact" and kind == "law"
+        )
+        self._schedule = ctrls[0].schedule
         self.N2_fixed = law if kind == "fixed" else None
         self.N2k = law if kind == "law" else None
         self.N1 = _const([c.N1 for c in ctrls])
@@ -333,6 +339,53 @@ class _Group:
             self.Ts = Ts
             fc = np.array([c.derivative_filter_hz for c in ctrls])
             self.a_filt = np.exp(-2.0 * np.pi * fc * Ts)
+
+    def fast(self, gm_I: float, inv_nI: float, R_I: float) -> Callable | None:
+        """``f(alpha, alpha_dot, ref, omega) -> omega_dot`` with the gains folded into few
+        operations (continuous law, own profile, no limit, sinh or linear plant), else None."""
+        if self.sampled or self.estimator is not None or self.limit is not None or self.scalar:
+            return None
+        A_r = gm_I * self.N_FF
+        if self._family == ("linear",) and self.N2_fixed is not None:
+            k = _const([float(p.coeffs[0]) for p in self._profiles])
+            A_a = (gm_I * self.N1 + inv_nI) * k
+            A_ad = gm_I * self.N2_fixed * k
+
+            def linear_fixed(a, ad, r, w):
+                return A_r * r - A_a * a - A_ad * ad - R_I * w
+
+            return linear_fixed
+        if self._family != ("sinh",):
+            return None
+        kernel = self.plant
+        A_tau = gm_I * self.N1 + inv_nI
+        if self.N2_fixed is not None:
+            A_k = gm_I * self.N2_fixed
+
+            def sinh_fixed(a, ad, r, w):
+                tau, k = kernel(a)
+                return A_r * r - A_tau * tau - (A_k * k) * ad - R_I * w
+
+            return sinh_fixed
+        if self._exact:
+            prm = self._schedule.params
+            N1, cc, beta, q2r = (prm[n] for n in ("N1", "c", "beta", "q2_over_R"))
+            two_N1, scale = 2.0 * N1, gm_I / beta
+            k0, lam = self._profiles[0].k0, self._profiles[0].lam
+            if not all(p.k0 == k0 and p.lam == lam for p in self._profiles):
+                return None
+            inv_lam, c_tau, c_bk = 1.0 / lam, 0.5 * k0 * lam, 0.5 * k0 * beta
+
+            def sinh_exact(a, ad, r, w):
+                e = np.exp(a * inv_lam)
+                ie = 1.0 / e
+                bk = c_bk * (e + ie)
+                # N2 k = (sqrt(c^2 + y) - c) / beta, y = bk (2 N1 + bk q2/R) >> c^2 here
+                N2k = (np.sqrt(cc * cc + bk * (two_N1 + bk * q2r)) - cc) * scale
+                return A_r * r - A_tau * (c_tau * (e - ie)) - N2k * ad - R_I * w
+
+            return sinh_exact
+        return None
 
     def estimates(self, alpha, tau, k):
         if self.estimator is None:
@@ -697,12 +750,23 @@ def _loop_batch(groups, theta, omega, dt, n_steps, record_every, steps, block, c
     theta_frozen, omega_frozen = theta.copy(), omega.copy()
     stopped_any = False
 
+    fast = [g.fast(gm_I, inv_nI, R_I) for g in groups]
+
     def rhs(theta, omega, ref, q, qd, want):
         alpha = theta * inv_n
         alpha_dot = omega * inv_n if qd is None else omega * inv_n - qd
-        for g in groups:
+        for g, fg in zip(groups, fast, strict=True):
             sl = g.sl
             a = alpha if single else alpha[sl]
+            if fg is not None and not want:
+                od = fg(
+                    a, alpha_dot if single else alpha_dot[sl], ref if single else ref[sl],
+                    omega if single else omega[sl],
+                )  # fmt: skip
+                if single:
+                    return od, alpha
+                omega_dot[sl] = od
+                continue
             tau, k = g.plant(a)
             if g.sampled:
                 i = i_hold if single else i_hold[sl]
@@ -809,9 +873,7 @@ def _finish(
     t, tau, current, alpha, tau_ref, dt, hit, nonfinite, t_nonfinite, profiles, labels, method
 ) -> SimulationResult:
     B = t.shape[0]
-    ref = np.empty_like(t)
-    for col in range(t.shape[1]):
-        ref[:, col] = np.broadcast_to(tau_ref(t[:, col]), (B,))
+    ref = _block(tau_ref, np.ascontiguousarray(t.T), B, False).T.copy()
     lo = np.array([p.alpha_min for p in profiles])[:, None]
     hi = np.array([p.alpha_max for p in profiles])[:, None]
     with np.errstate(invalid="ignore"):
