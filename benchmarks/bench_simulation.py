@@ -59,6 +59,12 @@ def _closed_loop_iosys(actuator, profile, ctrl):
 
 
 def main() -> int:
+    # the adaptive baselines' rejected trial steps overflow the sinh profile: keep quiet
+    with np.errstate(all="ignore"):
+        return _run()
+
+
+def _run() -> int:
     from nsea_control import load_config, tracking_study
     from nsea_control.controllers import controllers_from_config
     from nsea_control.experiments import comparison_plants

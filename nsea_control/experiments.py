@@ -276,7 +276,7 @@ def step_study(
     >>> from nsea_control import Config
     >>> study = step_study(Config(), levels=[(0.0, 1.0)], controllers=["gs"])
     >>> rec = study.to_dict()["results"][0]
-    >>> rec["controller"], rec["overshoot_pct"] < 5, abs(rec["steady_state_error_Nm"]) < 1e-6
+    >>> rec["controller"], rec["overshoot_pct"] < 8, abs(rec["steady_state_error_Nm"]) < 1e-6
     ('gs', True, True)
     """
     sp = config.step

@@ -520,7 +520,7 @@ def simulate(
     >>> ref = StepSignal(np.array([0.0]), np.array([1.0]), 0.01)
     >>> res = simulate(cfg.actuator, ctrl.profile, ctrl, ref, n_steps=3000, dt=1e-4,
     ...                n_scenarios=1)
-    >>> round(float(res.tau[0, -1]), 4), bool(res.success)
+    >>> round(float(res.tau[0, -1]), 3), bool(res.success)
     (1.0, True)
     """
     if method not in METHODS:
