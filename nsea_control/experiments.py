@@ -375,6 +375,7 @@ def _run_sines(config, plants, levels, freqs, *, tracking: bool, amplitude: floa
     )
     signal = sim.tau if tracking else sim.tau - sim.tau_ref
     _, phasor = fundamental(sim.t, signal, f, t_start=t_start)
+    phasor = np.where(sim.nonfinite, np.nan, phasor)
     shape = (n_p, n_l, n_f)
     return sim, phasor.reshape(shape), shape
 
@@ -420,8 +421,8 @@ class TrackingStudy:
     response: np.ndarray
     """Fundamental of tau over that of tau_ref, complex, shape (n_plants, n_offsets, n_freqs)."""
     bandwidth_hz: np.ndarray
-    """-3 dB bandwidth relative to the lowest-frequency gain [Hz] (NaN: above the grid),
-    shape (n_plants, n_offsets)."""
+    """-3 dB bandwidth relative to the lowest-frequency gain [Hz] (NaN: above the grid, or the
+    loop diverged at some frequency), shape (n_plants, n_offsets)."""
     linearised_response: np.ndarray
     """Linearised closed loop at the offset (python-control), complex, same shape as
     ``response``."""
@@ -437,6 +438,12 @@ class TrackingStudy:
     """Config of the study."""
     version: str = __version__
     """nsea-control version."""
+
+    @property
+    def stable(self) -> np.ndarray:
+        """Every frequency stayed finite and within the spring's range (the sine is validated
+        to lie inside it, so leaving it means the loop diverged), shape (n_plants, n_offsets)."""
+        return ~(self.hit_range_limit | self.nonfinite).any(axis=-1)
 
     @property
     def gain(self) -> np.ndarray:
@@ -461,6 +468,7 @@ class TrackingStudy:
                 "offset_Nm": float(o),
                 "bandwidth_hz": float(self.bandwidth_hz[i, j]),
                 "linearised_bandwidth_hz": float(self.linearised_bandwidth_hz[i, j]),
+                "stable": bool(self.stable[i, j]),
                 "hit_range_limit": bool(self.hit_range_limit[i, j].any()),
                 "nonfinite": bool(self.nonfinite[i, j].any()),
             }
@@ -554,6 +562,8 @@ def tracking_study(
     )  # fmt: skip
     response = phasor / (-1j * tp.amplitude_Nm)
     bw = np.asarray(bandwidth(freqs, np.abs(response))).reshape(shape[:2])
+    flagged = (sim.hit_range_limit | sim.nonfinite).reshape(shape).any(axis=-1)
+    bw = np.where(flagged, np.nan, bw)  # no bandwidth for a loop that diverged
     lin = np.empty(shape, dtype=complex)
     lin_bw = np.empty(shape[:2])
     for i, p in enumerate(plants):
@@ -604,6 +614,12 @@ class TransparencyStudy:
     """nsea-control version."""
 
     @property
+    def stable(self) -> np.ndarray:
+        """Every frequency stayed finite and within the spring's range,
+        shape (n_plants, n_refs)."""
+        return ~(self.hit_range_limit | self.nonfinite).any(axis=-1)
+
+    @property
     def error_amp(self) -> np.ndarray:
         """Torque error amplitude [Nm], shape (n_plants, n_refs, n_freqs)."""
         return np.abs(self.error)
@@ -622,6 +638,7 @@ class TransparencyStudy:
                 "freq_hz": self.freqs_hz.tolist(),
                 "error_amp_Nm": self.error_amp[i, j].tolist(),
                 "linearised_error_amp_Nm": np.abs(self.linearised_error[i, j]).tolist(),
+                "stable": bool(self.stable[i, j]),
                 "hit_range_limit": bool(self.hit_range_limit[i, j].any()),
                 "nonfinite": bool(self.nonfinite[i, j].any()),
             }

@@ -160,3 +160,18 @@ def test_frequency_study_inputs_are_validated(paper_config):
         tracking_study(paper_config, offsets=[42.0])
     with pytest.raises(ConfigError, match="increasing positive frequencies"):
         transparency_study(paper_config, freqs_hz=[3.0, 1.0])
+
+
+def test_a_loop_that_diverges_in_a_sine_test_is_flagged_without_bandwidth(paper_config):
+    cfg = dataclasses.replace(
+        paper_config, controller=dataclasses.replace(paper_config.controller, sampled=True)
+    )
+    study = tracking_study(cfg, offsets=[0.0], freqs_hz=[1.0, 10.0, 40.0], progress=False)
+    recs = {r["plant"]: r for r in study.to_dict()["results"]}
+    # the stiff linear SEA with its own LQR does not survive 200 Hz sampling
+    assert recs["linear_k300"]["stable"] is False
+    assert np.isnan(recs["linear_k300"]["bandwidth_hz"])
+    assert recs["nonlinear"]["stable"] is True
+    assert recs["linear_k30"]["stable"] is True
+    assert np.isfinite(recs["linear_k30"]["bandwidth_hz"])
+    assert not study.success

@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
             r["offset_Nm"],
             r["bandwidth_hz"],
             r["linearised_bandwidth_hz"],
-            "range limit hit" if r["hit_range_limit"] else ("NaN/inf" if r["nonfinite"] else "ok"),
+            "ok" if r["stable"] else "UNSTABLE (left the range)",
         )
         for r in data["results"]
     ]

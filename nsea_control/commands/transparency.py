@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
                 float(amp[0]),
                 float(amp[k]),
                 float(r["freq_hz"][k]),
-                "range limit hit" if r["hit_range_limit"] else "ok",
+                "ok" if r["stable"] else "UNSTABLE (left the range)",
             )
         )
     headers = ["plant", "tau_ref [Nm]", "error at f_min [Nm]", "peak error [Nm]",
