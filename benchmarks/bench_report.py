@@ -47,16 +47,42 @@ def main() -> int:
             wall, summary = run_once(Path(tmp) / f"r{i}")
             walls.append(wall)
     median = statistics.median(walls)
+    # in-process breakdown of one run (imports excluded): studies, then figures + page + files
+    import nsea_control as nc
+
+    config = nc.load_config(CONFIG)
+    t0 = time.perf_counter()
+    rep = nc.build_report(config, progress=False)
+    t1 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        nc.write_report(rep, tmp)
+    t2 = time.perf_counter()
+    t_import = subprocess.run(
+        [sys.executable, "-X", "importtime", "-c", "import nsea_control.cli"],
+        capture_output=True,
+        text=True,
+        check=False,
+    ).stderr.splitlines()
+    import_s = next(
+        (
+            int(line.split("|")[1]) * 1e-6
+            for line in t_import
+            if line.endswith("| nsea_control.cli")
+        ),
+        float("nan"),
+    )
     ok = median < TARGET_S
     print(f"`nsea report {CONFIG}` (subprocess, imports included), median of {REPEATS}:")
     print()
     print("| what | time [s] | target |")
     print("| --- | ---: | --- |")
     print(f"| whole command (wall) | {median:.2f} | < {TARGET_S:g} s {'met' if ok else 'MISSED'} |")
-    print(f"| all studies (inside) | {summary['runtime_s']:.2f} | |")
+    print(f"| import nsea_control.cli (python -X importtime) | {import_s:.2f} | |")
+    print(f"| all studies (in-process `build_report`) | {t1 - t0:.2f} | |")
+    print(f"| figures + page + files (in-process `write_report`) | {t2 - t1:.2f} | |")
     for name, st in summary["studies"].items():
         note = st["status"] + (f": {st['reason']}" if st["reason"] else "")
-        print(f"| study {name} | {st['runtime_s']:.2f} | {note} |")
+        print(f"| study {name} (last subprocess run) | {st['runtime_s']:.2f} | {note} |")
     return 0 if ok else 1
 
 

@@ -716,7 +716,7 @@ def build_report(
     >>> rep["element"].reason
     'the config has no [element] section (no magnet element to design)'
     """
-    from tqdm.auto import tqdm
+    from tqdm import tqdm
 
     names = _validated_studies(studies)
     created = _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat()

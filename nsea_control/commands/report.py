@@ -41,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _line(outcome: StudyOutcome) -> None:
-    from tqdm.auto import tqdm
+    from tqdm import tqdm
 
     note = f"  {outcome.reason or outcome.headline}"
     tqdm.write(
