@@ -277,6 +277,28 @@ def test_cli_writes_page_summary_and_data(tmp_path, capsys):
     assert (out / "gains_1.png").read_bytes().startswith(PNG_MAGIC)
 
 
+def test_cli_failed_study_exits_1_and_still_writes_the_page(tmp_path, capsys, monkeypatch):
+    def crash(config, progress):
+        raise RuntimeError("boom")
+
+    monkeypatch.setitem(report_mod._RUNNERS, "element", crash)
+    out = tmp_path / "rep"
+    assert main(["report", "paper_sim", "--out", str(out), "--only", "element,gains"]) == 1
+    captured = capsys.readouterr()
+    assert "element      failed" in captured.out
+    assert "error: a study failed" in captured.err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["success"] is False
+    assert summary["studies"]["element"]["reason"] == "internal error: RuntimeError: boom"
+    assert (out / "report.html").is_file()
+
+
+def test_cli_lists_report():
+    from nsea_control.cli import build_parser
+
+    assert "report" in build_parser().format_help()
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
