@@ -459,7 +459,7 @@ def _as_batch(value, n: int, name: str) -> list:
 
 
 def simulate(
-    actuator: ActuatorParams,
+    actuator: ActuatorParams | Sequence[ActuatorParams],
     profile: Profile | Sequence[Profile],
     controller: TorqueController | Sequence[TorqueController],
     tau_ref: Callable[[np.ndarray], np.ndarray],
@@ -480,7 +480,8 @@ def simulate(
 
     Parameters
     ----------
-    actuator : ActuatorParams
+    actuator : ActuatorParams or sequence of ActuatorParams
+        Motor and gearbox, shared or one per scenario (a parameter study).
     profile : Profile or sequence of Profile
         Plant element profile, shared or one per scenario.
     controller : TorqueController or sequence of TorqueController
@@ -526,7 +527,7 @@ def simulate(
     if method not in METHODS:
         raise SimulationError(f"unknown method {method!r} (allowed: {', '.join(METHODS)})")
     if n_scenarios is None:
-        for v in (profile, controller, dt):
+        for v in (actuator, profile, controller, dt):
             if isinstance(v, Sequence | np.ndarray) and not isinstance(v, str | Profile):
                 n_scenarios = len(v)
                 break
@@ -538,6 +539,7 @@ def simulate(
     if n_steps < 1 or record_every < 1:
         raise SimulationError(f"n_steps ({n_steps}) and record_every must be >= 1")
     profiles = _as_batch(profile, B, "profile")
+    actuators = _as_batch(actuator, B, "actuator")
     ctrls = _as_batch(controller, B, "controller")
     dt_arr = np.broadcast_to(np.asarray(dt, dtype=float), (B,)).copy()
     if not np.all(np.isfinite(dt_arr)) or np.any(dt_arr <= 0):
@@ -553,7 +555,7 @@ def simulate(
         theta0 = np.empty(B)
         omega0 = np.empty(B)
         for j in range(B):
-            th, om = equilibrium_state(actuator, profiles[j], ref0[j], q0[j], qd0[j])
+            th, om = equilibrium_state(actuators[j], profiles[j], ref0[j], q0[j], qd0[j])
             theta0[j], omega0[j] = float(th), float(om)
     else:
         theta0 = np.broadcast_to(np.asarray(x0[0], dtype=float), (B,)).copy()
@@ -561,11 +563,11 @@ def simulate(
 
     if method == "solve_ivp":
         return _simulate_solve_ivp(
-            actuator, profiles, ctrls, tau_ref, motion, theta0, omega0, dt_arr, n_steps,
+            actuators, profiles, ctrls, tau_ref, motion, theta0, omega0, dt_arr, n_steps,
             record_every, labels, rtol, atol,
         )  # fmt: skip
     return _simulate_rk4(
-        actuator, profiles, ctrls, tau_ref, motion, theta0, omega0, dt_arr, n_steps,
+        actuators, profiles, ctrls, tau_ref, motion, theta0, omega0, dt_arr, n_steps,
         record_every, labels, progress,
     )  # fmt: skip
 
@@ -630,9 +632,14 @@ def _simulate_rk4(
                 q, qd = q[..., 0].tolist(), qd[..., 0].tolist()
         return ref, q, qd
 
-    n = actuator.n
-    consts = (1.0 / n, actuator.g_m / actuator.I_m, 1.0 / (n * actuator.I_m),
-              actuator.R_m / actuator.I_m)  # fmt: skip
+    acts = [actuator[j] for j in order]
+    n_a = np.array([a.n for a in acts])
+    I_a = np.array([a.I_m for a in acts])
+    consts = tuple(
+        _const(c)
+        for c in (1.0 / n_a, np.array([a.g_m for a in acts]) / I_a, 1.0 / (n_a * I_a),
+                  np.array([a.R_m for a in acts]) / I_a)
+    )  # fmt: skip
     alpha_lo = np.array([profiles[j].alpha_min for j in order])
     alpha_hi = np.array([profiles[j].alpha_max for j in order])
     n_rec = n_steps // record_every + 1 + (1 if n_steps % record_every else 0)
@@ -649,6 +656,7 @@ def _simulate_rk4(
     # integrate delta = theta - n q instead of theta: the imposed motion is then exact, and the
     # truncation error scales with the (small) deflection, not with the output travel
     q0 = np.zeros(B) if motion is None else np.broadcast_to(motion(np.zeros(B))[0], (B,))
+    n = np.array([a.n for a in actuator])
     with np.errstate(all="ignore"):
         r, stop_step, a_min, a_max = loop(
             groups, (theta0 - n * q0)[order], omega0[order].copy(), dt, n_steps, record_every,
@@ -675,7 +683,7 @@ def _loop_scalar(groups, theta, omega, dt, n_steps, record_every, steps, block, 
                  rec_step):  # fmt: skip
     """RK4 of one continuous scenario on Python floats (no numpy overhead per operation)."""
     g = groups[0]
-    inv_n, gm_I, inv_nI, R_I = consts
+    inv_n, gm_I, inv_nI, R_I = (float(np.ravel(c)[0]) for c in consts)
     n = 1.0 / inv_n
     theta, omega, h = float(theta[0]), float(omega[0]), float(dt[0])
     h2, h6 = 0.5 * h, h / 6.0
@@ -732,8 +740,13 @@ def _loop_batch(groups, theta, omega, dt, n_steps, record_every, steps, block, c
                 rec_step):  # fmt: skip
     """RK4 over the batch, one set of numpy operations per group and stage."""
     B = theta.size
-    inv_n, gm_I, inv_nI, R_I = consts
+    inv_n = consts[0]
     n = 1.0 / inv_n
+
+    def part(c, sl):
+        return c if isinstance(c, float) else c[sl]
+
+    g_consts = [tuple(part(c, g.sl) for c in consts[1:]) for g in groups]
     single = len(groups) == 1
     any_sampled = any(g.sampled for g in groups)
     omega_dot = np.empty(B)
@@ -750,12 +763,12 @@ def _loop_batch(groups, theta, omega, dt, n_steps, record_every, steps, block, c
     theta_frozen, omega_frozen = theta.copy(), omega.copy()
     stopped_any = False
 
-    fast = [g.fast(gm_I, inv_nI, R_I) for g in groups]
+    fast = [g.fast(*gc) for g, gc in zip(groups, g_consts, strict=True)]
 
     def rhs(theta, omega, ref, q, qd, want):
         alpha = theta * inv_n
         alpha_dot = omega * inv_n if qd is None else omega * inv_n - qd
-        for g, fg in zip(groups, fast, strict=True):
+        for g, fg, (gm_I, inv_nI, R_I) in zip(groups, fast, g_consts, strict=True):
             sl = g.sl
             a = alpha if single else alpha[sl]
             if fg is not None and not want:
@@ -910,7 +923,6 @@ def _simulate_solve_ivp(
     steps = np.arange(0, n_steps + 1, record_every)
     if steps[-1] != n_steps:
         steps = np.append(steps, n_steps)
-    n = actuator.n
     breaks = tuple(getattr(tau_ref, "breakpoints", ()))
     tau_out = np.empty((B, steps.size))
     i_out = np.empty_like(tau_out)
@@ -919,7 +931,8 @@ def _simulate_solve_ivp(
     nonfinite = np.zeros(B, dtype=bool)
     t_nonfinite = np.full(B, np.nan)
     for b in range(B):
-        p, c = profiles[b], ctrls[b]
+        p, c, act = profiles[b], ctrls[b], actuator[b]
+        n = act.n
 
         def signals(t, b=b):
             tt = np.full(B, t)
@@ -929,12 +942,13 @@ def _simulate_solve_ivp(
             q, qd = motion(tt)
             return ref, float(np.broadcast_to(q, (B,))[b]), float(np.broadcast_to(qd, (B,))[b])
 
-        def fun(t, x, p=p, c=c, signals=signals):
+        def fun(t, x, p=p, c=c, signals=signals, act=act):
             ref, q, qd = signals(t)
+            n = act.n
             alpha = x[0] / n - q
             i = float(c.current(ref, alpha, x[1] / n - qd))
             tau = float(p.tau(alpha, extrapolate=True))
-            return [x[1], (actuator.g_m * i - tau / n - actuator.R_m * x[1]) / actuator.I_m]
+            return [x[1], (act.g_m * i - tau / n - act.R_m * x[1]) / act.I_m]
 
         t_eval = steps * dt[b]
         t_end = n_steps * dt[b]

@@ -206,3 +206,22 @@ def test_result_converts_to_python_control_time_response(paper_config, ctrls):
     one = res.to_timeresponse(4)
     np.testing.assert_array_equal(one.outputs[0], res.tau[4])
     assert one.success
+
+
+def test_actuator_parameters_batch_like_separate_runs(paper_config, ctrls):
+    """A parameter study in one batch: every scenario its own motor inertia and friction."""
+    act = paper_config.actuator
+    acts = [act, dataclasses.replace(act, I_m=2 * act.I_m, R_m=10 * act.R_m)]
+    gs = ctrls["gs"]
+    ref = StepSignal(np.array([4.0, 4.0]), np.array([5.0, 5.0]), 0.01)
+    kw = {"n_steps": 1500, "dt": 1e-4}
+    both = simulate(acts, gs.profile, gs, ref, **kw)
+    for j, c in enumerate((gs, gs)):
+        one = simulate(
+            acts[j], gs.profile, c, StepSignal(ref.before[:1], ref.after[:1], 0.01), **kw
+        )
+        np.testing.assert_allclose(both.tau[j], one.tau[0], rtol=0, atol=1e-12)
+    ivp = simulate(acts, gs.profile, gs, ref, method="solve_ivp", record_every=10, **kw)
+    np.testing.assert_allclose(both.tau[:, ::10], ivp.tau, atol=1e-8)
+    # the heavier motor responds differently: the parameter really reached the dynamics
+    assert np.abs(both.tau[0] - both.tau[1]).max() > 0.05
