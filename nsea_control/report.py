@@ -313,6 +313,22 @@ def _grouped(records: Sequence[Mapping[str, Any]], group: str, value: Callable, 
     return ", ".join(f"{g} {'/'.join(v)} {unit}" for g, v in groups.items())
 
 
+def _value(key: str, scale: float = 1.0) -> Callable[[Mapping[str, Any]], float | None]:
+    """``record -> scale * record[key]``, None where missing or not a number; for lists the
+    largest finite entry."""
+
+    def get(record: Mapping[str, Any]) -> float | None:
+        v = record.get(key)
+        if isinstance(v, list | tuple):
+            finite = [x for x in v if isinstance(x, int | float) and math.isfinite(x)]
+            v = max(finite) if finite else None
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            return None
+        return scale * float(v)
+
+    return get
+
+
 def _sim_headline(name: str, records: Sequence[Mapping[str, Any]]) -> str:
     """One line of key numbers of a simulation study's records."""
     if not records:
@@ -325,20 +341,18 @@ def _sim_headline(name: str, records: Sequence[Mapping[str, Any]]) -> str:
                 dict.fromkeys(f"{r['tau_from_Nm']:g}->{r['tau_to_Nm']:g}" for r in records)
             )
             text = f"rise time (10-90 %) at {levels} Nm: " + _grouped(
-                records, "controller", lambda r: 1e3 * r["rise_time_s"], "ms"
+                records, "controller", _value("rise_time_s", 1e3), "ms"
             )
-            text += "; overshoot " + _grouped(
-                records, "controller", lambda r: r["overshoot_pct"], "%"
-            )
+            text += "; overshoot " + _grouped(records, "controller", _value("overshoot_pct"), "%")
         elif name == "bode":
             offsets = "/".join(dict.fromkeys(f"{r['offset_Nm']:g}" for r in records))
             text = f"-3 dB bandwidth at offsets {offsets} Nm: " + _grouped(
-                records, "plant", lambda r: r["bandwidth_hz"], "Hz"
+                records, "plant", _value("bandwidth_hz"), "Hz"
             )
         else:
             refs = "/".join(dict.fromkeys(f"{r['tau_ref_Nm']:g}" for r in records))
             text = f"peak torque error at tau_ref {refs} Nm: " + _grouped(
-                records, "plant", lambda r: max(r["error_amp_Nm"]), "Nm"
+                records, "plant", _value("error_amp_Nm"), "Nm"
             )
     except (KeyError, TypeError, ValueError):
         text = f"{len(records)} scenarios"

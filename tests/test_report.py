@@ -254,6 +254,19 @@ def test_records_pivot_lists_per_frequency():
     assert "nonlinear 0 Nm: error_amp_Nm" in per_freq.headers
 
 
+def test_headline_survives_missing_values_and_flags_scenarios():
+    from nsea_control.report import _sim_headline
+
+    records = [
+        {"plant": "nonlinear", "offset_Nm": 0.0, "bandwidth_hz": None, "stable": False},
+        {"plant": "nonlinear", "offset_Nm": 9.0, "bandwidth_hz": 15.7, "hit_range_limit": True},
+    ]
+    text = _sim_headline("bode", records)
+    assert "nonlinear n/a/15.7 Hz" in text
+    assert "1 scenario(s) reached the end of the spring's range" in text
+    assert "1 scenario(s) unstable or non-finite" in text
+
+
 def test_table_columns():
     t = ReportTable("x", "X", ("a", "b"), ((1, "u"), (2, "v")))
     assert t.columns() == {"a": [1, 2], "b": ["u", "v"]}
