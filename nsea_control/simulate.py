@@ -411,6 +411,54 @@ class _Group:
         return i
 
 
+def _merged_fast(groups: list[_Group], g_consts, R_I) -> Callable | None:
+    """One kernel over the whole batch when every group is a continuous law (fixed or exact N2)
+    on the same sinh profile: the profile and the folded law run once on the full arrays and
+    only N2 is evaluated per group."""
+    if len(groups) < 2:
+        return None
+    prof = groups[0]._profiles[0]
+    for g in groups:
+        if (
+            g.sampled or g.estimator is not None or g.limit is not None or g.scalar
+            or g._family != ("sinh",) or not (g.N2_fixed is not None or g._exact)
+            or any(p.k0 != prof.k0 or p.lam != prof.lam for p in g._profiles)
+        ):  # fmt: skip
+            return None
+    if not isinstance(R_I, float):
+        return None
+    B = groups[-1].sl.stop
+    A_r = np.empty(B)
+    A_tau = np.empty(B)
+    pieces = []
+    for g, (gm_I, inv_nI, _) in zip(groups, g_consts, strict=True):
+        A_r[g.sl] = gm_I * g.N_FF
+        A_tau[g.sl] = gm_I * g.N1 + inv_nI
+        if g.N2_fixed is not None:
+            pieces.append((g.sl, None, gm_I * g.N2_fixed))
+        else:
+            prm = g._schedule.params
+            N1, cc, beta, q2r = (prm[n] for n in ("N1", "c", "beta", "q2_over_R"))
+            pieces.append((g.sl, (2.0 * N1, cc, beta, q2r), gm_I / beta))
+    inv_lam, c_tau, c_k = 1.0 / prof.lam, 0.5 * prof.k0 * prof.lam, 0.5 * prof.k0
+    N2k = np.empty(B)
+
+    def merged(a, ad, r, w):
+        e = np.exp(a * inv_lam)
+        ie = 1.0 / e
+        k = c_k * (e + ie)
+        for sl, exact, scale in pieces:
+            if exact is None:
+                np.multiply(k[sl], scale, out=N2k[sl])
+            else:
+                two_N1, cc, beta, q2r = exact
+                bk = beta * k[sl]
+                N2k[sl] = (np.sqrt(cc * cc + bk * (two_N1 + bk * q2r)) - cc) * scale
+        return A_r * r - A_tau * (c_tau * (e - ie)) - N2k * ad - R_I * w
+
+    return merged
+
+
 def _stage_times(j0: int, j1: int, dt) -> np.ndarray:
     """Stage times of steps j0..j1-1, shape (n, 3, n_scenarios): t, t + dt/2, t + dt (1-1e-6)."""
     j = np.arange(j0, j1, dtype=float)[:, None, None]
@@ -758,16 +806,20 @@ def _loop_batch(groups, theta, omega, dt, n_steps, record_every, steps, block, c
     h, h2, h6 = dt, 0.5 * dt, dt / 6.0
     a_min = np.full(B, np.inf)
     a_max = np.full(B, -np.inf)
+    track = record_every > 1
     stopped = np.zeros(B, dtype=bool)
     stop_step = np.full(B, -1, dtype=np.int64)
     theta_frozen, omega_frozen = theta.copy(), omega.copy()
     stopped_any = False
 
     fast = [g.fast(*gc) for g, gc in zip(groups, g_consts, strict=True)]
+    merged = _merged_fast(groups, g_consts, consts[3])
 
     def rhs(theta, omega, ref, q, qd, want):
         alpha = theta * inv_n
         alpha_dot = omega * inv_n if qd is None else omega * inv_n - qd
+        if merged is not None and not want:
+            return merged(alpha, alpha_dot, ref, omega), alpha
         for g, fg, (gm_I, inv_nI, R_I) in zip(groups, fast, g_consts, strict=True):
             sl = g.sl
             a = alpha if single else alpha[sl]
@@ -843,8 +895,9 @@ def _loop_batch(groups, theta, omega, dt, n_steps, record_every, steps, block, c
             if any_sampled:
                 sample(theta, omega, ref[0], q[0], qd[0], j)
             k1, alpha = rhs(theta, omega, ref[0], q[0], qd[0], True)
-            np.minimum(a_min, alpha, out=a_min)
-            np.maximum(a_max, alpha, out=a_max)
+            if track:
+                np.minimum(a_min, alpha, out=a_min)
+                np.maximum(a_max, alpha, out=a_max)
             if j % record_every == 0 or j == n_steps:
                 rec[0, r] = tau_buf
                 rec[1, r] = i_buf
@@ -869,8 +922,11 @@ def _loop_batch(groups, theta, omega, dt, n_steps, record_every, steps, block, c
             if stopped_any:
                 theta_new = np.where(stopped, theta_frozen, theta_new)
                 omega_new = np.where(stopped, omega_frozen, omega_new)
-            if not (np.isfinite(omega_new).all() and np.isfinite(theta_new).all()):
+            if not math.isfinite(omega_new.sum() + theta_new.sum()):
                 bad = ~(np.isfinite(omega_new) & np.isfinite(theta_new))
+            else:
+                bad = None
+            if bad is not None and bad.any():
                 stop_step[bad] = j + 1
                 theta_frozen = np.where(bad, theta, theta_frozen)
                 omega_frozen = np.where(bad, omega, omega_frozen)
@@ -879,6 +935,9 @@ def _loop_batch(groups, theta, omega, dt, n_steps, record_every, steps, block, c
                 theta_new = np.where(stopped, theta_frozen, theta_new)
                 omega_new = np.where(stopped, omega_frozen, omega_new)
             theta, omega = theta_new, omega_new
+    if not track:  # every stage-1 deflection was recorded: take the range from the record
+        a_min = np.fmin.reduce(rec[2, :r], axis=0)
+        a_max = np.fmax.reduce(rec[2, :r], axis=0)
     return r, stop_step, a_min, a_max
 
 
