@@ -411,7 +411,7 @@ class _Group:
         return i
 
 
-def _merged_fast(groups: list[_Group], g_consts, R_I) -> Callable | None:
+def _merged_fast(groups: list[_Group], g_consts, consts) -> Callable | None:
     """One kernel over the whole batch when every group is a continuous law (fixed or exact N2)
     on the same sinh profile: the profile and the folded law run once on the full arrays and
     only N2 is evaluated per group."""
@@ -425,8 +425,10 @@ def _merged_fast(groups: list[_Group], g_consts, R_I) -> Callable | None:
             or any(p.k0 != prof.k0 or p.lam != prof.lam for p in g._profiles)
         ):  # fmt: skip
             return None
+    _, gm_I_all, inv_nI_all, R_I = consts
     if not isinstance(R_I, float):
         return None
+    inv_gm = 1.0 / gm_I_all
     B = groups[-1].sl.stop
     A_r = np.empty(B)
     A_tau = np.empty(B)
@@ -443,7 +445,8 @@ def _merged_fast(groups: list[_Group], g_consts, R_I) -> Callable | None:
     inv_lam, c_tau, c_k = 1.0 / prof.lam, 0.5 * prof.k0 * prof.lam, 0.5 * prof.k0
     N2k = np.empty(B)
 
-    def merged(a, ad, r, w):
+    def merged(a, ad, r, w, tau_buf=None, i_buf=None):
+        """omega_dot; with buffers also the torque and the current (from omega_dot)."""
         e = np.exp(a * inv_lam)
         ie = 1.0 / e
         k = c_k * (e + ie)
@@ -454,7 +457,12 @@ def _merged_fast(groups: list[_Group], g_consts, R_I) -> Callable | None:
                 two_N1, cc, beta, q2r = exact
                 bk = beta * k[sl]
                 N2k[sl] = (np.sqrt(cc * cc + bk * (two_N1 + bk * q2r)) - cc) * scale
-        return A_r * r - A_tau * (c_tau * (e - ie)) - N2k * ad - R_I * w
+        tau = c_tau * (e - ie)
+        od = A_r * r - A_tau * tau - N2k * ad - R_I * w
+        if tau_buf is not None:
+            tau_buf[:] = tau
+            i_buf[:] = (od + inv_nI_all * tau + R_I * w) * inv_gm
+        return od
 
     return merged
 
@@ -813,12 +821,14 @@ def _loop_batch(groups, theta, omega, dt, n_steps, record_every, steps, block, c
     stopped_any = False
 
     fast = [g.fast(*gc) for g, gc in zip(groups, g_consts, strict=True)]
-    merged = _merged_fast(groups, g_consts, consts[3])
+    merged = _merged_fast(groups, g_consts, consts)
 
     def rhs(theta, omega, ref, q, qd, want):
         alpha = theta * inv_n
         alpha_dot = omega * inv_n if qd is None else omega * inv_n - qd
-        if merged is not None and not want:
+        if merged is not None:
+            if want:
+                return merged(alpha, alpha_dot, ref, omega, tau_buf, i_buf), alpha
             return merged(alpha, alpha_dot, ref, omega), alpha
         for g, fg, (gm_I, inv_nI, R_I) in zip(groups, fast, g_consts, strict=True):
             sl = g.sl
