@@ -28,7 +28,8 @@ the fundamental of the steady-state torque, and write into DIR:
   summary.json   results: one record per (plant, offset) with plant (nonlinear|linear_k30|
                  linear_k300), offset_Nm, bandwidth_hz (-3 dB below the lowest-frequency gain,
                  refined between grid points), linearised_bandwidth_hz (python-control
-                 bandwidth of the closed loop linearised at the offset), hit_range_limit
+                 bandwidth of the closed loop linearised at the offset), stable (no
+                 frequency diverged; else bandwidth_hz is null), hit_range_limit, nonfinite
   bode.csv       plant,offset_Nm,freq_hz,gain_db,phase_deg,linearised_gain_db,linearised_phase_deg
   bode.png       Bode magnitude and phase
 """

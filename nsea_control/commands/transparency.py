@@ -27,7 +27,7 @@ output is moved with a sinusoidal velocity (default 0.5 rad/s, 25 log-spaced fre
 k = k_low and k = k_high, and write into DIR:
   summary.json       results: one record per (plant, tau_ref) with plant, tau_ref_Nm, freq_hz
                      (list), error_amp_Nm (list: fundamental amplitude of tau - tau_ref),
-                     linearised_error_amp_Nm (list), hit_range_limit
+                     linearised_error_amp_Nm (list), stable, hit_range_limit, nonfinite
   transparency.csv   plant,tau_ref_Nm,freq_hz,error_amp_Nm,linearised_error_amp_Nm
   transparency.png   torque error amplitude over frequency
 """
