@@ -73,6 +73,11 @@ def write_summary(out: OutputDir, summary: dict[str, Any]) -> None:
     out.write_text("summary.json", json_text(summary))
 
 
+def print_results_location(out: OutputDir) -> None:
+    """Tell the user where the run's files are (after the output folder was published)."""
+    print(f"results in {out.directory}/ (" + ", ".join(out.written) + ")")
+
+
 def save_figure(out: OutputDir, name: str, fig) -> None:
     """Stage a matplotlib figure as PNG."""
     from ..plotting import save_figure as _save

@@ -13,6 +13,7 @@ from ._common import (
     add_config_arguments,
     config_from_args,
     format_table,
+    print_results_location,
     save_figure,
     summary_header,
     write_summary,
@@ -73,5 +74,5 @@ def run(args: argparse.Namespace) -> int:
         for r in data["results"]
     ]
     print(format_table(["plant", "offset [Nm]", "BW [Hz]", "linearised BW [Hz]", "status"], rows))
-    print(f"results in {args.out}/ (summary.json, bode.csv, bode.png)")
+    print_results_location(out)
     return 0

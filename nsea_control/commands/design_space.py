@@ -10,7 +10,7 @@ import numpy as np
 
 from .._version import __version__
 from ..export import OutputDir, csv_text
-from ._common import format_table, save_figure, write_summary
+from ._common import format_table, print_results_location, save_figure, write_summary
 
 NAME = "design-space"
 HELP = "magnet element design space: beta_max(alpha_max, N), curves over N, R2 study"
@@ -114,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_table(["R2 [mm]", "box peak [Nm]", "arc peak", "box k0", "arc k0"], rows))
     for line in _guidelines(ns, r2):
         print(line)
-    print(f"results in {args.out}/")
+    print_results_location(out)
     return 0
 
 

@@ -13,6 +13,7 @@ from ._common import (
     add_config_arguments,
     config_from_args,
     format_table,
+    print_results_location,
     save_figure,
     summary_header,
     write_summary,
@@ -199,5 +200,5 @@ def run(args: argparse.Namespace) -> int:
             else ""
         )
     )
-    print(f"results in {out_dir}/ (summary.json, profile.csv, element.png)")
+    print_results_location(out)
     return 0

@@ -15,6 +15,7 @@ from ._common import (
     add_config_arguments,
     config_from_args,
     format_table,
+    print_results_location,
     save_figure,
     summary_header,
     write_summary,
@@ -132,5 +133,5 @@ def run(args: argparse.Namespace) -> int:
         + (f"is reached at |tau| = {reach:.4g} Nm" if reach is not None else "is never reached")
     )
     print("laws: " + ", ".join(f"{f} {100 * e:.2g} %" for f, e in fit_errors.items()))
-    print(f"results in {args.out}/ (" + ", ".join(out.written) + ")")
+    print_results_location(out)
     return 0

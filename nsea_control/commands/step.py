@@ -11,6 +11,7 @@ from ._common import (
     add_config_arguments,
     config_from_args,
     format_table,
+    print_results_location,
     save_figure,
     summary_header,
     write_summary,
@@ -75,5 +76,5 @@ def run(args: argparse.Namespace) -> int:
     headers = ["controller", "step [Nm]", "rise [ms]", "settle [ms]", "overshoot [%]",
                "ss error [Nm]", "status"]  # fmt: skip
     print(format_table(headers, rows))
-    print(f"results in {args.out}/ (summary.json, step.csv, step.png)")
+    print_results_location(out)
     return 0

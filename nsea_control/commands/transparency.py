@@ -13,6 +13,7 @@ from ._common import (
     add_config_arguments,
     config_from_args,
     format_table,
+    print_results_location,
     save_figure,
     summary_header,
     write_summary,
@@ -73,5 +74,5 @@ def run(args: argparse.Namespace) -> int:
     headers = ["plant", "tau_ref [Nm]", "error at f_min [Nm]", "peak error [Nm]",
                "at [Hz]", "status"]  # fmt: skip
     print(format_table(headers, rows))
-    print(f"results in {args.out}/ (summary.json, transparency.csv, transparency.png)")
+    print_results_location(out)
     return 0

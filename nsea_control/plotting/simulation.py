@@ -1,8 +1,9 @@
 """Figures of the simulation studies, in the style of the paper's Sec. V figures.
 
 Step responses per torque region (one panel per level, controllers overlaid, reference dashed);
-Bode magnitude and phase of the tracking study (one colour per plant, one line style per offset,
-linearised loops dotted, -3 dB line); torque error amplitude over frequency (transparency).
+Bode magnitude and phase of the tracking study (one column per offset, one colour per plant,
+linearised loops dotted, -3 dB line); torque error amplitude over frequency (transparency, one
+panel per torque reference).
 """
 
 from __future__ import annotations
@@ -26,7 +27,6 @@ _CTRL_STYLE = {
     "high": {"color": "C3", "label": "high (k = 300)"},
 }
 _PLANT_COLOR = {"nonlinear": "C0"}
-_OFFSET_STYLE = ("-", "--", "-.", ":")
 
 
 def _plant_color(name: str, index: int) -> str:
@@ -84,67 +84,101 @@ def plot_step_study(study, *, ax=None) -> Figure:
         a.set_xlim(-0.02, min(0.3, sim.t[j0, -1] - study.t_step))
         a.set_title(f"{lo:g} -> {hi:g} Nm")
         a.set_xlabel("time after step [s]")
+        a.set_ylabel("output torque [Nm]")
         a.grid(True, alpha=0.3)
-    axes[0].set_ylabel("output torque [Nm]")
     axes[0].legend(loc="lower right", fontsize="small")
     return fig
 
 
+def _plant_label(plant: str) -> str:
+    return {
+        "nonlinear": "non-linear, GS",
+        "linear_k30": "linear SEA k = 30",
+        "linear_k300": "linear SEA k = 300",
+    }.get(plant, plant)
+
+
+def _panel_grid(ax, nrows: int, ncols: int, figsize, *, sharey: str | bool = False):
+    if ax is None:
+        fig = Figure(figsize=figsize, layout="constrained")
+        axes = fig.subplots(nrows, ncols, sharex=True, sharey=sharey, squeeze=False)
+        return fig, axes
+    axes = np.asarray(ax, dtype=object).reshape(nrows, ncols)
+    return axes[0, 0].figure, axes
+
+
 def plot_tracking_study(study, *, ax=None) -> Figure:
-    """Bode magnitude [dB] and phase [deg] of the tracking study.
+    """Bode magnitude [dB] and phase [deg] of the tracking study, one column per torque offset.
+
+    Each column overlays the plants (non-linear with the scheduled controller, linear SEAs),
+    their linearised closed loops dotted, the -3 dB line dashed and each bandwidth marked.
 
     Parameters
     ----------
     study : TrackingStudy
-    ax : pair of Axes, optional
-        Magnitude and phase axes; a new figure when omitted.
+    ax : array of Axes, shape (2, n_offsets), optional
+        Magnitude (row 0) and phase (row 1) axes per offset; a new figure when omitted.
     """
-    if ax is None:
-        fig, (am, ap) = new_axes(nrows=2, sharex=True, figsize=(7.5, 6.0))
-    else:
-        am, ap = ax
-        fig = am.figure
+    n_off = len(study.offsets)
+    fig, axes = _panel_grid(ax, 2, n_off, (4.6 * n_off + 0.8, 6.0), sharey="row")
     f = study.freqs_hz
-    for i, plant in enumerate(study.plants):
-        color = _plant_color(plant, i)
-        for j, off in enumerate(study.offsets):
-            ls = _OFFSET_STYLE[j % len(_OFFSET_STYLE)]
+    for j, off in enumerate(study.offsets):
+        am, ap = axes[0, j], axes[1, j]
+        for i, plant in enumerate(study.plants):
+            color = _plant_color(plant, i)
             bw = study.bandwidth_hz[i, j]
-            label = f"{plant}, {off:g} Nm (BW {bw:.3g} Hz)"
-            am.semilogx(f, 20 * np.log10(study.gain[i, j]), color=color, ls=ls, lw=1.5, label=label)
-            ap.semilogx(f, study.phase_deg[i, j], color=color, ls=ls, lw=1.5)
+            label = f"{_plant_label(plant)} (BW {bw:.3g} Hz)"
+            z = 3 if plant == "nonlinear" else 2
+            am.semilogx(
+                f, 20 * np.log10(study.gain[i, j]), color=color, lw=1.6, label=label, zorder=z
+            )
+            ap.semilogx(f, study.phase_deg[i, j], color=color, lw=1.6, zorder=z)
             lin = study.linearised_response[i, j]
-            am.semilogx(f, 20 * np.log10(np.abs(lin)), color=color, ls=":", lw=0.8)
-    am.axhline(-3.0, color="0.4", lw=0.8, ls="--")
-    am.set_ylabel("magnitude [dB]")
-    am.set_title("Torque tracking (dotted: linearised closed loop)")
-    am.grid(True, which="both", alpha=0.3)
-    am.legend(loc="lower left", fontsize="x-small")
-    ap.set_ylabel("phase [deg]")
-    ap.set_xlabel("frequency [Hz]")
-    ap.grid(True, which="both", alpha=0.3)
+            am.semilogx(f, 20 * np.log10(np.abs(lin)), color=color, ls=":", lw=1.0)
+            ap.semilogx(f, np.degrees(np.unwrap(np.angle(lin))), color=color, ls=":", lw=1.0)
+            if np.isfinite(bw):
+                am.plot([bw], [-3.0], marker="o", ms=4, color=color)
+        am.axhline(-3.0, color="0.4", lw=0.8, ls="--")
+        am.set_title(f"offset {off:g} Nm, amplitude {study.amplitude:g} Nm")
+        am.grid(True, which="both", alpha=0.3)
+        am.legend(loc="lower left", fontsize="x-small")
+        ap.set_xlabel("frequency [Hz]")
+        ap.grid(True, which="both", alpha=0.3)
+    axes[0, 0].set_ylabel("magnitude [dB]")
+    axes[1, 0].set_ylabel("phase [deg]")
+    fig.suptitle("Torque tracking (solid: non-linear simulation, dotted: linearised closed loop)")
     return fig
 
 
-def plot_transparency_study(study, *, ax: Axes | None = None) -> Figure:
-    """Torque error amplitude [Nm] over the frequency of the imposed output velocity."""
-    fig, ax = new_axes(ax)
-    for i, plant in enumerate(study.plants):
-        color = _plant_color(plant, i)
-        for j, ref in enumerate(study.tau_refs):
-            ls = _OFFSET_STYLE[j % len(_OFFSET_STYLE)]
-            ax.loglog(
+def plot_transparency_study(study, *, ax=None) -> Figure:
+    """Torque error amplitude [Nm] over the frequency of the imposed output motion, one panel
+    per torque reference, the plants overlaid.
+
+    Parameters
+    ----------
+    study : TransparencyStudy
+    ax : sequence of Axes, one per torque reference, optional
+    """
+    n_ref = len(study.tau_refs)
+    fig, axes = _panel_grid(ax, 1, n_ref, (4.6 * n_ref + 0.8, 4.2), sharey=True)
+    for j, ref in enumerate(study.tau_refs):
+        a = axes[0, j]
+        for i, plant in enumerate(study.plants):
+            a.loglog(
                 study.freqs_hz,
                 study.error_amp[i, j],
-                color=color,
-                ls=ls,
+                color=_plant_color(plant, i),
                 lw=1.5,
                 marker=".",
-                label=f"{plant}, tau_ref = {ref:g} Nm",
+                label=_plant_label(plant),
             )
-    ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel("torque error amplitude [Nm]")
-    ax.set_title(f"Transparency (output velocity amplitude {study.velocity_amplitude:g} rad/s)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
+        a.set_title(f"tau_ref = {ref:g} Nm")
+        a.set_xlabel("frequency [Hz]")
+        a.grid(True, which="both", alpha=0.3)
+        a.legend(loc="best", fontsize="small")
+    axes[0, 0].set_ylabel("torque error amplitude [Nm]")
+    fig.suptitle(
+        f"Transparency: imposed output velocity amplitude {study.velocity_amplitude:g} "
+        "rad/s (lower is more transparent)"
+    )
     return fig
