@@ -26,10 +26,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 
 from .exceptions import ConfigError
 from .lqr import LQRSweep, lqr_sweep
-from .params import Config
+from .params import ActuatorParams, Config
+from .plant import linear_coefficients
 from .profile import PolynomialProfile, Profile, profile_from_config
 from .schedule import ScheduleFit, fit_schedule
 
@@ -318,3 +320,51 @@ def controllers_from_config(
                 config, k, name=name, profile=profile, sampled=sampled
             )
     return out
+
+
+def linearised_loop_stable(
+    actuator: ActuatorParams, plant: Profile, controller: TorqueController, tau_op: float
+) -> bool:
+    """Whether the loop linearised at the operating torque ``tau_op`` [Nm] is stable.
+
+    Continuous controller: ``s^2 + (c + b N2 rho) s + (a + b N1 rho)`` with eq 8's ``a, b, c`` at
+    the plant's stiffness ``k = k(alpha_op)`` and ``rho = k_hat/k`` (the controller's stiffness
+    model over the plant's). Sampled controller: the ZOH-discretised plant with the sampled law
+    (backward-difference torque rate through the first-order filter, held current), stable when
+    the spectral radius of the 4-state closed-loop map is below 1. The current limit is ignored
+    (saturation alone does not destabilise a stable loop).
+
+    Examples
+    --------
+    >>> from nsea_control import Config
+    >>> cfg = Config()
+    >>> gs = scheduled_controller(cfg)
+    >>> linearised_loop_stable(cfg.actuator, gs.profile, gs, 5.0)
+    True
+    >>> slow = gs.with_options(sampled=True, rate_hz=20.0)
+    >>> linearised_loop_stable(cfg.actuator, gs.profile, slow, 5.0)
+    False
+    """
+    alpha = float(plant.alpha_of_tau(tau_op))
+    k = float(plant.k(alpha))
+    k_hat = float(controller.profile.k(alpha, extrapolate=True))
+    rho = k_hat / k
+    N1, N2 = controller.N1 * rho, float(controller.N2(k_hat)) * rho
+    a, c, b = (float(v) for v in linear_coefficients(actuator, k, input="current"))
+    if not controller.sampled:
+        return bool(c + b * N2 > 0 and a + b * N1 > 0)
+    Ts = 1.0 / controller.rate_hz
+    A = np.array([[0.0, 1.0], [-a, -c]])
+    B = np.array([[0.0], [b]])
+    Ad = scipy.linalg.expm(A * Ts)
+    Bd = np.linalg.solve(A, (Ad - np.eye(2)) @ B) if abs(a) > 0 else B * Ts
+    f = math.exp(-2 * math.pi * controller.derivative_filter_hz * Ts)
+    # z = [tau, tau_dot, tau_prev, d_prev]; d = f d_prev + (1 - f)(tau - tau_prev)/Ts
+    d_row = np.array([(1 - f) / Ts, 0.0, -(1 - f) / Ts, f])
+    i_row = -N1 * np.array([1.0, 0.0, 0.0, 0.0]) - N2 * d_row
+    M = np.zeros((4, 4))
+    M[:2, :2] = Ad
+    M[:2, :] += Bd @ i_row[None, :]
+    M[2, 0] = 1.0
+    M[3, :] = d_row
+    return bool(np.max(np.abs(np.linalg.eigvals(M))) < 1.0)

@@ -35,6 +35,7 @@ from .controllers import (
     controllers_from_config,
     fixed_gain_controller,
     linear_profile,
+    linearised_loop_stable,
     scheduled_controller,
 )
 from .exceptions import ConfigError
@@ -57,6 +58,7 @@ __all__ = [
     "TransparencyStudy",
     "comparison_plants",
     "linearised_closed_loop",
+    "scenario_status",
     "step_study",
     "tracking_study",
     "transparency_study",
@@ -160,6 +162,54 @@ def _sine_grid(config: Config, freqs: np.ndarray, ctrls: Sequence[TorqueControll
     return dt, int(n_steps), t_start
 
 
+def scenario_status(
+    hit_range_limit, nonfinite, settled=True, saturated=False, linear_unstable=False
+) -> list[str]:
+    """One word per scenario for tables: why a run is not ``"ok"``.
+
+    A scenario fails when it reached the end of the spring's range, produced NaN/inf or did not
+    settle. Its status is then ``"unstable"`` when the loop linearised at the operating point is
+    unstable (:func:`~nsea_control.controllers.linearised_loop_stable`); otherwise the fact:
+    ``"range limit"`` (magnets touch), ``"diverged"`` (NaN/inf), ``"current limit"`` (did not
+    settle with the current saturated) or ``"not settled"``. Arguments broadcast (bool arrays).
+
+    Examples
+    --------
+    >>> scenario_status([False, True, True], [False, False, True], linear_unstable=[0, 0, 1])
+    ['ok', 'range limit', 'unstable']
+    """
+    flags = (hit_range_limit, nonfinite, settled, saturated, linear_unstable)
+    r, n, st, sat, lu = np.broadcast_arrays(*(np.asarray(v, dtype=bool) for v in flags))
+    fact = np.where(
+        r, "range limit", np.where(n, "diverged", np.where(sat, "current limit", "not settled"))
+    )
+    out = np.where(~(r | n | ~st), "ok", np.where(lu, "unstable", fact))
+    return [str(v) for v in out.ravel()]
+
+
+def _linear_unstable(config: Config, profiles, ctrls, taus) -> np.ndarray:
+    """``not linearised_loop_stable`` per (profile, controller, torque), once per triple."""
+    cache: dict[tuple[int, int, float], bool] = {}
+    out = []
+    for prof, ctrl, tau in zip(profiles, ctrls, taus, strict=True):
+        key = (id(prof), id(ctrl), float(tau))
+        if key not in cache:
+            cache[key] = not linearised_loop_stable(config.actuator, prof, ctrl, float(tau))
+        out.append(cache[key])
+    return np.array(out, dtype=bool)
+
+
+def _linear_unstable_grid(config: Config, plants, levels) -> np.ndarray:
+    """``not linearised_loop_stable`` per (plant, level), shape (n_plants, n_levels)."""
+    return np.array(
+        [
+            [not linearised_loop_stable(config.actuator, p.profile, p.controller, float(v))
+             for v in levels]
+            for p in plants
+        ]
+    )  # fmt: skip
+
+
 def _unwrap_deg(phase: np.ndarray) -> np.ndarray:
     return np.degrees(np.unwrap(phase, axis=-1))
 
@@ -184,6 +234,9 @@ class StepStudy:
     stable: np.ndarray
     """The loop settled near its target (finite, final 10 % within half a step of it),
     shape (n_scenarios,), bool."""
+    status: tuple[str, ...]
+    """``"ok"``, ``"range limit"``, ``"diverged"``, ``"current limit"`` or ``"unstable"`` per
+    scenario (see :func:`scenario_status`)."""
     config: Config = field(repr=False)
     """Config of the study (provenance)."""
     version: str = __version__
@@ -211,6 +264,7 @@ class StepStudy:
                     "hit_range_limit": bool(s.hit_range_limit[j]),
                     "stable": bool(self.stable[j]),
                     "nonfinite": bool(s.nonfinite[j]),
+                    "status": self.status[j],
                 }
             )
         return out
@@ -322,6 +376,10 @@ def step_study(
     with np.errstate(invalid="ignore"):
         err_tail = np.max(np.where(tail, np.abs(sim.tau - tau_to[:, None]), 0.0), axis=1)
         stable = ~sim.nonfinite & np.isfinite(err_tail) & (err_tail <= 0.5 * size)
+    limit = np.array([c.current_limit_A for c in batch])
+    saturated = np.any(np.abs(sim.current) >= limit[:, None] * (1 - 1e-9), axis=1)
+    lin_unstable = _linear_unstable(config, [profile] * len(batch), batch, tau_to)
+    status = scenario_status(sim.hit_range_limit, sim.nonfinite, stable, saturated, lin_unstable)
     return StepStudy(
         controller=tuple(names),
         tau_from=tau_from,
@@ -330,6 +388,7 @@ def step_study(
         simulation=sim,
         metrics=m,
         stable=stable,
+        status=tuple(status),
         config=config,
     )
 
@@ -434,6 +493,8 @@ class TrackingStudy:
     """A scenario produced NaN/inf, shape (n_plants, n_offsets, n_freqs), bool."""
     dt_s: np.ndarray = field(repr=False)
     """Integration step of every scenario [s], shape (n_plants, n_offsets, n_freqs)."""
+    linear_unstable: np.ndarray
+    """The loop linearised at the level is unstable, shape (n_plants, n_levels), bool."""
     config: Config = field(repr=False)
     """Config of the study."""
     version: str = __version__
@@ -444,6 +505,14 @@ class TrackingStudy:
         """Every frequency stayed finite and within the spring's range (the sine is validated
         to lie inside it, so leaving it means the loop diverged), shape (n_plants, n_offsets)."""
         return ~(self.hit_range_limit | self.nonfinite).any(axis=-1)
+
+    @property
+    def status(self) -> np.ndarray:
+        """``"ok"``, ``"range limit"`` or ``"diverged"`` per (plant, offset), see
+        :func:`scenario_status`; shape (n_plants, n_offsets)."""
+        r, n = self.hit_range_limit.any(axis=-1), self.nonfinite.any(axis=-1)
+        status = scenario_status(r, n, linear_unstable=self.linear_unstable)
+        return np.array(status).reshape(r.shape)
 
     @property
     def gain(self) -> np.ndarray:
@@ -471,6 +540,7 @@ class TrackingStudy:
                 "stable": bool(self.stable[i, j]),
                 "hit_range_limit": bool(self.hit_range_limit[i, j].any()),
                 "nonfinite": bool(self.nonfinite[i, j].any()),
+                "status": str(self.status[i, j]),
             }
             for i, p in enumerate(self.plants)
             for j, o in enumerate(self.offsets)
@@ -583,6 +653,7 @@ def tracking_study(
         hit_range_limit=sim.hit_range_limit.reshape(shape),
         nonfinite=sim.nonfinite.reshape(shape),
         dt_s=sim.dt.reshape(shape),
+        linear_unstable=_linear_unstable_grid(config, plants, offsets),
         config=config,
     )
 
@@ -608,6 +679,8 @@ class TransparencyStudy:
     """A scenario left the spring's range, shape (n_plants, n_refs, n_freqs), bool."""
     nonfinite: np.ndarray
     """A scenario produced NaN/inf, same shape, bool."""
+    linear_unstable: np.ndarray
+    """The loop linearised at the level is unstable, shape (n_plants, n_levels), bool."""
     config: Config = field(repr=False)
     """Config of the study."""
     version: str = __version__
@@ -618,6 +691,14 @@ class TransparencyStudy:
         """Every frequency stayed finite and within the spring's range,
         shape (n_plants, n_refs)."""
         return ~(self.hit_range_limit | self.nonfinite).any(axis=-1)
+
+    @property
+    def status(self) -> np.ndarray:
+        """``"ok"``, ``"range limit"`` or ``"diverged"`` per (plant, reference), see
+        :func:`scenario_status`; shape (n_plants, n_refs)."""
+        r, n = self.hit_range_limit.any(axis=-1), self.nonfinite.any(axis=-1)
+        status = scenario_status(r, n, linear_unstable=self.linear_unstable)
+        return np.array(status).reshape(r.shape)
 
     @property
     def error_amp(self) -> np.ndarray:
@@ -641,6 +722,7 @@ class TransparencyStudy:
                 "stable": bool(self.stable[i, j]),
                 "hit_range_limit": bool(self.hit_range_limit[i, j].any()),
                 "nonfinite": bool(self.nonfinite[i, j].any()),
+                "status": str(self.status[i, j]),
             }
             for i, p in enumerate(self.plants)
             for j, r in enumerate(self.tau_refs)
@@ -740,5 +822,6 @@ def transparency_study(
         linearised_error=lin,
         hit_range_limit=sim.hit_range_limit.reshape(shape),
         nonfinite=sim.nonfinite.reshape(shape),
+        linear_unstable=_linear_unstable_grid(config, plants, refs),
         config=config,
     )

@@ -48,6 +48,7 @@ __all__ = [
     "SineVelocityMotion",
     "StepSignal",
     "equilibrium_state",
+    "fastest_pole",
     "simulate",
 ]
 
@@ -617,6 +618,8 @@ def simulate(
         theta0 = np.broadcast_to(np.asarray(x0[0], dtype=float), (B,)).copy()
         omega0 = np.broadcast_to(np.asarray(x0[1], dtype=float), (B,)).copy()
 
+    if method == "rk4":
+        _check_rk4_step(actuators, profiles, ctrls, dt_arr)
     if method == "solve_ivp":
         return _simulate_solve_ivp(
             actuators, profiles, ctrls, tau_ref, motion, theta0, omega0, dt_arr, n_steps,
@@ -626,6 +629,52 @@ def simulate(
         actuators, profiles, ctrls, tau_ref, motion, theta0, omega0, dt_arr, n_steps,
         record_every, labels, progress,
     )  # fmt: skip
+
+
+RK4_STABLE_STEP = 2.5
+"""Largest ``|lambda| dt`` accepted for fixed-step RK4 (its stability region reaches 2.78 on the
+negative real axis and 2.83 on the imaginary axis)."""
+
+
+def fastest_pole(actuator: ActuatorParams, plant: Profile, controller: TorqueController) -> float:
+    """Largest closed-loop pole magnitude [rad/s] of the loop linearised over the deflection range.
+
+    Linearised about a deflection ``alpha``, eq 7 with the control law (output fixed) is
+    ``I_m n alpha'' + (R_m n + g_m N2 k_hat) alpha' + (k/n + g_m N1 k_hat) alpha = 0`` with the
+    plant's ``k = k(alpha)`` and the controller's ``k_hat``; a sampled controller leaves the
+    integrator only the open-loop plant (``N1 = N2 = 0``). Evaluated on 65 deflections up to
+    0.5 deg short of the range ends (the stiffness of ideal magnets is unbounded at contact).
+    """
+    margin = min(np.radians(0.5), 0.25 * (plant.alpha_max - plant.alpha_min))
+    alpha = np.linspace(plant.alpha_min + margin, plant.alpha_max - margin, 65)
+    k = plant.k(alpha)
+    if controller.sampled:
+        k_hat = N1 = N2 = np.zeros_like(alpha)
+    else:
+        k_hat = controller.profile.k(alpha, extrapolate=True)
+        N1, N2 = controller.N1, controller.N2(k_hat)
+    m = actuator.I_m * actuator.n
+    p1 = (actuator.R_m * actuator.n + actuator.g_m * N2 * k_hat) / m
+    p0 = (k / actuator.n + actuator.g_m * N1 * k_hat) / m
+    disc = p1 * p1 / 4.0 - p0
+    real_root = np.abs(p1) / 2.0 + np.sqrt(np.maximum(disc, 0.0))
+    return float(np.max(np.where(disc >= 0, real_root, np.sqrt(np.abs(p0)))))
+
+
+def _check_rk4_step(actuators, profiles, ctrls, dt_arr) -> None:
+    """Refuse a fixed step that RK4 cannot integrate stably for some scenario's loop."""
+    seen: dict[tuple[int, int, int], float] = {}
+    for act, prof, ctrl, dt in zip(actuators, profiles, ctrls, dt_arr, strict=True):
+        key = (id(act), id(prof), id(ctrl))
+        if key not in seen:
+            seen[key] = fastest_pole(act, prof, ctrl)
+        lam = seen[key]
+        if lam * dt > RK4_STABLE_STEP:
+            raise SimulationError(
+                f"simulation.dt_s: {dt:.3g} s is too large for fixed-step RK4 on controller "
+                f"'{ctrl.name}', whose fastest closed-loop pole is {lam:.4g} rad/s (allowed: "
+                f'dt_s <= {RK4_STABLE_STEP / lam:.3g} s, or [simulation] method = "solve_ivp")'
+            )
 
 
 def _group_order(profiles, ctrls) -> tuple[np.ndarray, list[tuple[tuple, np.ndarray]]]:

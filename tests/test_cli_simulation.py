@@ -63,10 +63,43 @@ def test_nsea_step_reports_an_unstable_loop_in_its_row(tmp_path, capsys):
         "experiments.step.levels_Nm=[[9, 10]]",
     )
     assert status == 0
-    assert "UNSTABLE" in out
+    assert "unstable" in out.splitlines()[2]
     r = _summary(tmp_path / "s")["results"][0]
     assert r["stable"] is False
     assert r["hit_range_limit"] is True
+    assert r["status"] == "unstable"
+
+
+def test_overshoot_into_the_end_stop_is_a_range_limit_not_instability(tmp_path, capsys):
+    status, _, _ = run(
+        capsys, "step", "prototype_box", "--out", str(tmp_path / "s"),
+        "--set", "experiments.step.levels_Nm=[[0, 11.2]]",
+        "--set", "experiments.step.controllers=['gs']",
+    )  # fmt: skip
+    assert status == 0
+    r = _summary(tmp_path / "s")["results"][0]
+    assert r["hit_range_limit"] is True
+    assert r["status"] == "range limit"
+
+
+def test_saturated_current_is_reported_as_current_limit(tmp_path, capsys):
+    # holding 5 Nm needs 5 / (g_m n) = 2.2 A: a 1 A limit cannot reach it
+    status, _, _ = run(
+        capsys, "step", "--out", str(tmp_path / "s"), "--set", "controller.current_limit_A=1",
+        "--set", "experiments.step.levels_Nm=[[0, 5]]",
+        "--set", "experiments.step.controllers=['gs']",
+    )  # fmt: skip
+    assert status == 0
+    assert _summary(tmp_path / "s")["results"][0]["status"] == "current limit"
+
+
+def test_step_too_large_for_the_integrator_is_a_one_line_error(tmp_path, capsys):
+    status, _, err = run(capsys, "step", "--out", str(tmp_path / "s"), "--set", "lqr.R=1e-9")
+    assert status == 2
+    assert err.startswith("error: simulation.dt_s: ")
+    assert "fastest closed-loop pole" in err
+    assert "(allowed: dt_s <= " in err
+    assert not (tmp_path / "s").exists()
 
 
 def test_nsea_step_level_outside_the_range_is_one_line_exit_2(tmp_path, capsys):

@@ -128,3 +128,18 @@ def test_current_limit_clips_the_law(paper_config):
 def test_unknown_controller_name_is_a_config_error(paper_config):
     with pytest.raises(ConfigError, match=r"unknown controller 'mid'.*allowed: gs, low, high"):
         controllers_from_config(paper_config, ["gs", "mid"])
+
+
+def test_linearised_sampled_loop_stability_agrees_with_the_simulation():
+    """The discrete analysis predicts exactly which sampled step scenarios blow up."""
+    from nsea_control import load_config, step_study
+    from nsea_control.controllers import controllers_from_config, linearised_loop_stable
+
+    cfg = load_config("paper_sim", overrides=["controller.sampled=true"])
+    study = step_study(cfg, levels=[(0.0, 1.0), (9.0, 10.0)], controllers=["low", "high"],
+                       progress=False)  # fmt: skip
+    ctrls = controllers_from_config(cfg, ["low", "high"])
+    for name, tau_to, stable in zip(study.controller, study.tau_to, study.stable, strict=True):
+        c = ctrls[name]
+        assert linearised_loop_stable(cfg.actuator, c.profile, c, float(tau_to)) == bool(stable)
+    assert not all(study.stable)  # the 200 Hz "low" loop at 10 Nm is unstable: the check can fail

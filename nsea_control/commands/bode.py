@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
             r["offset_Nm"],
             r["bandwidth_hz"],
             r["linearised_bandwidth_hz"],
-            "ok" if r["stable"] else "UNSTABLE (left the range)",
+            r["status"],
         )
         for r in data["results"]
     ]

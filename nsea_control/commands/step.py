@@ -29,20 +29,13 @@ into DIR:
                  nonfinite; plus t_step_s, dt_s, success, message
   step.csv       t_s and the torque of every scenario (tau_<controller>_<from>_<to>_Nm)
   step.png       step responses per torque region
-An unstable loop is reported in its row (status UNSTABLE), not as an error.
+A failed scenario is reported in its row, not as an error: status "range limit" (magnets
+touched), "diverged" (NaN/inf), "current limit" (saturated, not settled) or "unstable".
 """
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser, default_out="results/step")
-
-
-def _status(rec: dict) -> str:
-    if not rec["stable"]:
-        return "UNSTABLE (NaN/inf, stopped)" if rec["nonfinite"] else "UNSTABLE"
-    if rec["hit_range_limit"]:
-        return "range limit hit"
-    return "ok"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -69,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
             1e3 * r["settling_time_s"],
             r["overshoot_pct"],
             r["steady_state_error_Nm"],
-            _status(r),
+            r["status"],
         )
         for r in data["results"]
     ]

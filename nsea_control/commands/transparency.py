@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
                 float(amp[0]),
                 float(amp[k]),
                 float(r["freq_hz"][k]),
-                "ok" if r["stable"] else "UNSTABLE (left the range)",
+                r["status"],
             )
         )
     headers = ["plant", "tau_ref [Nm]", "error at f_min [Nm]", "peak error [Nm]",

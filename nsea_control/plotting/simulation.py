@@ -70,9 +70,12 @@ def plot_step_study(study, *, ax=None) -> Figure:
             if (study.tau_from[j], study.tau_to[j]) != (lo, hi):
                 continue
             style = dict(_CTRL_STYLE.get(name, {"label": name}))
-            if not study.stable[j]:
-                style["label"] = f"{style['label']} (unstable)"
-            a.plot(sim.t[j] - study.t_step, sim.tau[j], lw=1.4, **style)
+            if study.status[j] != "ok":
+                style["label"] = f"{style['label']} ({study.status[j]})"
+            tau = sim.tau[j]
+            if sim.hit_range_limit[j]:
+                tau = np.where(sim.t[j] > sim.t_range_limit[j], np.nan, tau)  # after contact
+            a.plot(sim.t[j] - study.t_step, tau, lw=1.4, **style)
         j0 = next(
             j
             for j in range(len(study.controller))
