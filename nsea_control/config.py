@@ -20,7 +20,7 @@ from typing import Any
 from .exceptions import ConfigError
 from .params import SECTIONS, Config
 
-__all__ = ["dump_config", "load_config", "parse_override", "shipped_configs"]
+__all__ = ["as_config", "dump_config", "load_config", "parse_override", "shipped_configs"]
 
 _PATH_FIELDS = {("profile", "csv"), ("element", "vendor_csv")}
 
@@ -195,6 +195,28 @@ def load_config(path_or_name: str | Path | None = None, overrides: Iterable[str]
     except ConfigError as exc:
         field_key = exc.key.split("[")[0]
         raise exc.with_source("--set" if field_key in overridden else source) from None
+
+
+def as_config(config: Config | str | Path) -> Config:
+    """``config`` itself, or the config a path or shipped name refers to (see :func:`load_config`).
+
+    Lets every public function take ``"paper_sim"`` where it takes a :class:`Config`.
+
+    Examples
+    --------
+    >>> as_config("paper_sim").name
+    'paper_sim'
+    """
+    if isinstance(config, Config):
+        return config
+    if isinstance(config, str | Path):
+        return load_config(config)
+    raise ConfigError(
+        "config",
+        f"expected a Config, a .toml path or a shipped config name, got {type(config).__name__}",
+        "Config, str or Path",
+        "argument",
+    )
 
 
 def _toml_value(value: Any) -> str:

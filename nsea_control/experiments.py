@@ -30,6 +30,7 @@ import control as ct
 import numpy as np
 
 from ._version import __version__
+from .config import as_config
 from .controllers import (
     TorqueController,
     controllers_from_config,
@@ -333,6 +334,7 @@ def step_study(
     >>> rec["controller"], rec["overshoot_pct"] < 8, abs(rec["steady_state_error_Nm"]) < 1e-6
     ('gs', True, True)
     """
+    config = as_config(config)
     sp = config.step
     key, source = "experiments.step.levels_Nm", config.source
     if levels is None:
@@ -612,6 +614,7 @@ def tracking_study(
     >>> [r["plant"] for r in s.to_dict()["results"]]
     ['nonlinear', 'linear_k30', 'linear_k300']
     """
+    config = as_config(config)
     tp = config.tracking
     profile = profile if profile is not None else profile_from_config(config)
     o_key, o_src = ("offsets", "argument") if offsets is not None else (
@@ -792,6 +795,7 @@ def transparency_study(
     >>> bool(s.error_amp[0, 0, 1] > s.error_amp[0, 0, 0])
     True
     """
+    config = as_config(config)
     tp = config.transparency
     profile = profile if profile is not None else profile_from_config(config)
     r_key, r_src = ("tau_refs", "argument") if tau_refs is not None else (

@@ -23,6 +23,7 @@ import control as ct
 import numpy as np
 
 from ._version import __version__
+from .config import as_config
 from .exceptions import ConfigError, DesignError
 from .params import ActuatorParams, Config, LQRParams
 from .plant import linear_coefficients, linear_plant
@@ -170,7 +171,7 @@ def lqr_sweep(config: Config, k=None, engine: str | None = None) -> LQRSweep:
 
     Parameters
     ----------
-    config : Config
+    config : Config, or a config path or shipped name
         Actuator, LQR weights and (unless ``k`` is given) the grid ``[schedule]``.
     k : array_like, shape (n_points,), optional
         Stiffness grid [Nm/rad], strictly increasing; overrides the config's grid.
@@ -191,6 +192,7 @@ def lqr_sweep(config: Config, k=None, engine: str | None = None) -> LQRSweep:
     >>> round(sweep.N_FF, 5)
     4.49402
     """
+    config = as_config(config)
     engine = engine or config.lqr.engine
     if engine not in ENGINES:
         raise ConfigError("engine", f"unknown engine {engine!r}", ", ".join(ENGINES), "argument")

@@ -74,6 +74,10 @@ def _range_text(meta: dict) -> str:
     unit = f" {meta['unit']}" if meta["unit"] else ""
     if meta["choices"]:
         return "one of " + ", ".join(repr(c) for c in meta["choices"])
+    if meta["kind"].lstrip("?") == "str":
+        return "a file path (relative paths resolve against the config file)"
+    if meta["kind"].lstrip("?") == "bool":
+        return "true, false"
     lo_txt = None if lo is None else f"{lo:g} {'<' if meta['lo_open'] else '<='}"
     hi_txt = None if hi is None else f"{'<' if meta['hi_open'] else '<='} {hi:g}"
     if lo_txt and hi_txt:

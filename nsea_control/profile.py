@@ -59,6 +59,9 @@ class Profile(ABC):
     """Smallest valid deflection [rad]."""
     alpha_max: float
     """Largest valid deflection [rad]."""
+    k_peak_margin: float = 0.0
+    """Deflection [rad] short of the range ends up to which stiffness figures are reported: 0 for
+    smooth profiles; 0.5 deg for magnet elements, whose stiffness is unbounded at contact."""
 
     @abstractmethod
     def _tau(self, alpha: np.ndarray) -> np.ndarray: ...

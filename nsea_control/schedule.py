@@ -248,19 +248,24 @@ def profile_coverage(profile, k_min: float, k_max: float) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``profile_k_min``/``profile_k_max``: stiffness range of the profile [Nm/rad];
+        ``profile_k_min``/``profile_k_max``: stiffness range of the profile [Nm/rad] (up to
+        ``profile.k_peak_margin`` short of the range ends: a magnet element's stiffness is
+        unbounded at contact, so its peak is reported at ``alpha_max - 0.5 deg``);
         ``tau_range_Nm``: its torque range; ``tau_at_k_min_Nm``/``tau_at_k_max_Nm``: smallest
         torque magnitude [Nm] at which the profile reaches ``k_min``/``k_max`` (``None`` if it
         never does); ``covers_profile``: whether ``[k_min, k_max]`` spans every stiffness the
         profile reaches (else the scheduled law extrapolates beyond the design range).
     """
-    _alpha, tau, k = profile.curve(4001)
+    _, tau, _ = profile.curve(4001)
+    margin = profile.k_peak_margin
+    alpha_k = np.linspace(profile.alpha_min + margin, profile.alpha_max - margin, 4001)
+    k, tau_k = profile.k(alpha_k), profile.tau(alpha_k)
 
     def torque_reaching(level: float) -> float | None:
         reached = np.flatnonzero(k >= level)
         if reached.size == 0:
             return None
-        return float(np.min(np.abs(tau[reached])))
+        return float(np.min(np.abs(tau_k[reached])))
 
     return {
         "profile": profile.describe(),

@@ -484,6 +484,14 @@ def vendor_force_curve(path: str | Path) -> ForceCurve:
             "strictly increasing gap_mm",
             src,
         )
+    if force[0] <= 0 or np.any(force < 0):
+        i = int(np.argmax(force < 0)) if np.any(force < 0) else 0
+        raise ConfigError(
+            f"line {lines[i]}",
+            f"force {force[i]:g} N is not a repelling force",
+            "force_N > 0 at contact and >= 0 elsewhere",
+            src,
+        )
     bad = np.flatnonzero(np.diff(force) > 0)
     if bad.size:
         i = int(bad[0]) + 1
@@ -491,14 +499,6 @@ def vendor_force_curve(path: str | Path) -> ForceCurve:
             f"line {lines[i]}",
             f"force rises with the gap ({force[i - 1]:g} N then {force[i]:g} N)",
             "repelling force that does not increase with gap_mm",
-            src,
-        )
-    if force[0] <= 0 or np.any(force < 0):
-        i = int(np.argmax(force < 0)) if np.any(force < 0) else 0
-        raise ConfigError(
-            f"line {lines[i]}",
-            f"force {force[i]:g} N is not a repelling force",
-            "force_N > 0 at contact and >= 0 elsewhere",
             src,
         )
     return ForceCurve(gap, force, "vendor", {"model": "vendor-table", "csv": src})

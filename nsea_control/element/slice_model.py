@@ -139,6 +139,8 @@ class ElementProfile(Profile):
     (0.0, True)
     """
 
+    k_peak_margin = K_MAX_MARGIN
+
     def __init__(
         self,
         geometry: ElementGeometry,

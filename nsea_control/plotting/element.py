@@ -108,7 +108,7 @@ def plot_measured_fit(fit, *, model=None, ax=None) -> Figure:
     )
     a2.plot(np.degrees(a), p.k(a), lw=2, label="fit")
     if model is not None:
-        am = min(fit.alpha_max, model.alpha_max)
+        am = min(fit.alpha_max, model.alpha_max - model.k_peak_margin)
         b = np.linspace(-am, am, 401)
         a1.plot(np.degrees(b), model.tau(b), "k--", lw=1.3, label="model")
         a2.plot(np.degrees(b), model.k(b), "k--", lw=1.3, label="model")
