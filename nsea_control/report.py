@@ -290,9 +290,13 @@ def _records_tables(name: str, title: str, records: Sequence[Mapping[str, Any]])
     return tables
 
 
+_NOT_ID = frozenset({"status", "message", "reason"})
+"""Text fields of a record that describe its outcome, not which scenario it is."""
+
+
 def _record_label(record: Mapping[str, Any], keys: Sequence[str]) -> str:
     """``"nonlinear 9 Nm"``: the text fields and torque levels that identify a record."""
-    words = [str(record[k]) for k in keys if isinstance(record.get(k), str)]
+    words = [str(record[k]) for k in keys if isinstance(record.get(k), str) and k not in _NOT_ID]
     words += [
         f"{record[k]:g} Nm"
         for k in keys
@@ -333,8 +337,12 @@ def _sim_headline(name: str, records: Sequence[Mapping[str, Any]]) -> str:
     """One line of key numbers of a simulation study's records."""
     if not records:
         return ""
+    statuses = [r["status"] for r in records if isinstance(r.get("status"), str)]
     flags = sum(bool(r.get("hit_range_limit")) for r in records)
     bad = sum(bool(r.get("nonfinite")) or r.get("stable") is False for r in records)
+    if statuses:  # the study names each scenario's outcome itself
+        flags = bad = 0
+        counts = {st: statuses.count(st) for st in dict.fromkeys(statuses) if st != "ok"}
     try:
         if name == "step":
             levels = "/".join(
@@ -356,6 +364,8 @@ def _sim_headline(name: str, records: Sequence[Mapping[str, Any]]) -> str:
             )
     except (KeyError, TypeError, ValueError):
         text = f"{len(records)} scenarios"
+    if statuses and counts:
+        text += "; not ok: " + ", ".join(f"{n} {st}" for st, n in counts.items())
     if flags:
         text += f"; {flags} scenario(s) reached the end of the spring's range"
     if bad:

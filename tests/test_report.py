@@ -267,6 +267,19 @@ def test_headline_survives_missing_values_and_flags_scenarios():
     assert "1 scenario(s) unstable or non-finite" in text
 
 
+def test_headline_reports_the_studies_own_scenario_status():
+    from nsea_control.report import _records_tables, _sim_headline
+
+    records = [
+        {"plant": "nonlinear", "offset_Nm": 0.0, "bandwidth_hz": 7.3, "status": "ok"},
+        {"plant": "nonlinear", "offset_Nm": 9.0, "bandwidth_hz": None, "status": "range limit"},
+    ]
+    assert _sim_headline("bode", records).endswith("; not ok: 1 range limit")
+    lists = [dict(r, freq_hz=[1, 2], gain=[1.0, 0.5]) for r in records]
+    per_freq = _records_tables("bode", "B", lists)[1]
+    assert per_freq.headers[1] == "nonlinear 0 Nm: gain"  # the status is no part of the label
+
+
 def test_table_columns():
     t = ReportTable("x", "X", ("a", "b"), ((1, "u"), (2, "v")))
     assert t.columns() == {"a": [1, 2], "b": ["u", "v"]}
