@@ -62,7 +62,7 @@ from .profile import (
     profile_from_config,
 )
 from .report import STUDIES, Report, ReportTable, StudyOutcome, build_report, write_report
-from .schedule import ScheduleFit, exact_N2, fit_schedule
+from .schedule import ScheduleDesign, ScheduleFit, exact_N2, fit_schedule, schedule_design
 from .simulate import (
     SimulationResult,
     SineSignal,
@@ -93,6 +93,7 @@ __all__ = [
     "ProfileRangeError",
     "Report",
     "ReportTable",
+    "ScheduleDesign",
     "ScheduleFit",
     "ScheduleParams",
     "SimulationError",
@@ -132,6 +133,7 @@ __all__ = [
     "nonlinear_iosystem",
     "nonlinear_rhs",
     "profile_from_config",
+    "schedule_design",
     "scheduled_controller",
     "shipped_configs",
     "simulate",

@@ -29,7 +29,15 @@ from .exceptions import ConfigError, DesignError
 from .lqr import LQRSweep, lqr_gains
 from .plant import linear_coefficients
 
-__all__ = ["FORMS", "ScheduleFit", "exact_N2", "fit_schedule", "profile_coverage"]
+__all__ = [
+    "FORMS",
+    "ScheduleDesign",
+    "ScheduleFit",
+    "exact_N2",
+    "fit_schedule",
+    "profile_coverage",
+    "schedule_design",
+]
 
 FORMS = ("power", "rational", "rational2", "exact", "lut")
 _N_DENSE = 2001
@@ -276,3 +284,85 @@ def profile_coverage(profile, k_min: float, k_max: float) -> dict[str, Any]:
         "tau_at_k_max_Nm": torque_reaching(k_max),
         "covers_profile": bool(k.min() >= k_min and k.max() <= k_max),
     }
+
+
+@dataclass(frozen=True)
+class ScheduleDesign:
+    """A config's whole gain-schedule design: the sweep, the exported law and every law's error."""
+
+    sweep: LQRSweep
+    """LQR gains over the stiffness grid."""
+    fit: ScheduleFit
+    """The exported N2(k) law (``[schedule] fit`` unless overridden)."""
+    fits: dict[str, ScheduleFit]
+    """Every law of :data:`FORMS`, for comparison."""
+    coverage: dict[str, Any]
+    """:func:`profile_coverage` of the config's element profile."""
+
+    @property
+    def input_unit(self) -> str:
+        """Unit of the control input: ``"A"`` (current) or ``"Nm"`` (motor torque)."""
+        return "A" if self.sweep.input == "current" else "Nm"
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``summary.json`` keys of ``nsea gains``: ``N1``, ``N_FF``, ``k_min``, ``k_max``,
+        ``n_points``, ``engine``, ``input``, ``fit`` = {``form``, ``params``, ``max_rel_error``},
+        ``fit_errors`` (every law) and ``profile_coverage``."""
+        s, f = self.sweep, self.fit
+        return {
+            "N1": float(s.N1[0]),
+            "N_FF": s.N_FF,
+            "k_min": float(s.k[0]),
+            "k_max": float(s.k[-1]),
+            "n_points": int(s.k.size),
+            "engine": s.engine,
+            "input": s.input,
+            "fit": {"form": f.form, "params": f.params, "max_rel_error": f.max_rel_error},
+            "fit_errors": {name: g.max_rel_error for name, g in self.fits.items()},
+            "profile_coverage": self.coverage,
+        }
+
+    def plot(self, ax=None):
+        """N1 and N2 over k, the exported law dashed (:func:`nsea_control.plotting.plot_gains`)."""
+        return self.sweep.plot(ax=ax, fit=self.fit)
+
+
+def schedule_design(
+    config, *, engine: str | None = None, form: str | None = None, profile=None
+) -> ScheduleDesign:
+    """Design a config's gain schedule: LQR sweep, every N2(k) law, coverage of the profile.
+
+    Parameters
+    ----------
+    config : Config, or a config path or shipped name
+    engine : {"closed-form", "python-control"}, optional
+        Default ``[lqr] engine``.
+    form : str, optional
+        Exported law, one of :data:`FORMS`; default ``[schedule] fit``.
+    profile : Profile, optional
+        Element profile; default ``profile_from_config(config)``.
+
+    Returns
+    -------
+    ScheduleDesign
+
+    Examples
+    --------
+    >>> design = schedule_design("paper_sim")
+    >>> design.fit.form, design.to_dict()["fit"]["max_rel_error"] < 0.01
+    ('power', True)
+    """
+    from .config import as_config
+    from .lqr import lqr_sweep
+    from .profile import profile_from_config
+
+    config = as_config(config)
+    profile = profile if profile is not None else profile_from_config(config)
+    sweep = lqr_sweep(config, engine=engine)
+    lut_points = config.schedule.lut_points
+    fits = {f: fit_schedule(sweep, f, lut_points=lut_points) for f in FORMS}
+    chosen = form or config.schedule.fit
+    if chosen not in fits:
+        raise ConfigError("form", f"unknown schedule form {chosen!r}", ", ".join(FORMS), "argument")
+    coverage = profile_coverage(profile, float(sweep.k[0]), float(sweep.k[-1]))
+    return ScheduleDesign(sweep=sweep, fit=fits[chosen], fits=fits, coverage=coverage)

@@ -8,9 +8,8 @@ import time
 import numpy as np
 
 from ..export import OutputDir, csv_text, json_text, mat_bytes, schedule_header, schedule_json
-from ..lqr import ENGINES, lqr_sweep
-from ..profile import profile_from_config
-from ..schedule import FORMS, fit_schedule, profile_coverage
+from ..lqr import ENGINES
+from ..schedule import FORMS, schedule_design
 from ._common import (
     add_config_arguments,
     config_from_args,
@@ -56,16 +55,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     config = config_from_args(args)
-    profile = profile_from_config(config)
-    sweep = lqr_sweep(config, engine=args.engine)
-    coverage = profile_coverage(profile, float(sweep.k[0]), float(sweep.k[-1]))
-    form = args.fit or config.schedule.fit
-    lut_points = config.schedule.lut_points
-    fit = fit_schedule(sweep, form, lut_points=lut_points)
-    fit_errors = {f: fit_schedule(sweep, f, lut_points=lut_points).max_rel_error for f in FORMS}
-    unit = "A" if sweep.input == "current" else "Nm"
-
-    from ..plotting import plot_gains
+    design = schedule_design(config, engine=args.engine, form=args.fit)
+    sweep, fit, coverage, unit = design.sweep, design.fit, design.coverage, design.input_unit
 
     with OutputDir(args.out) as out:
         out.write_text(
@@ -97,22 +88,9 @@ def run(args: argparse.Namespace) -> int:
                 }
             ),
         )
-        save_figure(out, "gains.png", plot_gains(sweep, fit=fit))
+        save_figure(out, "gains.png", design.plot())
         summary = summary_header(config, NAME, started)
-        summary.update(
-            {
-                "N1": float(sweep.N1[0]),
-                "N_FF": sweep.N_FF,
-                "k_min": float(sweep.k[0]),
-                "k_max": float(sweep.k[-1]),
-                "n_points": int(sweep.k.size),
-                "engine": sweep.engine,
-                "input": sweep.input,
-                "fit": {"form": fit.form, "params": fit.params, "max_rel_error": fit.max_rel_error},
-                "fit_errors": fit_errors,
-                "profile_coverage": coverage,
-            }
-        )
+        summary.update(design.to_dict())
         write_summary(out, summary)
 
     show = np.unique(np.linspace(0, sweep.k.size - 1, min(sweep.k.size, 5)).round().astype(int))
@@ -132,6 +110,8 @@ def run(args: argparse.Namespace) -> int:
         f"{coverage['tau_range_Nm'][1]:.4g} Nm; k_max = {sweep.k[-1]:.4g} Nm/rad "
         + (f"is reached at |tau| = {reach:.4g} Nm" if reach is not None else "is never reached")
     )
-    print("laws: " + ", ".join(f"{f} {100 * e:.2g} %" for f, e in fit_errors.items()))
+    print(
+        "laws: " + ", ".join(f"{f} {100 * g.max_rel_error:.2g} %" for f, g in design.fits.items())
+    )
     print_results_location(out)
     return 0
