@@ -427,14 +427,21 @@ def _figures(obj: Any) -> list[Any]:
 
 
 def _study_gains(config: Config) -> dict[str, Any]:
+    from . import schedule
     from .lqr import lqr_sweep
-    from .schedule import FORMS, fit_schedule
 
-    sweep = lqr_sweep(config)
     form = config.schedule.fit
-    lut_points = config.schedule.lut_points
-    fits = {f: fit_schedule(sweep, f, lut_points=lut_points) for f in FORMS}
-    fit = fits[form]
+    coverage = None
+    design_fn = getattr(schedule, "schedule_design", None)
+    if design_fn is not None:  # the design `nsea gains` writes, shared
+        design = design_fn(config)
+        sweep, fits, fit = design.sweep, design.fits, design.fit
+        coverage = design.coverage
+    else:
+        sweep = lqr_sweep(config)
+        lut_points = config.schedule.lut_points
+        fits = {f: schedule.fit_schedule(sweep, f, lut_points=lut_points) for f in schedule.FORMS}
+        fit = fits[form]
     unit = "A" if sweep.input == "current" else "Nm"
     summary = {
         "N1": float(sweep.N1[0]),
@@ -468,7 +475,8 @@ def _study_gains(config: Config) -> dict[str, Any]:
         ),
     )
     tables = [gains, errors]
-    coverage = _coverage(config, sweep)
+    if coverage is None:
+        coverage = _coverage(config, sweep)
     if coverage is not None:
         summary["profile_coverage"] = coverage
         reach = coverage["tau_at_k_max_Nm"]
