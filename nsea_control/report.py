@@ -13,9 +13,9 @@ key                       study                                             appl
 ========================  ================================================  ==================
 
 A study that cannot run on this config (no ``[element]`` section, a step level beyond the
-profile's torque range, ...) is *skipped* with the reason; a study whose code is not part of this
-build is *unavailable*; a study that crashes is *failed* (with the exception) and the others still
-run. Nothing is ever faked: a study that did not run has no tables, figures or summary.
+profile's torque range, ...) is *skipped* with the reason; a study that crashes is *failed*
+(with the exception) and the others still run. Nothing is ever faked: a study that did not run
+has no tables, figures or summary.
 
 :class:`Report` holds the outcomes; :func:`report_html` renders the self-contained page (figures
 as base64 PNG, no network) and :func:`write_report` writes ``report.html``, ``summary.json``, one
@@ -29,8 +29,6 @@ from __future__ import annotations
 import base64
 import datetime as _dt
 import html
-import importlib
-import inspect
 import io
 import math
 import re
@@ -42,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from . import experiments
 from ._version import __version__
 from .config import dump_config
 from .exceptions import ConfigError, NseaError
@@ -69,9 +68,9 @@ TITLES: dict[str, str] = {
 }
 """Section titles of the page, per study key."""
 
-STATUSES: tuple[str, ...] = ("ran", "skipped", "unavailable", "failed")
-"""Outcome of a study: ran; skipped (does not apply to this config, reason given); unavailable
-(its code is not part of this build); failed (crashed: an internal error, reason given)."""
+STATUSES: tuple[str, ...] = ("ran", "skipped", "failed")
+"""Outcome of a study: ran; skipped (does not apply to this config, reason given); failed
+(crashed: an internal error, reason given)."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -153,7 +152,7 @@ class Report:
 
     @property
     def success(self) -> bool:
-        """True unless a study failed (crashed); skipped or unavailable ones are no failure."""
+        """True unless a study failed (crashed); skipped ones are no failure."""
         return all(o.status != "failed" for o in self.outcomes)
 
     @property
@@ -214,28 +213,8 @@ class Report:
 # --------------------------------------------------------------------------------------------
 # studies
 # --------------------------------------------------------------------------------------------
-class _Unavailable(Exception):
-    """The code of a study is not part of this build."""
-
-
 class _NotApplicable(Exception):
     """The study does not apply to this config (the message says why)."""
-
-
-def _api(name: str, modules: Sequence[str], issue: str) -> Callable[..., Any]:
-    """The public function ``name`` from the package root (or the module that defines it)."""
-    pkg = importlib.import_module(__package__)
-    func = getattr(pkg, name, None)
-    for mod in modules:
-        if func is not None:
-            break
-        try:
-            func = getattr(importlib.import_module(f"{__package__}.{mod}"), name, None)
-        except ImportError:
-            func = None
-    if func is None:
-        raise _Unavailable(f"not in this build (no nsea_control.{name}: {issue} has not landed)")
-    return func
 
 
 def _num(v: Any) -> Any:
@@ -427,33 +406,12 @@ def _figures(obj: Any) -> list[Any]:
 
 
 def _study_gains(config: Config) -> dict[str, Any]:
-    from . import schedule
-    from .lqr import lqr_sweep
+    from .schedule import schedule_design
 
-    form = config.schedule.fit
-    coverage = None
-    design_fn = getattr(schedule, "schedule_design", None)
-    if design_fn is not None:  # the design `nsea gains` writes, shared
-        design = design_fn(config)
-        sweep, fits, fit = design.sweep, design.fits, design.fit
-        coverage = design.coverage
-    else:
-        sweep = lqr_sweep(config)
-        lut_points = config.schedule.lut_points
-        fits = {f: schedule.fit_schedule(sweep, f, lut_points=lut_points) for f in schedule.FORMS}
-        fit = fits[form]
-    unit = "A" if sweep.input == "current" else "Nm"
-    summary = {
-        "N1": float(sweep.N1[0]),
-        "N_FF": sweep.N_FF,
-        "k_min": float(sweep.k[0]),
-        "k_max": float(sweep.k[-1]),
-        "n_points": int(sweep.k.size),
-        "engine": sweep.engine,
-        "input": sweep.input,
-        "fit": {"form": fit.form, "params": fit.params, "max_rel_error": fit.max_rel_error},
-        "fit_errors": {f: s.max_rel_error for f, s in fits.items()},
-    }
+    design = schedule_design(config)
+    sweep, fits, fit, coverage = design.sweep, design.fits, design.fit, design.coverage
+    form, unit = fit.form, design.input_unit
+    summary = design.to_dict()
     show = np.unique(np.linspace(0, sweep.k.size - 1, min(sweep.k.size, 8)).round().astype(int))
     gains = ReportTable(
         "gains",
@@ -475,10 +433,7 @@ def _study_gains(config: Config) -> dict[str, Any]:
         ),
     )
     tables = [gains, errors]
-    if coverage is None:
-        coverage = _coverage(config, sweep)
     if coverage is not None:
-        summary["profile_coverage"] = coverage
         reach = coverage["tau_at_k_max_Nm"]
         tables.append(
             ReportTable(
@@ -512,22 +467,6 @@ def _study_gains(config: Config) -> dict[str, Any]:
     }
 
 
-def _coverage(config: Config, sweep: Any) -> dict[str, Any] | None:
-    """How the schedule's stiffness range maps onto the config's profile (None if unknown)."""
-    from . import schedule
-
-    func = getattr(schedule, "profile_coverage", None)
-    if func is None:
-        return None
-    try:
-        from .profile import profile_from_config
-
-        profile = profile_from_config(config)
-    except (NseaError, ImportError):
-        return None
-    return func(profile, float(sweep.k[0]), float(sweep.k[-1]))
-
-
 def _element_summary(result: Any, profile: Any) -> dict[str, Any]:
     for attr in ("summary", "to_dict"):
         f = getattr(result, attr, None)
@@ -549,7 +488,8 @@ def _element_summary(result: Any, profile: Any) -> dict[str, Any]:
 def _study_element(config: Config) -> dict[str, Any]:
     if config.element is None:
         raise _NotApplicable("the config has no [element] section (no magnet element to design)")
-    element_profile = _api("element_profile", ("element",), "issue 3")
+    from .element import element_profile
+
     profile = element_profile(config.element)
     metrics = getattr(profile, "metrics", None)
     result = metrics() if callable(metrics) else profile
@@ -624,17 +564,15 @@ K_MARGIN = math.radians(0.5)
 """Stiffness is shown up to ``alpha_max - K_MARGIN`` [rad]: it is unbounded at contact (SPEC 2)."""
 
 _SIM_APIS = {
-    "step": ("step_study", "Step metrics per torque level and controller"),
-    "bode": ("tracking_study", "Torque tracking: -3 dB bandwidth per plant and offset"),
-    "transparency": ("transparency_study", "Transparency: torque error amplitude"),
+    "step": (experiments.step_study, "Step metrics per torque level and controller"),
+    "bode": (experiments.tracking_study, "Torque tracking: -3 dB bandwidth per plant and offset"),
+    "transparency": (experiments.transparency_study, "Transparency: torque error amplitude"),
 }
 
 
 def _study_sim(name: str, config: Config, progress: bool) -> dict[str, Any]:
-    func_name, title = _SIM_APIS[name]
-    func = _api(func_name, ("experiments",), "issue 4")
-    kwargs = {"progress": progress} if "progress" in inspect.signature(func).parameters else {}
-    result = func(config, **kwargs)
+    func, title = _SIM_APIS[name]
+    result = func(config, progress=progress)
     d = result.to_dict()
     records = list(d.get("results", []))
     summary = _plain_summary(d)
@@ -665,15 +603,13 @@ _RUNNERS: dict[str, Callable[[Config, bool], dict[str, Any]]] = {
     "transparency": lambda c, progress: _study_sim("transparency", c, progress),
 }
 """Study key -> ``runner(config, progress)`` returning the study's result, summary, tables,
-headline and figure maker; raises to mark the study skipped, unavailable or failed."""
+headline and figure maker; raises to mark the study skipped or failed."""
 
 
 def _run_one(name: str, config: Config, progress: bool) -> StudyOutcome:
     t0 = time.perf_counter()
     try:
         out = _RUNNERS[name](config, progress)
-    except _Unavailable as exc:
-        return StudyOutcome(name, "unavailable", str(exc), time.perf_counter() - t0)
     except (_NotApplicable, NseaError) as exc:
         return StudyOutcome(name, "skipped", str(exc), time.perf_counter() - t0)
     except Exception as exc:  # a crashing study must not hide the others
@@ -732,7 +668,7 @@ def build_report(
     -------
     Report
         One outcome per study: ran, skipped (does not apply to this config, with the reason),
-        unavailable (not in this build) or failed (an internal error, with the exception).
+        or failed (an internal error, with the exception).
 
     Raises
     ------
@@ -821,7 +757,7 @@ padding:.3em 0}th,td{border:1px solid #ccc;padding:.25em .6em;text-align:right}
 th{background:#f3f3f3}td:first-child,th:first-child,td.t{text-align:left}
 figure{margin:1em 0}img{max-width:100%;height:auto;border:1px solid #eee}
 .status{display:inline-block;padding:.1em .6em;border-radius:.8em;font-size:.85em;color:#fff}
-.ran{background:#2e7d32}.skipped{background:#ef6c00}.unavailable{background:#757575}
+.ran{background:#2e7d32}.skipped{background:#ef6c00}
 .failed{background:#c62828}.note{background:#fff8e1;border-left:4px solid #ef6c00;padding:.6em 1em}
 .scroll{overflow-x:auto;max-width:100%}
 pre{background:#f7f7f7;padding:1em;overflow:auto;font-size:.85em}.meta td{text-align:left}

@@ -92,21 +92,14 @@ def test_outcomes_cover_every_study(quick_report):
 
 
 @pytest.mark.parametrize("study", sorted(SIM))
-def test_simulation_studies_run_or_are_declared_unavailable(quick_report, study):
+def test_simulation_studies_run_with_their_records_and_tables(quick_report, study):
     outcome = quick_report[study]
-    if hasattr(nsea_control, SIM[study]):
-        assert outcome.status == "ran", outcome.reason
-        records = outcome.summary["results"]
-        assert records
-        assert RECORD_KEYS[study] <= set(records[0])
-        assert outcome.tables
-        assert all(t.rows for t in outcome.tables)
-    else:
-        assert outcome.status == "unavailable"
-        assert "issue 4" in outcome.reason
-        assert outcome.summary is None
-        assert not outcome.tables
-        assert not outcome.figures()
+    assert outcome.status == "ran", outcome.reason
+    records = outcome.summary["results"]
+    assert records
+    assert RECORD_KEYS[study] <= set(records[0])
+    assert outcome.tables
+    assert all(t.rows for t in outcome.tables)
 
 
 def test_summary_merges_studies(quick_report):
@@ -167,23 +160,11 @@ kind = "element"
 """
 
 
-def _has_element_api() -> bool:
-    try:
-        from nsea_control.element import element_profile  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 def test_element_study_runs_on_a_config_with_a_magnet_element(tmp_path):
     path = tmp_path / "proto.toml"
     path.write_text(ELEMENT_TOML)
     rep = build_report(load_config(path), studies=["element", "gains"], progress=False)
     outcome = rep["element"]
-    if not _has_element_api():
-        assert outcome.status == "unavailable"
-        assert "issue 3" in outcome.reason
-        return
     assert outcome.status == "ran", outcome.reason
     s = outcome.summary
     # the prototype of SPEC section 2: about +-10 Nm, k0 >= 20 Nm/rad, 10 deg
@@ -197,7 +178,6 @@ def test_element_study_runs_on_a_config_with_a_magnet_element(tmp_path):
     assert rep["gains"].status == "ran"
 
 
-@pytest.mark.skipif(not hasattr(nsea_control, "step_study"), reason="step_study (issue 4) absent")
 def test_config_usable_by_some_studies_runs_those_and_says_why(tmp_path):
     # a step level beyond the profile's torque range (+-42 Nm): the step study refuses it
     cfg = load_config("paper_sim", overrides=[*QUICK, "experiments.step.levels_Nm=[[0, 50]]"])
