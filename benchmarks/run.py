@@ -1,7 +1,7 @@
 """Run every benchmark (``benchmarks/bench_*.py``), each printing its figures as Markdown.
 
 Usage: ``make bench`` (or ``.venv/bin/python benchmarks/run.py [NAME ...]`` for a subset, NAME
-being the part after ``bench_``). Each module defines ``main() -> int`` (0 when its targets are met).
+being the part after ``bench_``). Each module defines ``main() -> int`` (0: its targets are met).
 """
 
 from __future__ import annotations
