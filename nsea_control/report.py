@@ -660,7 +660,7 @@ def build_report(
     studies : iterable of str, optional
         Subset of :data:`STUDIES` to run (default: all).
     progress : bool
-        Show a progress bar over the studies (tqdm, on stderr).
+        Show a progress bar over the studies (tqdm, on stderr when it is a terminal).
     on_study : callable, optional
         Called with each :class:`StudyOutcome` as soon as its study finished.
 
@@ -690,7 +690,7 @@ def build_report(
     created = _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat()
     t0 = time.perf_counter()
     outcomes = []
-    bar = tqdm(names, desc="report", unit="study", disable=not progress, leave=False)
+    bar = tqdm(names, desc="report", unit="study", disable=None if progress else True, leave=False)
     for name in bar:
         bar.set_description(f"report: {name}")
         outcome = _run_one(name, config, progress)

@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from ..element.design_space import R2_TABLE_COLUMNS, beta_max_study, n_study, r2_study
 
     cache = not args.no_cache
-    with tqdm(total=3, desc="design space", unit="study") as bar:
+    with tqdm(total=3, desc="design space", unit="study", disable=None) as bar:
         beta = beta_max_study()
         bar.update()
         ns = n_study(use_cache=cache)

@@ -191,7 +191,7 @@ def element_torque_3d(
     if progress:
         from tqdm import tqdm
 
-        iterator = tqdm(iterator, desc=f"3-D {g.shape} element", unit="deflection")
+        iterator = tqdm(iterator, desc=f"3-D {g.shape} element", unit="deflection", disable=None)
     for i in iterator:
         target = element_faces(g, "B", float(alpha[i]), segments=[0])
         pts, w, sigma = quadrature(target, *quadrature_points)
