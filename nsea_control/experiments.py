@@ -467,8 +467,34 @@ def _periodic_start(config, plants, levels, freqs, P, L, F, tracking, amplitude)
     return theta, omega
 
 
+class _SineFlags:
+    """Flags shared by the sine studies, from fields ``hit_range_limit`` and ``nonfinite``
+    (shape (n_plants, n_levels, n_freqs)) and ``linear_unstable`` (n_plants, n_levels)."""
+
+    @property
+    def stable(self) -> np.ndarray:
+        """Every frequency stayed finite and within the spring's range, shape (n_plants,
+        n_levels). The sine is validated to lie inside the range, so leaving it means the loop
+        diverged or resonated into the end stop (``status`` tells which)."""
+        return ~(self.hit_range_limit | self.nonfinite).any(axis=-1)  # type: ignore[attr-defined]
+
+    @property
+    def status(self) -> np.ndarray:
+        """``"ok"``, ``"unstable"``, ``"range limit"`` or ``"diverged"`` per (plant, level), see
+        :func:`scenario_status`; shape (n_plants, n_levels)."""
+        r = self.hit_range_limit.any(axis=-1)  # type: ignore[attr-defined]
+        n = self.nonfinite.any(axis=-1)  # type: ignore[attr-defined]
+        status = scenario_status(r, n, linear_unstable=self.linear_unstable)  # type: ignore[attr-defined]
+        return np.array(status).reshape(r.shape)
+
+    @property
+    def success(self) -> bool:
+        """No scenario left the range or became non-finite."""
+        return not (self.hit_range_limit.any() or self.nonfinite.any())  # type: ignore[attr-defined]
+
+
 @dataclass(frozen=True)
-class TrackingStudy:
+class TrackingStudy(_SineFlags):
     """Closed-loop torque-tracking frequency responses and -3 dB bandwidths."""
 
     plants: tuple[str, ...]
@@ -503,20 +529,6 @@ class TrackingStudy:
     """nsea-control version."""
 
     @property
-    def stable(self) -> np.ndarray:
-        """Every frequency stayed finite and within the spring's range (the sine is validated
-        to lie inside it, so leaving it means the loop diverged), shape (n_plants, n_offsets)."""
-        return ~(self.hit_range_limit | self.nonfinite).any(axis=-1)
-
-    @property
-    def status(self) -> np.ndarray:
-        """``"ok"``, ``"range limit"`` or ``"diverged"`` per (plant, offset), see
-        :func:`scenario_status`; shape (n_plants, n_offsets)."""
-        r, n = self.hit_range_limit.any(axis=-1), self.nonfinite.any(axis=-1)
-        status = scenario_status(r, n, linear_unstable=self.linear_unstable)
-        return np.array(status).reshape(r.shape)
-
-    @property
     def gain(self) -> np.ndarray:
         """|response| [-], shape (n_plants, n_offsets, n_freqs)."""
         return np.abs(self.response)
@@ -525,11 +537,6 @@ class TrackingStudy:
     def phase_deg(self) -> np.ndarray:
         """Unwrapped phase of the response [deg], same shape."""
         return _unwrap_deg(np.angle(self.response))
-
-    @property
-    def success(self) -> bool:
-        """No scenario left the range or became non-finite."""
-        return not (self.hit_range_limit.any() or self.nonfinite.any())
 
     def records(self) -> list[dict[str, Any]]:
         """One record per (plant, offset)."""
@@ -662,7 +669,7 @@ def tracking_study(
 
 
 @dataclass(frozen=True)
-class TransparencyStudy:
+class TransparencyStudy(_SineFlags):
     """Torque error under imposed output motion at a constant torque reference."""
 
     plants: tuple[str, ...]
@@ -690,28 +697,9 @@ class TransparencyStudy:
     """nsea-control version."""
 
     @property
-    def stable(self) -> np.ndarray:
-        """Every frequency stayed finite and within the spring's range,
-        shape (n_plants, n_refs)."""
-        return ~(self.hit_range_limit | self.nonfinite).any(axis=-1)
-
-    @property
-    def status(self) -> np.ndarray:
-        """``"ok"``, ``"range limit"`` or ``"diverged"`` per (plant, reference), see
-        :func:`scenario_status`; shape (n_plants, n_refs)."""
-        r, n = self.hit_range_limit.any(axis=-1), self.nonfinite.any(axis=-1)
-        status = scenario_status(r, n, linear_unstable=self.linear_unstable)
-        return np.array(status).reshape(r.shape)
-
-    @property
     def error_amp(self) -> np.ndarray:
         """Torque error amplitude [Nm], shape (n_plants, n_refs, n_freqs)."""
         return np.abs(self.error)
-
-    @property
-    def success(self) -> bool:
-        """No scenario left the range or became non-finite."""
-        return not (self.hit_range_limit.any() or self.nonfinite.any())
 
     def records(self) -> list[dict[str, Any]]:
         """One record per (plant, reference) with the error amplitude over frequency."""
