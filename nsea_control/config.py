@@ -190,8 +190,11 @@ def load_config(path_or_name: str | Path | None = None, overrides: Iterable[str]
             value = str(Path(value).resolve())  # a path typed on the command line is cwd-relative
         sections.setdefault(section, {})[key] = value
         overridden.add(f"{section}.{key}")
+    overrides = tuple(overrides)
+    # what later errors and summaries name as the config: the file and what --set changed in it
+    origin = f"{source} (with --set {', '.join(overrides)})" if overrides else source
     try:
-        return _build(sections, path.parent, source, path.stem)
+        return _build(sections, path.parent, origin, path.stem)
     except ConfigError as exc:
         field_key = exc.key.split("[")[0]
         raise exc.with_source("--set" if field_key in overridden else source) from None

@@ -734,7 +734,7 @@ class Config:
     transparency: TransparencyParams = field(default_factory=TransparencyParams)
     """Transparency experiment."""
     source: str = "<defaults>"
-    """File the config was read from."""
+    """File the config was read from, with the ``--set`` overrides applied to it if any."""
     name: str = "defaults"
     """Short name (file stem)."""
 

@@ -619,7 +619,7 @@ def simulate(
         omega0 = np.broadcast_to(np.asarray(x0[1], dtype=float), (B,)).copy()
 
     if method == "rk4":
-        _check_rk4_step(actuators, profiles, ctrls, dt_arr)
+        _check_rk4_step(actuators, profiles, ctrls, dt_arr, tau_ref, n_steps)
     if method == "solve_ivp":
         return _simulate_solve_ivp(
             actuators, profiles, ctrls, tau_ref, motion, theta0, omega0, dt_arr, n_steps,
@@ -636,17 +636,28 @@ RK4_STABLE_STEP = 2.5
 negative real axis and 2.83 on the imaginary axis)."""
 
 
-def fastest_pole(actuator: ActuatorParams, plant: Profile, controller: TorqueController) -> float:
-    """Largest closed-loop pole magnitude [rad/s] of the loop linearised over the deflection range.
+def fastest_pole(
+    actuator: ActuatorParams,
+    plant: Profile,
+    controller: TorqueController,
+    tau_span: float | None = None,
+) -> float:
+    """Largest closed-loop pole magnitude [rad/s] of the loop linearised over a deflection window.
 
     Linearised about a deflection ``alpha``, eq 7 with the control law (output fixed) is
     ``I_m n alpha'' + (R_m n + g_m N2 k_hat) alpha' + (k/n + g_m N1 k_hat) alpha = 0`` with the
     plant's ``k = k(alpha)`` and the controller's ``k_hat``; a sampled controller leaves the
-    integrator only the open-loop plant (``N1 = N2 = 0``). Evaluated on 65 deflections up to
-    0.5 deg short of the range ends (the stiffness of ideal magnets is unbounded at contact).
+    integrator only the open-loop plant (``N1 = N2 = 0``). Evaluated on 65 deflections where
+    ``|tau| <= tau_span`` [Nm] (default: everywhere), and at most up to 0.5 deg short of the range
+    ends (the stiffness of ideal magnets is unbounded at contact).
     """
     margin = min(np.radians(0.5), 0.25 * (plant.alpha_max - plant.alpha_min))
-    alpha = np.linspace(plant.alpha_min + margin, plant.alpha_max - margin, 65)
+    lo, hi = plant.alpha_min + margin, plant.alpha_max - margin
+    if tau_span is not None:
+        t = min(float(tau_span), plant.tau_max, -plant.tau_min)
+        lo = max(lo, float(plant.alpha_of_tau(-t)))
+        hi = min(hi, float(plant.alpha_of_tau(t)))
+    alpha = np.linspace(lo, hi, 65)
     k = plant.k(alpha)
     if controller.sampled:
         k_hat = N1 = N2 = np.zeros_like(alpha)
@@ -661,13 +672,22 @@ def fastest_pole(actuator: ActuatorParams, plant: Profile, controller: TorqueCon
     return float(np.max(np.where(disc >= 0, real_root, np.sqrt(np.abs(p0)))))
 
 
-def _check_rk4_step(actuators, profiles, ctrls, dt_arr) -> None:
-    """Refuse a fixed step that RK4 cannot integrate stably for some scenario's loop."""
-    seen: dict[tuple[int, int, int], float] = {}
-    for act, prof, ctrl, dt in zip(actuators, profiles, ctrls, dt_arr, strict=True):
-        key = (id(act), id(prof), id(ctrl))
+def _check_rk4_step(actuators, profiles, ctrls, dt_arr, tau_ref, n_steps) -> None:
+    """Refuse a fixed step that RK4 cannot integrate stably for some scenario's loop.
+
+    The loop is linearised over the deflections that carry up to twice the largest reference
+    torque of the run plus 2 Nm (65 samples of the horizon), which covers overshoot and the
+    torque errors of imposed motion without judging the step by stiffnesses never reached.
+    """
+    B = len(ctrls)
+    t = np.linspace(0.0, 1.0, 65)[:, None] * (n_steps * dt_arr)[None, :]
+    refs = np.stack([np.broadcast_to(tau_ref(ti), (B,)) for ti in t])
+    span = 2.0 * np.max(np.abs(refs), axis=0) + 2.0
+    seen: dict[tuple[int, int, int, float], float] = {}
+    for j, (act, prof, ctrl, dt) in enumerate(zip(actuators, profiles, ctrls, dt_arr, strict=True)):
+        key = (id(act), id(prof), id(ctrl), float(span[j]))
         if key not in seen:
-            seen[key] = fastest_pole(act, prof, ctrl)
+            seen[key] = fastest_pole(act, prof, ctrl, tau_span=float(span[j]))
         lam = seen[key]
         if lam * dt > RK4_STABLE_STEP:
             raise SimulationError(

@@ -147,6 +147,20 @@ def test_set_override_changes_a_field_and_is_validated():
         load_config("paper_sim", overrides=["lqr.R=-1"])
 
 
+def test_a_config_with_overrides_names_them_in_its_source():
+    cfg = load_config("paper_sim", overrides=["lqr.R=0.1"])
+    assert cfg.source.endswith("paper_sim.toml (with --set lqr.R=0.1)")
+    assert load_config("paper_sim").source.endswith("paper_sim.toml")
+
+
+def test_study_error_caused_by_an_override_names_the_override():
+    from nsea_control import step_study
+
+    cfg = load_config("paper_sim", overrides=["profile.lam=10"])  # torque range +-5.2 Nm
+    with pytest.raises(ConfigError, match=r"with --set profile\.lam=10\): experiments\.step"):
+        step_study(cfg)
+
+
 def test_set_override_of_a_matrix_is_parsed_as_toml():
     cfg = load_config("paper_sim", overrides=["lqr.Q=[[2, 0], [0, 1e-4]]"])
     np.testing.assert_array_equal(cfg.lqr.Q_matrix, np.diag([2.0, 1e-4]))
