@@ -682,7 +682,7 @@ def _check_rk4_step(actuators, profiles, ctrls, dt_arr, tau_ref, n_steps) -> Non
     B = len(ctrls)
     t = np.linspace(0.0, 1.0, 65)[:, None] * (n_steps * dt_arr)[None, :]
     refs = np.stack([np.broadcast_to(tau_ref(ti), (B,)) for ti in t])
-    span = 2.0 * np.max(np.abs(refs), axis=0) + 2.0
+    span = np.ceil(2.0 * np.max(np.abs(refs), axis=0) + 2.0)  # whole Nm: few distinct windows
     seen: dict[tuple[int, int, int, float], float] = {}
     for j, (act, prof, ctrl, dt) in enumerate(zip(actuators, profiles, ctrls, dt_arr, strict=True)):
         key = (id(act), id(prof), id(ctrl), float(span[j]))
