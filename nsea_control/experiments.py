@@ -202,13 +202,12 @@ def _linear_unstable(config: Config, profiles, ctrls, taus) -> np.ndarray:
 
 def _linear_unstable_grid(config: Config, plants, levels) -> np.ndarray:
     """``not linearised_loop_stable`` per (plant, level), shape (n_plants, n_levels)."""
-    return np.array(
-        [
-            [not linearised_loop_stable(config.actuator, p.profile, p.controller, float(v))
-             for v in levels]
-            for p in plants
-        ]
+    pairs = [(p, v) for p in plants for v in levels]
+    flat = _linear_unstable(
+        config, [p.profile for p, _ in pairs], [p.controller for p, _ in pairs],
+        [v for _, v in pairs],
     )  # fmt: skip
+    return flat.reshape(len(plants), len(levels))
 
 
 def _unwrap_deg(phase: np.ndarray) -> np.ndarray:

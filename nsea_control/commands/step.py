@@ -30,7 +30,8 @@ into DIR:
   step.csv       t_s and the torque of every scenario (tau_<controller>_<from>_<to>_Nm)
   step.png       step responses per torque region
 A failed scenario is reported in its row, not as an error: status "range limit" (magnets
-touched), "diverged" (NaN/inf), "current limit" (saturated, not settled) or "unstable".
+touched), "diverged" (NaN/inf), "current limit" (saturated, not settled), "not settled", or
+"unstable" (the loop linearised at the level is unstable).
 """
 
 
