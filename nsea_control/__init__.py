@@ -12,6 +12,8 @@ from .controllers import (
     fixed_gain_controller,
     scheduled_controller,
 )
+from .design.lqr import LQRSweep, lqr_gains, lqr_sweep
+from .design.schedule import ScheduleDesign, ScheduleFit, exact_N2, fit_schedule, schedule_design
 from .element import (
     ElementGeometry,
     ElementMetrics,
@@ -36,7 +38,6 @@ from .experiments import (
     tracking_study,
     transparency_study,
 )
-from .lqr import LQRSweep, lqr_gains, lqr_sweep
 from .metrics import StepMetrics, bandwidth, fundamental, step_metrics
 from .params import (
     ActuatorParams,
@@ -62,7 +63,6 @@ from .profile import (
     profile_from_config,
 )
 from .report import STUDIES, Report, ReportTable, StudyOutcome, build_report, write_report
-from .schedule import ScheduleDesign, ScheduleFit, exact_N2, fit_schedule, schedule_design
 from .simulate import (
     SimulationResult,
     SineSignal,

@@ -8,8 +8,8 @@ Every controller computes the motor current [A] from the measured deflection::
 with ``alpha = theta/n - q`` and ``alpha_dot = omega/n - q_dot``; ``tau`` and ``k`` are the
 controller's model of the element (its ``profile``, normally the plant's own). The scheduled
 controller evaluates ``N2`` from the exact LQR law, a fitted law or the lookup table of
-:mod:`nsea_control.schedule`; a fixed-gain controller uses the LQR gains designed at one stiffness
-(``"low"`` at ``k_low``, ``"high"`` at ``k_high``). ``N_FF`` is eq 9.
+:mod:`nsea_control.design.schedule`; a fixed-gain controller uses the LQR gains designed at one
+stiffness (``"low"`` at ``k_low``, ``"high"`` at ``k_high``). ``N_FF`` is eq 9.
 
 A controller is continuous (evaluated at every integration stage) or sampled: at ``rate_hz`` it
 reads the deflection, differentiates the torque estimate with a first-order filtered difference
@@ -28,12 +28,12 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
+from .design.lqr import LQRSweep, lqr_sweep
+from .design.schedule import ScheduleFit, fit_schedule
 from .exceptions import ConfigError
-from .lqr import LQRSweep, lqr_sweep
 from .params import ActuatorParams, Config
 from .plant import linear_coefficients
 from .profile import PolynomialProfile, Profile, profile_from_config
-from .schedule import ScheduleFit, fit_schedule
 
 __all__ = [
     "CONTROLLER_NAMES",

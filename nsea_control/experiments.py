@@ -39,8 +39,8 @@ from .controllers import (
     linearised_loop_stable,
     scheduled_controller,
 )
+from .design.lqr import lqr_sweep
 from .exceptions import ConfigError
-from .lqr import lqr_sweep
 from .metrics import StepMetrics, bandwidth, fundamental, step_metrics
 from .params import Config
 from .plant import linear_plant

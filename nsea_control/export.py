@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ._version import __version__
-from .schedule import ScheduleFit
+from .design.schedule import ScheduleFit
 
 __all__ = [
     "OutputDir",

@@ -319,7 +319,7 @@ class ScheduleParams(_Params):
         choices=("power", "rational", "rational2", "exact", "lut"),
         doc="N2(k) law exported as nsea_N2",
     )
-    """Form of the exported N2(k) law (see :mod:`nsea_control.schedule`)."""
+    """Form of the exported N2(k) law (see :mod:`nsea_control.design.schedule`)."""
     lut_points: int = _param(64, "int", lo=2, hi=65536, doc="entries of the exported lookup table")
     """Entries of the exported lookup table [-]."""
 

@@ -406,7 +406,7 @@ def _figures(obj: Any) -> list[Any]:
 
 
 def _study_gains(config: Config) -> dict[str, Any]:
-    from .schedule import schedule_design
+    from .design.schedule import schedule_design
 
     design = schedule_design(config)
     sweep, fits, fit, coverage = design.sweep, design.fits, design.fit, design.coverage

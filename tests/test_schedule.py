@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from nsea_control import ConfigError, DesignError, fit_schedule, lqr_sweep
-from nsea_control.schedule import FORMS, exact_N2
+from nsea_control.design.schedule import FORMS, exact_N2
 
 
 @pytest.mark.parametrize("form", ["power", "rational"])

@@ -7,9 +7,9 @@ import time
 
 import numpy as np
 
+from ..design.lqr import ENGINES
+from ..design.schedule import FORMS, schedule_design
 from ..export import OutputDir, csv_text, json_text, mat_bytes, schedule_header, schedule_json
-from ..lqr import ENGINES
-from ..schedule import FORMS, schedule_design
 from ._common import (
     add_config_arguments,
     config_from_args,

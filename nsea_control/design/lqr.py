@@ -22,11 +22,11 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from ._version import __version__
-from .config import as_config
-from .exceptions import ConfigError, DesignError
-from .params import ActuatorParams, Config, LQRParams
-from .plant import linear_coefficients, linear_plant
+from .._version import __version__
+from ..config import as_config
+from ..exceptions import ConfigError, DesignError
+from ..params import ActuatorParams, Config, LQRParams
+from ..plant import linear_coefficients, linear_plant
 
 __all__ = ["ENGINES", "LQRSweep", "lqr_gains", "lqr_sweep"]
 
@@ -134,7 +134,7 @@ class LQRSweep:
 
     def plot(self, ax=None, *, fit=None):
         """Plot N1 and N2 over k (see :func:`nsea_control.plotting.plot_gains`)."""
-        from .plotting import plot_gains
+        from ..plotting import plot_gains
 
         return plot_gains(self, fit=fit, ax=ax)
 

@@ -5,7 +5,7 @@ Forms (``params`` names in brackets):
 - ``"power"``: ``N2 = c0 + c1 k^p`` [c0, c1, p] (fractional power)
 - ``"rational"``: ``N2 = (a0 + a1 k) / (1 + b1 k)`` [a0, a1, b1]
 - ``"rational2"``: ``N2 = (a0 + a1 k + a2 k^2) / (1 + b1 k + b2 k^2)`` [a0, a1, a2, b1, b2]
-- ``"exact"``: the closed-form LQR law (see :mod:`nsea_control.lqr`) [N1, c, beta, q2_over_R]:
+- ``"exact"``: the closed-form LQR law (:mod:`nsea_control.design.lqr`) [N1, c, beta, q2_over_R]:
   ``N2 = (sqrt(c^2 + 2 beta k N1 + (beta k)^2 q2/R) - c) / (beta k)``
 - ``"lut"``: linear interpolation in a uniform table over ``[k_min, k_max]``, clamped at the ends
   [k_first, dk, n]
@@ -24,10 +24,10 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
-from ._version import __version__
-from .exceptions import ConfigError, DesignError
+from .._version import __version__
+from ..exceptions import ConfigError, DesignError
+from ..plant import linear_coefficients
 from .lqr import LQRSweep, lqr_gains
-from .plant import linear_coefficients
 
 __all__ = [
     "FORMS",
@@ -352,9 +352,9 @@ def schedule_design(
     >>> design.fit.form, design.to_dict()["fit"]["max_rel_error"] < 0.01
     ('power', True)
     """
-    from .config import as_config
+    from ..config import as_config
+    from ..profile import profile_from_config
     from .lqr import lqr_sweep
-    from .profile import profile_from_config
 
     config = as_config(config)
     profile = profile if profile is not None else profile_from_config(config)
