@@ -1,0 +1,29 @@
+"""The actuator model: components (motor and drive, friction, gearbox, spring, output side,
+sensors) composed into one state layout and one compiled right-hand side."""
+
+from .actuator import INPUT_NAMES, OUTPUT_NAMES, SENSED_NAMES, ActuatorModel, plant_rhs
+from .blob import Blob
+from .friction import ViscousFriction
+from .gearbox import Gearbox
+from .motor import IdealCurrentSource, Motor
+from .output import FixedOutput, ImposedMotion
+from .sensors import ExactSensing
+from .spring import SpringData, spring_data
+
+__all__ = [
+    "INPUT_NAMES",
+    "OUTPUT_NAMES",
+    "SENSED_NAMES",
+    "ActuatorModel",
+    "Blob",
+    "ExactSensing",
+    "FixedOutput",
+    "Gearbox",
+    "IdealCurrentSource",
+    "ImposedMotion",
+    "Motor",
+    "SpringData",
+    "ViscousFriction",
+    "plant_rhs",
+    "spring_data",
+]

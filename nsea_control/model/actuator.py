@@ -1,0 +1,338 @@
+"""The actuator model: components composed into one state layout and one right-hand side.
+
+:class:`ActuatorModel` holds the components (motor with its drive, friction, gearbox, spring,
+output side, sensors). :func:`plant_rhs` is the ONE right-hand side of the composition, compiled;
+the batch integrator, the scipy reference, the linearisation (:meth:`ActuatorModel.linearize`),
+the equilibrium solver and the integrator's step guard all evaluate it. The paper's plant is the
+default composition (:meth:`ActuatorModel.paper`): eq 7 with an ideal current source, viscous
+friction, a rigid gearbox, fixed or imposed output and exact sensing::
+
+    delta' = omega - n q'                      (delta = theta - n q, alpha = delta / n)
+    I_m omega' = g_m i - tau(alpha)/n - R_m omega
+
+State layout, exogenous inputs and sensed signals: :mod:`nsea_control.model.layout`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import control as ct
+import numpy as np
+
+from .._jit import (
+    ROW32,
+    njit,
+    njit_inline,
+    padded_tuple,
+    row_tuple,
+    state_template,
+    tables_address,
+    tuple_setitem,
+    zeros_like,
+)
+from ..params import ActuatorParams
+from ..profile import Profile
+from . import friction, gearbox, motor, output, sensors
+from .blob import Blob
+from .friction import ViscousFriction
+from .gearbox import Gearbox
+from .jacobian import jacobian
+from .layout import (
+    N_PF,
+    N_W,
+    N_Y,
+    PF_ALPHA_MAX,
+    PF_ALPHA_MIN,
+    PF_N_X,
+    PF_SPRING,
+    PF_SPRING_C0,
+    PF_SPRING_C1,
+    PF_SPRING_C2,
+    PF_SPRING_LEN,
+    PF_SPRING_OFF,
+    STATE_NAMES,
+    STATE_UNITS,
+    X_DELTA,
+    X_OMEGA,
+)
+from .motor import IdealCurrentSource, Motor
+from .output import FixedOutput, ImposedMotion
+from .sensors import ExactSensing
+from .spring import pack_spring, spring_data, spring_eval
+
+__all__ = [
+    "INPUT_NAMES",
+    "OUTPUT_NAMES",
+    "SENSED_NAMES",
+    "ActuatorModel",
+    "plant_dynamics",
+    "plant_eval",
+    "plant_rhs",
+    "plant_spring",
+    "spring_torque",
+]
+
+SENSED_NAMES = ("y_alpha", "y_alpha_dot", "y_omega", "y_theta", "y_q", "y_q_dot")
+"""Names of the sensed signals, in the order of the ``Y_*`` slots."""
+OUTPUT_NAMES = ("tau", *SENSED_NAMES)
+"""Outputs of :meth:`ActuatorModel.linearize`: the physical spring torque, then the sensed."""
+INPUT_NAMES = ("u", "q", "q_dot")
+"""Inputs of :meth:`ActuatorModel.linearize`: current command [A], output angle and rate."""
+
+
+@njit_inline
+def spring_torque(p, blob, alpha):
+    """Torque [Nm] and stiffness [Nm/rad] of the plant's spring at deflection ``alpha``."""
+    return spring_eval(p[PF_SPRING], p[PF_SPRING_C0], p[PF_SPRING_C1], p[PF_SPRING_C2],
+                       p[PF_SPRING_OFF], p[PF_SPRING_LEN], blob, alpha)  # fmt: skip
+
+
+@njit_inline
+def plant_spring(p, blob, s):
+    """The spring's ``(tau [Nm], k [Nm/rad])`` at the state ``s`` (the first half of
+    :func:`plant_rhs`, shared with a controller that believes the same spring)."""
+    return spring_torque(p, blob, gearbox.deflection(p, s[X_DELTA]))
+
+
+@njit_inline
+def plant_dynamics(p, s, u, q_dot, spring):
+    """``(ds, i)`` for the command ``u`` [A] given the spring's ``(tau, k)`` at ``s`` (the second
+    half of :func:`plant_rhs`)."""
+    tau = spring[0]
+    i = motor.drive_current(p, u)
+    omega = s[X_OMEGA]
+    tau_f = friction.friction_torque(p, omega)
+    ds = zeros_like(s)
+    ds = tuple_setitem(ds, X_DELTA, output.relative_rate(p, omega, q_dot))
+    ds = tuple_setitem(ds, X_OMEGA, motor.rotor_acceleration(p, i, gearbox.reflected_torque(p, tau),
+                                                             tau_f))  # fmt: skip
+    return ds, i
+
+
+@njit_inline
+def plant_rhs(p, blob, s, u, q, q_dot):
+    """Derivative of the stacked state ``s`` (plant entries; the controller's are zero) for the
+    current command ``u`` [A] with the output at ``q``, ``q_dot``.
+
+    ``p`` is the plant's parameter row as a tuple (:meth:`ActuatorModel.pack`). Returns
+    ``(ds, tau [Nm], k [Nm/rad], i [A])``: the spring torque and stiffness and the delivered
+    current.
+    """
+    spring = plant_spring(p, blob, s)
+    ds, i = plant_dynamics(p, s, u, q_dot, spring)
+    return ds, spring[0], spring[1], i
+
+
+@njit
+def plant_eval(pf, blob, x, u, q, q_dot, template, dx, out):
+    """Array form of :func:`plant_rhs` for Python callers: fills ``dx`` (the plant's states) and
+    ``out = [tau, *sensed]``."""
+    blob = tables_address(blob)
+    p = row_tuple(pf, ROW32)
+    n = x.size
+    s = padded_tuple(x, n, template)
+    ds, tau, _, _ = plant_rhs(p, blob, s, u, q, q_dot)
+    for j in range(n):
+        dx[j] = ds[j]
+    y = sensors.sense(p, s, q, q_dot)
+    out[0] = tau
+    for j in range(len(y)):
+        out[1 + j] = y[j]
+
+
+@dataclass(frozen=True)
+class ActuatorModel:
+    """An actuator composed of components, with one compiled right-hand side.
+
+    Build the paper's plant with :meth:`paper`; replace a component with :meth:`replace`
+    (``model.replace(output=ImposedMotion())``).
+    """
+
+    motor: Motor
+    """Rotor inertia and torque constant."""
+    drive: IdealCurrentSource
+    """The motor drive."""
+    friction: ViscousFriction
+    """Motor-side friction."""
+    gearbox: Gearbox
+    """Gear ratio between motor and spring."""
+    spring: Profile
+    """The elastic element's torque profile (the plant's true spring)."""
+    output: FixedOutput | ImposedMotion = field(default_factory=FixedOutput)
+    """Output side."""
+    sensors: ExactSensing = field(default_factory=ExactSensing)
+    """What the controller reads."""
+
+    @classmethod
+    def paper(
+        cls, actuator: ActuatorParams, spring: Profile, *, output: str = "fixed"
+    ) -> ActuatorModel:
+        """The paper's composition (eq 7) for an ``[actuator]`` section and a spring profile.
+
+        Parameters
+        ----------
+        actuator : ActuatorParams
+        spring : Profile
+        output : {"fixed", "imposed"}
+
+        Examples
+        --------
+        >>> from nsea_control.profile import SinhProfile
+        >>> m = ActuatorModel.paper(ActuatorParams(), SinhProfile(30.0, 0.0413, 0.17))
+        >>> m.state_names, m.n_states
+        (('delta', 'omega'), 2)
+        """
+        return cls(
+            motor=Motor(I_m=actuator.I_m, g_m=actuator.g_m),
+            drive=IdealCurrentSource(),
+            friction=ViscousFriction(R_m=actuator.R_m),
+            gearbox=Gearbox(n=actuator.n),
+            spring=spring,
+            output=ImposedMotion() if output == "imposed" else FixedOutput(),
+        )
+
+    def replace(self, **components: Any) -> ActuatorModel:
+        """A copy with components replaced."""
+        return dataclasses.replace(self, **components)
+
+    @property
+    def n_states(self) -> int:
+        """Number of states."""
+        return len(STATE_NAMES)
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """State names, in layout order."""
+        return STATE_NAMES
+
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """State units, in layout order."""
+        return STATE_UNITS
+
+    def components(self) -> dict[str, Any]:
+        """The components by role."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    def describe(self) -> dict[str, Any]:
+        """Flat JSON-serialisable description of the composition."""
+        out: dict[str, Any] = {}
+        for role, comp in self.components().items():
+            if role == "spring":
+                out[role] = comp.describe()
+            else:
+                out[role] = {"component": type(comp).__name__, **dataclasses.asdict(comp)}
+        return out
+
+    # --- compiled form -----------------------------------------------------------------------
+    def pack(self, blob: Blob) -> np.ndarray:
+        """Parameter row of this model (floats, :mod:`~nsea_control.model.layout`), its tables
+        added to ``blob``."""
+        pf = np.zeros(N_PF)
+        for role, comp in self.components().items():
+            if role != "spring":
+                comp.pack(pf)
+        d = spring_data(self.spring)
+        pack_spring(pf, PF_SPRING, d, blob.add(d.table))
+        pf[PF_ALPHA_MIN], pf[PF_ALPHA_MAX] = d.alpha_min, d.alpha_max
+        pf[PF_N_X] = self.n_states
+        return pf
+
+    @cached_property
+    def _packed(self) -> tuple[np.ndarray, np.ndarray]:
+        blob = Blob()
+        pf = self.pack(blob)
+        return pf, blob.array()
+
+    def _eval(self, x, u: float, w) -> tuple[np.ndarray, np.ndarray]:
+        pf, blob = self._packed
+        x = np.asarray(x, dtype=float)
+        q, q_dot = (0.0, 0.0) if w is None else (float(w[0]), float(w[1]))
+        dx, out = np.zeros(self.n_states), np.zeros(1 + N_Y)
+        plant_eval(pf, blob, x, float(u), q, q_dot, state_template(self.n_states), dx, out)
+        return dx, out
+
+    # --- Python evaluation of the compiled right-hand side -----------------------------------
+    def rhs(self, x, u: float, w=None) -> np.ndarray:
+        """State derivative [per layout] at state ``x``, command ``u`` [A], inputs ``w = (q,
+        q_dot)`` [rad, rad/s].
+
+        Examples
+        --------
+        >>> from nsea_control.profile import SinhProfile
+        >>> m = ActuatorModel.paper(ActuatorParams(), SinhProfile(30.0, 0.0413, 0.17))
+        >>> m.rhs([0.0, 1.0], 0.0).round(6).tolist()   # viscous friction only
+        [1.0, -1.802885]
+        """
+        return self._eval(x, u, w)[0]
+
+    def outputs(self, x, w=None) -> np.ndarray:
+        """``[tau, *sensed]`` (see :data:`OUTPUT_NAMES`) at state ``x``."""
+        return self._eval(x, 0.0, w)[1]
+
+    def state_at_rest(self, tau: float, q: float = 0.0, q_dot: float = 0.0) -> np.ndarray:
+        """State at which the spring carries ``tau`` [Nm], moving with the output.
+
+        ``delta = n alpha(tau)``, ``omega = n q_dot``: the equilibrium of the paper's plant
+        under a controller whose estimate of the torque is exact.
+        """
+        alpha = float(self.spring.alpha_of_tau(float(tau), extrapolate=True))
+        x = np.zeros(self.n_states)
+        x[X_DELTA] = self.gearbox.n * alpha
+        x[X_OMEGA] = self.gearbox.n * q_dot
+        return x
+
+    def iosystem(self) -> ct.NonlinearIOSystem:
+        """The model as a python-control ``NonlinearIOSystem`` on the compiled right-hand side.
+
+        Inputs :data:`INPUT_NAMES`, states :attr:`state_names`, outputs :data:`OUTPUT_NAMES`.
+        """
+
+        def updfcn(t, x, u, params):
+            return self.rhs(x, u[0], u[1:])
+
+        def outfcn(t, x, u, params):
+            return self.outputs(x, u[1:])
+
+        return ct.nlsys(updfcn, outfcn, inputs=list(INPUT_NAMES), states=list(self.state_names),
+                        outputs=list(OUTPUT_NAMES), name="actuator")  # fmt: skip
+
+    def linearize(self, x0, u0: float = 0.0, w0=None) -> ct.StateSpace:
+        """Small-signal model at ``(x0, u0, w0)`` from the compiled right-hand side.
+
+        Returns
+        -------
+        control.StateSpace
+            States as :attr:`state_names`; inputs :data:`INPUT_NAMES` (current command [A],
+            output angle [rad] and rate [rad/s]); outputs :data:`OUTPUT_NAMES` (spring torque
+            [Nm], then the sensed signals).
+
+        Examples
+        --------
+        >>> from nsea_control.profile import SinhProfile
+        >>> m = ActuatorModel.paper(ActuatorParams(), SinhProfile(30.0, 0.0413, 0.17))
+        >>> sys = m.linearize(m.state_at_rest(0.0))
+        >>> round(float(sys.A[1, 0]), 3)    # -k/(I_m n^2) at k = 30 Nm/rad
+        -195.012
+        """
+        x0 = np.asarray(x0, dtype=float)
+        w0 = np.zeros(N_W) if w0 is None else np.asarray(w0, dtype=float)
+        nx = self.n_states
+        v0 = np.concatenate([x0, [u0], w0])
+
+        def f(v):
+            dx, out = self._eval(v[:nx], v[nx], v[nx + 1 :])
+            return np.concatenate([dx, out])
+
+        scale = np.concatenate([[self.gearbox.n * 1e-2, 1.0], [1.0, 1e-2, 1.0]])
+        J = jacobian(f, v0, scale)
+        A, B = J[:nx, :nx], J[:nx, nx:]
+        C, D = J[nx:, :nx], J[nx:, nx:]
+        return ct.ss(
+            A, B, C, D, states=list(self.state_names), inputs=list(INPUT_NAMES),
+            outputs=list(OUTPUT_NAMES), name="actuator",
+        )  # fmt: skip

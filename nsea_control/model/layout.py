@@ -1,0 +1,105 @@
+"""Slots of the compiled model: state vector, sensed signals, exogenous inputs, parameter rows.
+
+Every scenario of a batch is a row of plain arrays (read as tuples of floats by the compiled
+code), so that one compiled integrator runs any composition of components over any batch. The
+names below are the contract between the
+components (:mod:`~nsea_control.model.motor`, ``friction``, ``gearbox``, ``spring``, ``output``,
+``sensors``), the composed right-hand side (:mod:`~nsea_control.model.actuator`), the controllers
+and the integrator. Units are SI.
+
+State of the paper's composition (2 plant states; the integrator stacks the plant states and, in
+the last ``N_Z`` entries, the continuous controller states into one tuple):
+
+====  ===========  ==========================================================================
+slot  name         meaning
+====  ===========  ==========================================================================
+0     ``delta``    motor angle relative to the output, ``theta - n q`` [rad]; the deflection
+                   of a rigid gearbox is ``alpha = delta / n``. With an imposed output motion the
+                   motion enters exactly (``delta' = omega - n q'``) and the truncation error of
+                   the integrator scales with the deflection, not with the output travel.
+1     ``omega``    motor speed ``theta'`` [rad/s]
+====  ===========  ==========================================================================
+
+Exogenous inputs ``w``: ``W_Q`` imposed output angle [rad], ``W_QD`` its rate [rad/s].
+
+Sensed signals ``y`` (what a controller may read; exact sensing passes the physical values):
+``Y_ALPHA`` deflection [rad] from the encoders, ``theta_enc/n - q_enc``; ``Y_ALPHA_DOT`` its rate
+[rad/s] (velocity sensing, used by continuous laws); ``Y_OMEGA`` motor speed [rad/s];
+``Y_THETA`` motor angle [rad]; ``Y_Q`` output angle [rad]; ``Y_QD`` output speed [rad/s].
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "N_PF",
+    "N_W",
+    "N_X_MAX",
+    "N_Y",
+    "N_Z",
+    "PF_ALPHA_MAX",
+    "PF_ALPHA_MIN",
+    "PF_DRIVE_LIMIT",
+    "PF_G_M",
+    "PF_INV_I_M",
+    "PF_INV_N",
+    "PF_N",
+    "PF_N_X",
+    "PF_OUTPUT",
+    "PF_R_M",
+    "PF_SPRING",
+    "PF_SPRING_C0",
+    "PF_SPRING_C1",
+    "PF_SPRING_C2",
+    "PF_SPRING_LEN",
+    "PF_SPRING_OFF",
+    "SPRING_SLOTS",
+    "STATE_NAMES",
+    "STATE_UNITS",
+    "W_Q",
+    "W_QD",
+    "X_DELTA",
+    "X_OMEGA",
+    "Y_ALPHA",
+    "Y_ALPHA_DOT",
+    "Y_OMEGA",
+    "Y_Q",
+    "Y_QD",
+    "Y_THETA",
+]
+
+X_DELTA = 0
+X_OMEGA = 1
+N_X_MAX = 14
+STATE_NAMES = ("delta", "omega")
+STATE_UNITS = ("rad", "rad/s")
+
+W_Q = 0
+W_QD = 1
+N_W = 2
+
+Y_ALPHA = 0
+Y_ALPHA_DOT = 1
+Y_OMEGA = 2
+Y_THETA = 3
+Y_Q = 4
+Y_QD = 5
+N_Y = 6
+
+# plant parameter row (one float row; the compiled code reads it as a tuple)
+PF_INV_I_M = 0  # 1 / I_m [1/(kg m^2)]
+PF_G_M = 1  # torque constant [Nm/A]
+PF_R_M = 2  # motor-side viscous friction [Nms/rad]
+PF_N = 3  # gear ratio [-]
+PF_INV_N = 4  # 1 / n [-]
+PF_SPRING = 5  # the spring encoding, SPRING_SLOTS floats (kind, c0, c1, c2, offset, length)
+PF_SPRING_C0, PF_SPRING_C1, PF_SPRING_C2, PF_SPRING_OFF, PF_SPRING_LEN = 6, 7, 8, 9, 10
+PF_ALPHA_MIN = 11  # start of the spring's range [rad]
+PF_ALPHA_MAX = 12  # end of the spring's range [rad]
+PF_DRIVE_LIMIT = 13  # current the drive can deliver [A] (inf: none)
+PF_OUTPUT = 14  # output side: 0 fixed, 1 imposed motion
+PF_N_X = 15  # number of plant states
+N_PF = 32
+
+SPRING_SLOTS = 6
+N_Z = 2
+"""Continuous controller states: the last two entries of the stacked state tuple."""
