@@ -1,22 +1,26 @@
 """Simulation studies of SPEC section 5: step responses, torque tracking (Bode), transparency.
 
 Each study builds its scenarios from the config (or the keyword arguments), runs them as one
-batch through :func:`nsea_control.simulate.simulate` and returns a frozen result with the raw
-trajectories or frequency responses, the figures of merit, ``to_dict()["results"]`` (the flat
-records ``summary.json`` holds) and conversions to python-control's ``TimeResponseData`` /
-``FrequencyResponseData``.
+batch through :func:`nsea_control.sim.simulate` and returns a frozen result with the figures of
+merit, ``to_dict()["results"]`` (the flat records ``summary.json`` holds) and conversions to
+python-control's ``TimeResponseData`` / ``FrequencyResponseData``. Controllers are given by name
+(``gs``, ``low``, ``high``) or as :class:`~nsea_control.controllers.Controller` objects.
 
 The tracking and transparency studies compare three plants: the non-linear actuator with the
 gain-scheduled controller (``"nonlinear"``) and linear SEAs of stiffness ``k_low`` and ``k_high``
 (``"linear_k30"``, ``"linear_k300"`` by default), each with its own LQR designed at that
 stiffness. A linear SEA covers the same torque range as the non-linear profile. Beside every
-simulated response the study gives the linearised closed loop at the operating point, computed
-with python-control, as a check (for a sampled controller the check stays continuous).
+simulated response the study gives the linearised closed loop at the operating point
+(:mod:`nsea_control.analysis.loop`, python-control), as a check (for a sampled controller the
+check stays continuous).
 
-Sine tests simulate ``settle_periods + measure_periods`` periods from the equilibrium at the
-offset and read the fundamental from the last ``measure_periods``. Every scenario takes the same
-number of steps, at least ``steps_per_period`` per period and no step longer than
-``sine_max_dt_s``; a sampled controller's period is a whole number of steps.
+Sine tests simulate ``settle_periods + measure_periods`` periods from the linearised loop's
+periodic state at the offset and read the fundamental of the last ``measure_periods`` while
+integrating (nothing per step is kept). Every scenario takes the same number of steps, at least
+``steps_per_period`` per period and no step longer than ``sine_max_dt_s``; a sampled
+controller's period is a whole number of steps. Before anything runs, a batch whose estimated
+compute time or memory exceeds the budget (``simulation.time_budget_s``, the machine's available
+memory) is refused naming the field that makes it large.
 """
 
 from __future__ import annotations
@@ -30,30 +34,36 @@ import control as ct
 import numpy as np
 
 from ._version import __version__
-from .config import as_config
-from .controllers import (
-    TorqueController,
+from .analysis.loop import bandwidth_rad_s, closed_loop, frequency_response, loop_stable
+from .build import (
+    actuator_model,
     controllers_from_config,
     fixed_gain_controller,
     linear_profile,
-    linearised_loop_stable,
     scheduled_controller,
 )
+from .config import as_config
+from .controllers import Controller
 from .design.lqr import lqr_sweep
 from .exceptions import ConfigError
-from .metrics import StepMetrics, bandwidth, fundamental, step_metrics
+from .metrics import StepMetrics, bandwidth
+from .model import ActuatorModel, ImposedMotion
 from .params import Config
-from .plant import linear_plant
 from .profile import Profile, profile_from_config
-from .simulate import (
+from .sim import (
+    FundamentalSpec,
     SimulationResult,
     SineSignal,
     SineVelocityMotion,
     StepSignal,
+    StepSizeError,
+    StepSpec,
     simulate,
 )
+from .sim.budget import available_memory_bytes, estimate_run
 
 __all__ = [
+    "ComparisonPlant",
     "StepStudy",
     "TrackingStudy",
     "TransparencyStudy",
@@ -73,10 +83,17 @@ class ComparisonPlant:
 
     name: str
     """``"nonlinear"`` or ``"linear_k<k>"``."""
-    profile: Profile
-    """Element profile of the plant."""
-    controller: TorqueController
+    model: ActuatorModel
+    """The actuator model (its spring is the plant's profile)."""
+    controller: Controller
     """Its controller (scheduled for the non-linear plant, own fixed LQR for a linear SEA)."""
+    loops: dict = field(default_factory=dict, repr=False, compare=False)
+    """Linearised loops already built, by (plant, torque, output)."""
+
+    @property
+    def profile(self) -> Profile:
+        """Element profile of the plant."""
+        return self.model.spring
 
 
 def comparison_plants(config: Config, profile: Profile | None = None) -> list[ComparisonPlant]:
@@ -95,43 +112,34 @@ def comparison_plants(config: Config, profile: Profile | None = None) -> list[Co
     """
     profile = profile if profile is not None else profile_from_config(config)
     sweep = lqr_sweep(config)
-    plants = [
-        ComparisonPlant(
-            "nonlinear", profile, scheduled_controller(config, sweep=sweep, profile=profile)
-        )
-    ]
+    gs = scheduled_controller(config, sweep=sweep, profile=profile)
+    plants = [ComparisonPlant("nonlinear", actuator_model(config, spring=profile), gs)]
     span = max(abs(profile.tau_min), abs(profile.tau_max))
     for k in (config.controller.k_low, config.controller.k_high):
         lin = linear_profile(k, span / k)
         name = f"linear_k{k:g}"
-        plants.append(
-            ComparisonPlant(name, lin, fixed_gain_controller(config, k, name=name, profile=lin))
-        )
+        ctrl = fixed_gain_controller(config, k, name=name, profile=lin)
+        plants.append(ComparisonPlant(name, actuator_model(config, spring=lin), ctrl))
     return plants
 
 
 def linearised_closed_loop(
     config: Config, plant: ComparisonPlant, tau_op: float, *, output: str = "tracking"
-) -> ct.TransferFunction:
-    """Closed loop linearised at torque ``tau_op`` [Nm], as a python-control transfer function.
+) -> ct.StateSpace:
+    """Closed loop linearised at torque ``tau_op`` [Nm] (continuous law), python-control.
 
     ``output="tracking"``: ``tau_ref -> tau``; ``output="transparency"``: imposed output velocity
-    ``q_dot`` [rad/s] ``-> tau`` [Nm] (``-k (s + c) / (s^2 + (c + b N2) s + a + b N1)``).
-    The plant is eq 8 at ``k = k(tau_op)``, the gains are ``N1`` and ``N2(k(tau_op))``.
+    ``q_dot`` [rad/s] ``-> tau`` [Nm].
     """
-    c = plant.controller
-    k_op = float(plant.profile.k_of_tau(tau_op, extrapolate=True))
-    sys = linear_plant(config.actuator, k_op)
-    k_hat = float(c.profile.k_of_tau(tau_op, extrapolate=True))
-    K = np.array([[c.N1, float(c.N2(k_hat))]])
-    A = sys.A - sys.B @ K
-    if output == "tracking":
-        cl = ct.ss(A, sys.B * c.N_FF, [[1.0, 0.0]], 0.0, inputs="tau_ref", outputs="tau")
-        return ct.tf(cl)
-    a_c = -sys.A[1, 1]
-    num = [-k_op, -k_op * a_c]
-    den = [1.0, -A[1, 1], -A[1, 0]]
-    return ct.tf(num, den, inputs="q_dot", outputs="tau")
+    key = (plant.name, float(tau_op), output)
+    cache = plant.loops
+    if key not in cache:
+        if output == "tracking":
+            cache[key] = closed_loop(plant.model, plant.controller, tau_op)
+        else:
+            cache[key] = closed_loop(plant.model.replace(output=ImposedMotion()),
+                                     plant.controller, tau_op, inputs=("q_dot",))  # fmt: skip
+    return cache[key]
 
 
 def _check_torques(profile: Profile, values, key: str, source: str, what: str) -> None:
@@ -146,21 +154,41 @@ def _check_torques(profile: Profile, values, key: str, source: str, what: str) -
             )
 
 
-def _sine_grid(config: Config, freqs: np.ndarray, ctrls: Sequence[TorqueController]):
-    """Per-scenario step, common step count and analysis-window start of the sine tests."""
-    sim = config.simulation
-    periods = sim.settle_periods + sim.measure_periods
-    T = 1.0 / freqs
-    n_pp = int(max(sim.steps_per_period, math.ceil(T.max() / sim.sine_max_dt_s - 1e-9)))
-    dt = T / n_pp
-    n_steps = periods * n_pp
-    sampled = np.array([c.sampled for c in ctrls])
-    if sampled.any():
-        Ts = 1.0 / np.array([c.rate_hz for c in ctrls])
-        dt = np.where(sampled, Ts / np.ceil(Ts / dt - 1e-9), dt)
-        n_steps = int(np.max(np.ceil(periods * T / dt - 1e-9)))
-    t_start = n_steps * dt - sim.measure_periods * T
-    return dt, int(n_steps), t_start
+def _check_budget(config: Config, n_scenarios: int, n_steps: int, n_recorded: int, key: str,
+                  why: str) -> None:  # fmt: skip
+    """Refuse a batch that needs more compute time or memory than the budget."""
+    seconds, nbytes = estimate_run(n_scenarios, n_steps, n_recorded)
+    limit = config.simulation.time_budget_s
+    if seconds > limit:
+        raise ConfigError(
+            key,
+            f"{why}: {n_scenarios} scenarios x {n_steps:.3g} steps need about {seconds:.3g} s "
+            "of compute",
+            f"estimated time <= simulation.time_budget_s = {limit:g} s",
+            config.source,
+        )
+    memory = 0.5 * available_memory_bytes()
+    if nbytes > memory:
+        raise ConfigError(
+            key,
+            f"{why}: the records of {n_scenarios} scenarios x {n_steps:.3g} steps need "
+            f"{nbytes / 1e9:.3g} GB",
+            f"<= {memory / 1e9:.3g} GB (half the memory available)",
+            config.source,
+        )
+
+
+def _simulate(config: Config, *args, **kwargs) -> SimulationResult:
+    """:func:`simulate` with the step guard's refusal as a config error on ``simulation.dt_s``."""
+    try:
+        return simulate(*args, method=config.simulation.method, **kwargs)
+    except StepSizeError as exc:
+        raise ConfigError(
+            "simulation.dt_s",
+            str(exc),
+            f'dt_s <= {exc.allowed_dt:.3g} s, or [simulation] method = "solve_ivp"',
+            config.source,
+        ) from None
 
 
 def scenario_status(
@@ -188,26 +216,30 @@ def scenario_status(
     return [str(v) for v in out.ravel()]
 
 
-def _linear_unstable(config: Config, profiles, ctrls, taus) -> np.ndarray:
-    """``not linearised_loop_stable`` per (profile, controller, torque), once per triple."""
+def _linear_unstable(models, ctrls, taus) -> np.ndarray:
+    """``not loop_stable`` per (model, controller, torque), once per triple."""
     cache: dict[tuple[int, int, float], bool] = {}
     out = []
-    for prof, ctrl, tau in zip(profiles, ctrls, taus, strict=True):
-        key = (id(prof), id(ctrl), float(tau))
+    for model, ctrl, tau in zip(models, ctrls, taus, strict=True):
+        key = (id(model), id(ctrl), float(tau))
         if key not in cache:
-            cache[key] = not linearised_loop_stable(config.actuator, prof, ctrl, float(tau))
+            cache[key] = not loop_stable(model, ctrl, float(tau))
         out.append(cache[key])
     return np.array(out, dtype=bool)
 
 
-def _linear_unstable_grid(config: Config, plants, levels) -> np.ndarray:
-    """``not linearised_loop_stable`` per (plant, level), shape (n_plants, n_levels)."""
-    pairs = [(p, v) for p in plants for v in levels]
-    flat = _linear_unstable(
-        config, [p.profile for p, _ in pairs], [p.controller for p, _ in pairs],
-        [v for _, v in pairs],
-    )  # fmt: skip
-    return flat.reshape(len(plants), len(levels))
+def _linear_unstable_grid(plants, levels) -> np.ndarray:
+    """``not loop_stable`` per (plant, level), shape (n_plants, n_levels); continuous loops from
+    the plants' cache of linearised loops."""
+    out = np.zeros((len(plants), len(levels)), dtype=bool)
+    for i, p in enumerate(plants):
+        for j, v in enumerate(levels):
+            if p.controller.sampled:
+                out[i, j] = not loop_stable(p.model, p.controller, float(v))
+            else:
+                out[i, j] = not bool(np.all(linearised_closed_loop(None, p, float(v)).poles().real
+                                            < 0.0))  # fmt: skip
+    return out
 
 
 def _unwrap_deg(phase: np.ndarray) -> np.ndarray:
@@ -244,8 +276,8 @@ class StepStudy:
 
     @property
     def success(self) -> bool:
-        """Every scenario stable, finite and within the spring's range."""
-        return bool(np.all(self.stable)) and self.simulation.success
+        """Every scenario ``"ok"``: settled, finite and within the spring's range."""
+        return all(s == "ok" for s in self.status)
 
     def records(self) -> list[dict[str, Any]]:
         """One flat record per scenario (the ``results`` of ``summary.json``)."""
@@ -274,13 +306,21 @@ class StepStudy:
         return {
             "results": self.records(),
             "t_step_s": self.t_step,
-            "duration_s": float(self.simulation.t[0, -1]),
+            "duration_s": float(self.simulation.n_steps * self.simulation.dt[0]),
             "dt_s": float(self.simulation.dt[0]),
             "success": self.success,
-            "message": self.simulation.message,
+            "message": self.message,
             "config": self.config.to_dict(),
             "version": self.version,
         }
+
+    @property
+    def message(self) -> str:
+        """``"ok"``, or the scenarios that are not, with their status."""
+        bad = [f"{c} {a:g}->{b:g} Nm: {s}" for c, a, b, s in
+               zip(self.controller, self.tau_from, self.tau_to, self.status, strict=True)
+               if s != "ok"]  # fmt: skip
+        return "ok" if not bad else "; ".join(bad)
 
     def to_timeresponse(self, index: int | None = None) -> ct.TimeResponseData:
         """python-control ``TimeResponseData`` of one scenario or of all (multi-trace)."""
@@ -293,12 +333,41 @@ class StepStudy:
         return plot_step_study(self, ax=ax)
 
 
+def _step_levels(config: Config, levels, profile: Profile) -> tuple[np.ndarray, str, str]:
+    key, source = "experiments.step.levels_Nm", config.source
+    if levels is None:
+        levels = config.step.levels_Nm
+    else:
+        key, source = "levels", "argument"
+    lv = np.asarray(levels, dtype=float)
+    if lv.ndim != 2 or lv.shape[1] != 2 or lv.shape[0] == 0:
+        raise ConfigError(key, f"expected (from, to) pairs, got shape {lv.shape}", "[[a, b], ...]",
+                          source)  # fmt: skip
+    if np.any(lv[:, 0] == lv[:, 1]):
+        raise ConfigError(key, "a step has equal from and to torques", "from != to", source)
+    for a, b in lv:
+        _check_torques(profile, [a, b], key, source, f"step {a:g} -> {b:g} Nm: level")
+    return lv, key, source
+
+
+def _step_grid(config: Config, batch: Sequence[Controller]) -> tuple[float, int, float]:
+    """Step [s], step count and step instant of the step study."""
+    dt = config.simulation.dt_s
+    sampled = [c for c in batch if c.sampled]
+    if sampled:
+        Ts = 1.0 / sampled[0].rate_hz
+        dt = Ts / math.ceil(Ts / dt - 1e-9)
+    n_steps = math.ceil(config.step.duration_s / dt - 1e-9)
+    return dt, n_steps, round(config.step.t_step_s / dt) * dt
+
+
 def step_study(
     config: Config,
     *,
     levels: Sequence[Sequence[float]] | None = None,
-    controllers: Sequence[str] | None = None,
+    controllers: Sequence[str | Controller] | str | Controller | None = None,
     profile: Profile | None = None,
+    record: bool = True,
     progress: bool = True,
 ) -> StepStudy:
     """Step responses of the compared controllers at several torque levels.
@@ -309,10 +378,13 @@ def step_study(
         ``[experiments.step]`` gives the defaults, ``[simulation] dt_s`` the step.
     levels : sequence of (from, to), optional
         Torque steps [Nm]; each level must lie in the profile's torque range.
-    controllers : sequence of str, optional
-        Among ``gs``, ``low``, ``high``.
+    controllers : sequence of str or Controller, optional
+        Names among ``gs``, ``low``, ``high``, or controller objects; default
+        ``[experiments.step] controllers``.
     profile : Profile, optional
-        Plant (and controller) profile; default ``profile_from_config(config)``.
+        Plant (and named controllers') profile; default ``profile_from_config(config)``.
+    record : bool
+        Keep the trajectories (``False``: figures only, for large batches).
     progress : bool
         Progress bar on a terminal.
 
@@ -323,7 +395,8 @@ def step_study(
     Raises
     ------
     ConfigError
-        For a level outside the profile's torque range (before anything runs).
+        For a level outside the profile's torque range, a step the integrator cannot take or a
+        run beyond the time or memory budget (before anything runs).
 
     Examples
     --------
@@ -334,64 +407,45 @@ def step_study(
     ('gs', True, True)
     """
     config = as_config(config)
-    sp = config.step
-    key, source = "experiments.step.levels_Nm", config.source
-    if levels is None:
-        levels = sp.levels_Nm
-    else:
-        key, source = "levels", "argument"
-    lv = np.asarray(levels, dtype=float)
-    if lv.ndim != 2 or lv.shape[1] != 2 or lv.shape[0] == 0:
-        raise ConfigError(key, f"expected (from, to) pairs, got shape {lv.shape}", "[[a, b], ...]",
-                          source)  # fmt: skip
-    if np.any(lv[:, 0] == lv[:, 1]):
-        raise ConfigError(key, "a step has equal from and to torques", "from != to", source)
     profile = profile if profile is not None else profile_from_config(config)
-    for a, b in lv:
-        _check_torques(profile, [a, b], key, source, f"step {a:g} -> {b:g} Nm: level")
+    lv, _, _ = _step_levels(config, levels, profile)
     ctrls = controllers_from_config(config, controllers, profile=profile)
     names = [n for n in ctrls for _ in range(lv.shape[0])]
-    tau_from = np.tile(lv[:, 0], len(ctrls))
-    tau_to = np.tile(lv[:, 1], len(ctrls))
+    tau_from, tau_to = np.tile(lv[:, 0], len(ctrls)), np.tile(lv[:, 1], len(ctrls))
     batch = [ctrls[n] for n in names]
-    dt = config.simulation.dt_s
-    if any(c.sampled for c in batch):
-        Ts = 1.0 / batch[0].rate_hz
-        dt = Ts / math.ceil(Ts / dt - 1e-9)
-    n_steps = math.ceil(sp.duration_s / dt - 1e-9)
-    t_step = round(sp.t_step_s / dt) * dt
-    sim = simulate(
-        config.actuator,
-        profile,
-        batch,
-        StepSignal(tau_from, tau_to, t_step),
-        n_steps=n_steps,
-        dt=dt,
-        n_scenarios=len(batch),
-        method=config.simulation.method,
-        progress=progress,
-    )
-    m = step_metrics(sim.t, sim.tau, t_step=t_step, y_from=tau_from, y_to=tau_to)
+    dt, n_steps, t_step = _step_grid(config, batch)
+    n_rec = 4 * (n_steps + 1) if record else 0
+    _check_budget(config, len(batch), n_steps, n_rec, "simulation.dt_s",
+                  f"with experiments.step.duration_s = {config.step.duration_s:g} s")  # fmt: skip
+    model = actuator_model(config, spring=profile)
+    sim = _simulate(
+        config, model, batch, StepSignal(tau_from, tau_to, t_step), n_steps=n_steps, dt=dt,
+        n_scenarios=len(batch), record=("tau", "tau_ref", "current", "alpha") if record else (),
+        step=StepSpec(t_step, tau_from, tau_to), progress=progress,
+    )  # fmt: skip
+    return _step_result(sim, names, tau_from, tau_to, t_step, model, batch, config)
+
+
+def _step_result(sim, names, tau_from, tau_to, t_step, model, batch, config) -> StepStudy:
+    f = sim.step
+    m = StepMetrics(rise_time_s=f["rise_time_s"], settling_time_s=f["settling_time_s"],
+                    overshoot_pct=f["overshoot_pct"],
+                    steady_state_error=f["steady_state_error"])  # fmt: skip
     size = np.abs(tau_to - tau_from)
-    tail = sim.t >= sim.t[:, -1:] * 0.9
     with np.errstate(invalid="ignore"):
-        err_tail = np.max(np.where(tail, np.abs(sim.tau - tau_to[:, None]), 0.0), axis=1)
-        stable = ~sim.nonfinite & np.isfinite(err_tail) & (err_tail <= 0.5 * size)
-    limit = np.array([c.current_limit_A for c in batch])
-    saturated = np.any(np.abs(sim.current) >= limit[:, None] * (1 - 1e-9), axis=1)
-    lin_unstable = _linear_unstable(config, [profile] * len(batch), batch, tau_to)
-    status = scenario_status(sim.hit_range_limit, sim.nonfinite, stable, saturated, lin_unstable)
+        stable = ~sim.nonfinite & np.isfinite(f["tail_error"]) & (f["tail_error"] <= 0.5 * size)
+    settled = stable & np.isfinite(m.settling_time_s)
+    failed = sim.hit_range_limit | sim.nonfinite | ~settled
+    lin_unstable = np.zeros(len(batch), dtype=bool)  # only a failed scenario needs the verdict
+    idx = np.flatnonzero(failed)
+    lin_unstable[idx] = _linear_unstable([model] * idx.size, [batch[j] for j in idx],
+                                         tau_to[idx])  # fmt: skip
+    status = scenario_status(sim.hit_range_limit, sim.nonfinite, settled, sim.saturated,
+                             lin_unstable)  # fmt: skip
     return StepStudy(
-        controller=tuple(names),
-        tau_from=tau_from,
-        tau_to=tau_to,
-        t_step=t_step,
-        simulation=sim,
-        metrics=m,
-        stable=stable,
-        status=tuple(status),
-        config=config,
-    )
+        controller=tuple(names), tau_from=tau_from, tau_to=tau_to, t_step=t_step,
+        simulation=sim, metrics=m, stable=stable, status=tuple(status), config=config,
+    )  # fmt: skip
 
 
 # --- frequency studies -----------------------------------------------------------------------
@@ -403,72 +457,81 @@ def _check_freqs(freqs, key: str, source: str) -> np.ndarray:
     return f
 
 
-def _run_sines(config, plants, levels, freqs, *, tracking: bool, amplitude: float, progress):
-    """One batch over plants x levels x freqs; returns the simulation and index arrays."""
+def _sine_grid(config: Config, freqs: np.ndarray, ctrls: Sequence[Controller]):
+    """Per-scenario step, common step count and analysis-window start of the sine tests."""
+    sim = config.simulation
+    periods = sim.settle_periods + sim.measure_periods
+    T = 1.0 / freqs
+    n_pp = int(max(sim.steps_per_period, math.ceil(T.max() / sim.sine_max_dt_s - 1e-9)))
+    dt = T / n_pp
+    n_steps = periods * n_pp
+    sampled = np.array([c.sampled for c in ctrls])
+    if sampled.any():
+        Ts = np.array([1.0 / c.rate_hz if c.sampled else np.nan for c in ctrls])
+        dt = np.where(sampled, Ts / np.ceil(Ts / dt - 1e-9), dt)
+        n_steps = int(np.max(np.ceil(periods * T / dt - 1e-9)))
+    t_start = n_steps * dt - sim.measure_periods * T
+    return dt, int(n_steps), t_start
+
+
+def _run_sines(config, plants, levels, freqs, *, tracking: bool, amplitude: float, progress,
+               f_key: str):  # fmt: skip
+    """One batch over plants x levels x freqs; returns the simulation and the phasors."""
     n_p, n_l, n_f = len(plants), len(levels), len(freqs)
-    P, L, F = np.meshgrid(np.arange(n_p), np.arange(n_l), np.arange(n_f), indexing="ij")
-    P, L, F = P.ravel(), L.ravel(), F.ravel()
+    P, L, F = (a.ravel() for a in np.meshgrid(np.arange(n_p), np.arange(n_l), np.arange(n_f),
+                                              indexing="ij"))  # fmt: skip
     ctrls = [plants[p].controller for p in P]
-    profiles = [plants[p].profile for p in P]
+    models = [plants[p].model for p in P]
+    if not tracking:
+        imposed = {id(pl.model): pl.model.replace(output=ImposedMotion()) for pl in plants}
+        models = [imposed[id(m)] for m in models]
     f = np.asarray(freqs)[F]
     lev = np.asarray(levels, dtype=float)[L]
     dt, n_steps, t_start = _sine_grid(config, f, ctrls)
-    x0 = _periodic_start(config, plants, levels, freqs, P, L, F, tracking, amplitude)
-    if tracking:
-        ref = SineSignal(lev, amplitude, f)
-        motion = None
-    else:
-        ref = StepSignal(lev, lev, 0.0)
-        motion = SineVelocityMotion(amplitude, f)
-    sim = simulate(
-        config.actuator,
-        profiles,
-        ctrls,
-        ref,
-        motion=motion,
-        x0=x0,
-        n_steps=n_steps,
-        dt=dt,
-        labels=[plants[p].name for p in P],
-        method=config.simulation.method,
-        progress=progress,
-    )
-    signal = sim.tau if tracking else sim.tau - sim.tau_ref
-    _, phasor = fundamental(sim.t, signal, f, t_start=t_start)
-    phasor = np.where(sim.nonfinite, np.nan, phasor)
+    _check_budget(config, P.size, n_steps, 0, f_key,
+                  f"the lowest frequency {float(np.min(freqs)):g} Hz")  # fmt: skip
+    x0 = _periodic_start(config, plants, levels, freqs, (P, L, F), tracking, amplitude)
+    ref = SineSignal(lev, amplitude, f) if tracking else StepSignal(lev, lev, 0.0)
+    motion = None if tracking else SineVelocityMotion(amplitude, f)
+    channel = "tau" if tracking else "tau_error"
+    sim = _simulate(
+        config, models, ctrls, ref, motion=motion, x0=x0, n_steps=n_steps, dt=dt, record=(),
+        fundamentals=FundamentalSpec((channel,), f, t_start),
+        labels=[plants[p].name for p in P], progress=progress,
+    )  # fmt: skip
+    _, phasor = sim.fundamentals[channel]
     shape = (n_p, n_l, n_f)
     return sim, phasor.reshape(shape), shape
 
 
-def _periodic_start(config, plants, levels, freqs, P, L, F, tracking, amplitude):
+def _periodic_start(config, plants, levels, freqs, index, tracking, amplitude):
     """Initial states on the linearised loop's periodic response, so that little transient is
-    left to settle: ``tau(0) = level + A Im G``, ``tau_dot(0) = A w Re G`` for input ``A sin``."""
+    left to settle: ``tau(0) = level + A Im G``, ``tau_dot(0) = A w Re G`` for input ``A sin``,
+    mapped through the plant's spring (``delta = n alpha(tau)``, ``omega = n tau_dot / k``)."""
     n = config.actuator.n
-    theta = np.empty(P.size)
-    omega = np.empty(P.size)
-    cache: dict[tuple[int, int], Any] = {}
-    for s, (p, lv, fi) in enumerate(zip(P, L, F, strict=True)):
-        key = (int(p), int(lv))
-        if key not in cache:
-            tf = linearised_closed_loop(
-                config, plants[p], float(levels[lv]),
-                output="tracking" if tracking else "transparency",
-            )  # fmt: skip
-            cache[key] = ct.frequency_response(tf, 2 * np.pi * np.asarray(freqs)).complex
-        G = complex(np.ravel(cache[key])[fi])
-        w = 2 * np.pi * float(freqs[fi])
-        tau0 = float(levels[lv]) + amplitude * G.imag
-        tau_dot0 = amplitude * w * G.real
+    P, L, F = index
+    w = 2 * np.pi * np.asarray(freqs, dtype=float)
+    output = "tracking" if tracking else "transparency"
+    G = np.empty(P.size, dtype=complex)
+    for p, lv in {(int(p), int(lv)) for p, lv in zip(P, L, strict=True)}:
+        sys = linearised_closed_loop(config, plants[p], float(levels[lv]), output=output)
+        sel = (P == p) & (L == lv)
+        G[sel] = frequency_response(sys, w)[F[sel]]
+    tau0 = np.asarray(levels, dtype=float)[L] + amplitude * G.imag
+    x0 = np.zeros((P.size, 2))
+    for p in np.unique(P):
+        sel = P == p
         prof = plants[p].profile
-        alpha0 = float(prof.alpha_of_tau(tau0, extrapolate=True))
-        theta[s] = n * alpha0
-        omega[s] = n * tau_dot0 / float(prof.k(alpha0, extrapolate=True))
-    return theta, omega
+        alpha0 = prof.alpha_of_tau(tau0[sel], extrapolate=True)
+        x0[sel, 0] = n * alpha0
+        x0[sel, 1] = n * amplitude * w[F[sel]] * G[sel].real / prof.k(alpha0, extrapolate=True)
+    return x0
 
 
 class _SineFlags:
-    """Flags shared by the sine studies, from fields ``hit_range_limit`` and ``nonfinite``
-    (shape (n_plants, n_levels, n_freqs)) and ``linear_unstable`` (n_plants, n_levels)."""
+    """Flags shared by the sine studies, from fields ``hit_range_limit``, ``nonfinite`` and
+    ``saturated`` (shape (n_plants, n_levels, n_freqs)) and ``linear_unstable`` (n_plants,
+    n_levels)."""
 
     @property
     def stable(self) -> np.ndarray:
@@ -479,17 +542,19 @@ class _SineFlags:
 
     @property
     def status(self) -> np.ndarray:
-        """``"ok"``, ``"unstable"``, ``"range limit"`` or ``"diverged"`` per (plant, level), see
-        :func:`scenario_status`; shape (n_plants, n_levels)."""
+        """``"ok"``, ``"unstable"``, ``"range limit"``, ``"diverged"`` or ``"current limit"``
+        (the command saturated at some frequency: the response is the limit's, not the loop's)
+        per (plant, level), see :func:`scenario_status`; shape (n_plants, n_levels)."""
         r = self.hit_range_limit.any(axis=-1)  # type: ignore[attr-defined]
         n = self.nonfinite.any(axis=-1)  # type: ignore[attr-defined]
-        status = scenario_status(r, n, linear_unstable=self.linear_unstable)  # type: ignore[attr-defined]
+        sat = self.saturated.any(axis=-1)  # type: ignore[attr-defined]
+        status = scenario_status(r, n, ~sat, sat, self.linear_unstable)  # type: ignore[attr-defined]
         return np.array(status).reshape(r.shape)
 
     @property
     def success(self) -> bool:
-        """No scenario left the range or became non-finite."""
-        return not (self.hit_range_limit.any() or self.nonfinite.any())  # type: ignore[attr-defined]
+        """Every (plant, level) ``"ok"``."""
+        return bool(np.all(self.status == "ok"))
 
 
 @dataclass(frozen=True)
@@ -518,6 +583,8 @@ class TrackingStudy(_SineFlags):
     """A scenario left the spring's range, shape (n_plants, n_offsets, n_freqs), bool."""
     nonfinite: np.ndarray
     """A scenario produced NaN/inf, shape (n_plants, n_offsets, n_freqs), bool."""
+    saturated: np.ndarray
+    """The command reached the current limit, shape (n_plants, n_offsets, n_freqs), bool."""
     dt_s: np.ndarray = field(repr=False)
     """Integration step of every scenario [s], shape (n_plants, n_offsets, n_freqs)."""
     linear_unstable: np.ndarray
@@ -637,7 +704,7 @@ def tracking_study(
     plants = comparison_plants(config, profile)
     sim, phasor, shape = _run_sines(
         config, plants, offsets, freqs, tracking=True, amplitude=tp.amplitude_Nm,
-        progress=progress,
+        progress=progress, f_key="experiments.tracking.f_min_hz",
     )  # fmt: skip
     response = phasor / (-1j * tp.amplitude_Nm)
     bw = np.asarray(bandwidth(freqs, np.abs(response))).reshape(shape[:2])
@@ -647,9 +714,9 @@ def tracking_study(
     lin_bw = np.empty(shape[:2])
     for i, p in enumerate(plants):
         for j, o in enumerate(offsets):
-            tf = linearised_closed_loop(config, p, float(o))
-            lin[i, j] = ct.frequency_response(tf, 2 * np.pi * freqs).complex
-            lin_bw[i, j] = float(ct.bandwidth(tf)) / (2 * np.pi)
+            sys = linearised_closed_loop(config, p, float(o))
+            lin[i, j] = frequency_response(sys, 2 * np.pi * freqs)
+            lin_bw[i, j] = bandwidth_rad_s(sys) / (2 * np.pi)
     return TrackingStudy(
         plants=tuple(p.name for p in plants),
         offsets=offsets,
@@ -661,8 +728,9 @@ def tracking_study(
         linearised_bandwidth_hz=lin_bw,
         hit_range_limit=sim.hit_range_limit.reshape(shape),
         nonfinite=sim.nonfinite.reshape(shape),
+        saturated=sim.saturated.reshape(shape),
         dt_s=sim.dt.reshape(shape),
-        linear_unstable=_linear_unstable_grid(config, plants, offsets),
+        linear_unstable=_linear_unstable_grid(plants, offsets),
         config=config,
     )
 
@@ -688,6 +756,8 @@ class TransparencyStudy(_SineFlags):
     """A scenario left the spring's range, shape (n_plants, n_refs, n_freqs), bool."""
     nonfinite: np.ndarray
     """A scenario produced NaN/inf, same shape, bool."""
+    saturated: np.ndarray
+    """The command reached the current limit, same shape, bool."""
     linear_unstable: np.ndarray
     """The loop linearised at the level is unstable, shape (n_plants, n_levels), bool."""
     config: Config = field(repr=False)
@@ -797,13 +867,14 @@ def transparency_study(
     plants = comparison_plants(config, profile)
     A = tp.velocity_amplitude_rad_s
     sim, phasor, shape = _run_sines(
-        config, plants, refs, freqs, tracking=False, amplitude=A, progress=progress
-    )
+        config, plants, refs, freqs, tracking=False, amplitude=A, progress=progress,
+        f_key="experiments.transparency.f_min_hz",
+    )  # fmt: skip
     lin = np.empty(shape, dtype=complex)
     for i, p in enumerate(plants):
         for j, r in enumerate(refs):
-            tf = linearised_closed_loop(config, p, float(r), output="transparency")
-            lin[i, j] = ct.frequency_response(tf, 2 * np.pi * freqs).complex * (-1j * A)
+            sys = linearised_closed_loop(config, p, float(r), output="transparency")
+            lin[i, j] = frequency_response(sys, 2 * np.pi * freqs) * (-1j * A)
     return TransparencyStudy(
         plants=tuple(p.name for p in plants),
         tau_refs=refs,
@@ -813,6 +884,7 @@ def transparency_study(
         linearised_error=lin,
         hit_range_limit=sim.hit_range_limit.reshape(shape),
         nonfinite=sim.nonfinite.reshape(shape),
-        linear_unstable=_linear_unstable_grid(config, plants, refs),
+        saturated=sim.saturated.reshape(shape),
+        linear_unstable=_linear_unstable_grid(plants, refs),
         config=config,
     )

@@ -586,6 +586,16 @@ class SimulationParams(_Params):
         4e-3, lo=0, hi=1e-1, lo_open=True, unit="s", doc="largest integration step of sine tests"
     )
     """Largest integration step of a sine test [s] (bounds the step at low frequencies)."""
+    time_budget_s: float = _param(
+        600.0,
+        lo=0,
+        hi=1e7,
+        lo_open=True,
+        unit="s",
+        doc="refuse a simulation estimated to need more compute time than this",
+    )
+    """Largest estimated compute time of one simulation batch [s]; a run above it is refused
+    before it starts, naming the field that makes it long."""
 
 
 @dataclass(frozen=True)

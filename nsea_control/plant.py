@@ -1,15 +1,13 @@
-"""The actuator model: linear torque dynamics (eq 8) and non-linear motor dynamics (eq 7).
+"""The design model of the LQR: linear torque dynamics at a fixed stiffness (eq 8).
 
-Linear model at fixed stiffness ``k`` [Nm/rad], state ``x = [tau, tau_dot]`` [Nm, Nm/s]::
+State ``x = [tau, tau_dot]`` [Nm, Nm/s] at fixed stiffness ``k`` [Nm/rad]::
 
     A = [[0, 1], [-k/(I_m n^2), -R_m/I_m]],   B = [[0], [k g/(I_m n)]]
 
-with ``g = g_m`` for current input [A] and ``g = 1`` for motor-torque input [Nm].
-
-Non-linear model, state ``x = [theta, omega]`` (motor angle [rad] and speed [rad/s]), imposed
-output angle ``q`` [rad], deflection ``alpha = theta/n - q``::
-
-    I_m omega' = g_m i - tau(alpha)/n - R_m omega
+with ``g = g_m`` for current input [A] and ``g = 1`` for motor-torque input [Nm]. It is the
+small-signal form of the non-linear actuator (:mod:`nsea_control.model`, whose right-hand side
+is the only one the simulator and the analysis evaluate) at rest at a deflection where
+``k(alpha) = k``, in torque coordinates; ``tests/test_model.py`` holds the two together.
 """
 
 from __future__ import annotations
@@ -18,14 +16,8 @@ import control as ct
 import numpy as np
 
 from .params import ActuatorParams
-from .profile import Profile
 
-__all__ = [
-    "linear_coefficients",
-    "linear_plant",
-    "nonlinear_iosystem",
-    "nonlinear_rhs",
-]
+__all__ = ["linear_coefficients", "linear_plant"]
 
 
 def linear_coefficients(
@@ -93,57 +85,4 @@ def linear_plant(actuator: ActuatorParams, k: float, *, input: str | None = None
         outputs=["tau", "tau_dot"],
         inputs=["i" if input == "current" else "tau_m"],
         name="sea_k" + f"{k:g}".replace(".", "p").replace("-", "m"),
-    )
-
-
-def nonlinear_rhs(
-    x: np.ndarray, i: np.ndarray, q: np.ndarray, *, actuator: ActuatorParams, profile: Profile
-) -> np.ndarray:
-    """Right-hand side of eq 7 over a batch.
-
-    Parameters
-    ----------
-    x : ndarray, shape (..., 2)
-        Motor angle ``theta`` [rad] and speed ``omega`` [rad/s].
-    i : ndarray, shape (...)
-        Motor current [A].
-    q : ndarray, shape (...)
-        Imposed output angle [rad].
-    actuator : ActuatorParams
-    profile : Profile
-        Element profile; evaluated with ``extrapolate=True`` (the caller flags the range).
-
-    Returns
-    -------
-    ndarray, shape (..., 2)
-        ``[omega, omega_dot]`` [rad/s, rad/s^2].
-    """
-    theta, omega = x[..., 0], x[..., 1]
-    alpha = theta / actuator.n - q
-    tau = profile.tau(alpha, extrapolate=True)
-    omega_dot = (actuator.g_m * i - tau / actuator.n - actuator.R_m * omega) / actuator.I_m
-    return np.stack([omega, omega_dot], axis=-1)
-
-
-def nonlinear_iosystem(actuator: ActuatorParams, profile: Profile) -> ct.NonlinearIOSystem:
-    """Eq 7 as a python-control ``NonlinearIOSystem``.
-
-    Inputs ``i`` [A] and ``q`` [rad]; states ``theta`` [rad], ``omega`` [rad/s]; outputs
-    ``tau`` [Nm] (element torque) and ``alpha`` [rad] (deflection).
-    """
-
-    def updfcn(t, x, u, params):
-        return nonlinear_rhs(np.asarray(x), u[0], u[1], actuator=actuator, profile=profile)
-
-    def outfcn(t, x, u, params):
-        alpha = x[0] / actuator.n - u[1]
-        return np.array([float(profile.tau(alpha, extrapolate=True)), alpha])
-
-    return ct.nlsys(
-        updfcn,
-        outfcn,
-        inputs=["i", "q"],
-        states=["theta", "omega"],
-        outputs=["tau", "alpha"],
-        name="nsea",
     )

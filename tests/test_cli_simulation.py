@@ -96,7 +96,9 @@ def test_saturated_current_is_reported_as_current_limit(tmp_path, capsys):
 def test_step_too_large_for_the_integrator_is_a_one_line_error(tmp_path, capsys):
     status, _, err = run(capsys, "step", "--out", str(tmp_path / "s"), "--set", "lqr.R=1e-9")
     assert status == 2
-    assert err.startswith("error: simulation.dt_s: ")
+    assert err.startswith("error: ")
+    assert "paper_sim.toml (with --set lqr.R=1e-9): simulation.dt_s: 0.0001 s is too large" in err
+    assert err.count("\n") == 1
     assert "fastest closed-loop pole" in err
     assert "(allowed: dt_s <= " in err
     assert not (tmp_path / "s").exists()

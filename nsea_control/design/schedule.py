@@ -327,6 +327,34 @@ class ScheduleDesign:
         return self.sweep.plot(ax=ax, fit=self.fit)
 
 
+_BYTES_PER_POINT = 200.0  # the sweep's arrays, the fits' evaluations and a CSV row
+_SECONDS_PER_POINT = {"closed-form": 5e-6, "python-control": 1e-3}  # sweep + tables written
+
+
+def _check_grid_budget(config, engine: str) -> None:
+    """Refuse a grid that needs more memory or time than the machine and the budget allow."""
+    sched = config.schedule
+    n = len(sched.k_values) if sched.k_values is not None else sched.n_points
+    seconds = n * _SECONDS_PER_POINT.get(engine, 1e-3)
+    try:
+        with open("/proc/meminfo") as f:
+            avail = next(1024.0 * float(line.split()[1]) for line in f
+                         if line.startswith("MemAvailable:"))  # fmt: skip
+    except (OSError, StopIteration):
+        avail = 8e9
+    limit_s = config.simulation.time_budget_s
+    if n * _BYTES_PER_POINT > 0.5 * avail:
+        raise ConfigError("schedule.n_points", f"{n:g} grid points need about "
+                          f"{n * _BYTES_PER_POINT / 1e9:.3g} GB",
+                          f"<= {0.5 * avail / 1e9:.3g} GB (half the memory available)",
+                          config.source)  # fmt: skip
+    if seconds > limit_s:
+        raise ConfigError("schedule.n_points", f"{n:g} grid points with the {engine} engine "
+                          f"need about {seconds:.3g} s",
+                          f"estimated time <= simulation.time_budget_s = {limit_s:g} s",
+                          config.source)  # fmt: skip
+
+
 def schedule_design(
     config, *, engine: str | None = None, form: str | None = None, profile=None
 ) -> ScheduleDesign:
@@ -357,6 +385,7 @@ def schedule_design(
     from .lqr import lqr_sweep
 
     config = as_config(config)
+    _check_grid_budget(config, engine or config.lqr.engine)
     profile = profile if profile is not None else profile_from_config(config)
     sweep = lqr_sweep(config, engine=engine)
     lut_points = config.schedule.lut_points

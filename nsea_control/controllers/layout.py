@@ -1,0 +1,58 @@
+"""Slots of a controller's parameter row and of its states in the compiled code.
+
+Every controller is packed into one float row (read as a tuple by the compiled code) and tables
+in the shared blob. The header is common; each law writes its block from ``CF_LAW`` on.
+
+States: a continuous law's own state (PID integrator, DOB filter) is the second-to-last entry of
+the stacked state tuple the integrator advances (the last is spare); a sampled controller's
+states form a separate tuple of ``N_D`` floats advanced at its samples: the filtered torque-rate
+estimate ``D_RATE``, the previous torque estimate ``D_TAU_PREV``, then the law's state ``D_LAW``.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "CF_FILTER",
+    "CF_KIND",
+    "CF_LAW",
+    "CF_LIMIT",
+    "CF_N_LAW",
+    "CF_SAME_SPRING",
+    "CF_SAMPLED",
+    "CF_SPRING",
+    "CF_SPRING_C0",
+    "CF_SPRING_C1",
+    "CF_SPRING_C2",
+    "CF_SPRING_LEN",
+    "CF_SPRING_OFF",
+    "CF_TS",
+    "D_LAW",
+    "D_RATE",
+    "D_TAU_PREV",
+    "KIND_DOB",
+    "KIND_LQR",
+    "KIND_PID",
+    "N_CF",
+    "N_D",
+]
+
+KIND_LQR = 0
+KIND_PID = 1
+KIND_DOB = 2
+
+CF_KIND = 0  # the law's code
+CF_SAMPLED = 1  # 1.0 when sampled
+CF_LIMIT = 2  # current limit [A]
+CF_TS = 3  # sample period [s] (sampled)
+CF_FILTER = 4  # pole of the torque-rate filter per sample, exp(-2 pi f_c Ts) (sampled)
+CF_SPRING = 5  # the controller's spring encoding, 6 floats (5..10)
+CF_SPRING_C0, CF_SPRING_C1, CF_SPRING_C2, CF_SPRING_OFF, CF_SPRING_LEN = 6, 7, 8, 9, 10
+CF_SAME_SPRING = 11  # 1.0: the belief is the plant's spring under exact sensing (set per run)
+CF_N_LAW = 12  # states of the law itself (0 or 1)
+CF_LAW = 14
+N_CF = 48
+
+D_RATE = 0
+D_TAU_PREV = 1
+D_LAW = 2
+N_D = 8

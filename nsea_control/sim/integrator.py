@@ -1,0 +1,323 @@
+"""The compiled batch integrator: fixed-step RK4 of plant and controller, all cores.
+
+Every scenario of a batch is one row of the packed arrays (:class:`Batch`): plant, controller and
+signal parameters, step ``dt`` and initial state. Scenarios run in parallel on every core
+(threads over slices of the batch; the compiled kernel releases the GIL); each
+integrates its own steps with its state, parameters and running figures held as tuples of floats
+(values in registers, no reference counting), so nothing is kept per step except what is asked
+for (:class:`Outputs`): recorded channels every ``record_every`` steps, online step figures and
+fundamental sums, and the flags.
+
+One step from ``t_j = j dt``: a sampled controller first takes its sample when ``j`` is a
+multiple of its ``sample_every`` steps (the command is held over the sample: zero-order hold);
+then the four RK4 stages evaluate the closed loop at ``t_j``, ``t_j + dt/2`` (twice) and
+``t_j + dt (1 - 1e-6)`` (so that a step in a signal at ``t_(j+1)`` acts from ``t_(j+1)`` on). The
+first stage's values are the sample at ``t_j`` that is recorded, analysed and flagged. A state
+that becomes NaN or infinite stops the scenario: later samples are NaN.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+from typing import NamedTuple
+
+import numpy as np
+
+from .._jit import (
+    ROW16,
+    ROW32,
+    ROW48,
+    axpy,
+    njit,
+    njit_inline,
+    padded_tuple,
+    rk4_combine,
+    row_tuple,
+    tables_address,
+    tuple_setitem,
+)
+from ..controllers.kernels import control_sample, control_start
+from ..controllers.layout import CF_LIMIT
+from ..model.layout import PF_ALPHA_MAX, PF_ALPHA_MIN, PF_N_X, X_OMEGA, Y_ALPHA
+from ..model.sensors import sense
+from .channels import (
+    CH_ALPHA,
+    CH_COMMAND,
+    CH_TAU,
+)
+from .closed_loop import closed_loop_derivative
+from .online import FUND_START, STEP_START, fundamental_update, step_update
+from .signals import motion_value, reference_value
+
+__all__ = [
+    "FL_RANGE",
+    "FL_SATURATED",
+    "FL_STOP",
+    "FL_T_RANGE",
+    "N_FLAGS",
+    "STAGE4",
+    "Batch",
+    "Outputs",
+    "integrate",
+]
+
+STAGE4 = 1.0 - 1e-6
+STATE4 = (0.0,) * 4
+STATE8 = (0.0,) * 8
+STATE16 = (0.0,) * 16
+FL_RANGE = 0  # the deflection left the spring's range (1.0) at some sample
+FL_T_RANGE = 1  # first time it did [s]
+FL_STOP = 2  # step whose update became non-finite (-1: none)
+FL_SATURATED = 3  # the command reached the controller's current limit at some sample
+FL_ALPHA_MIN = 4  # smallest deflection [rad]
+FL_ALPHA_MAX = 5  # largest deflection [rad]
+N_FLAGS = 6
+_RANGE_TOL = 1e-12
+
+
+class Batch(NamedTuple):
+    """Packed inputs of a batch (one row per scenario)."""
+
+    pf: np.ndarray
+    """Plant rows, shape (B, N_PF)."""
+    cf: np.ndarray
+    """Controller rows, shape (B, N_CF)."""
+    sf: np.ndarray
+    """Signal rows, shape (B, N_SF)."""
+    blob: np.ndarray
+    """The shared tables."""
+    dt: np.ndarray
+    """Steps [s], shape (B,)."""
+    x0: np.ndarray
+    """Initial plant states, shape (B, N_X_MAX)."""
+    sample_every: np.ndarray
+    """Integration steps per controller sample (0: continuous), shape (B,)."""
+
+
+class Outputs(NamedTuple):
+    """What a batch keeps: records, online figures, flags (arrays filled by the kernel)."""
+
+    record_every: int
+    rec_channels: np.ndarray
+    rec: np.ndarray
+    step_spec: np.ndarray
+    step_acc: np.ndarray
+    fund_channels: np.ndarray
+    fund_spec: np.ndarray
+    fund_acc: np.ndarray
+    flags: np.ndarray
+
+
+@njit_inline
+def _channels(tau, r, i, u, y, q, q_dot, omega):
+    return (tau, r, i, y[Y_ALPHA], tau - r, u, q, q_dot, omega)
+
+
+@njit_inline
+def _stage(p, c, blob, sig, s, t, hold):
+    """``(ds, channels)`` of the closed loop at time ``t``."""
+    r = reference_value(sig, blob, t)
+    q, q_dot = motion_value(sig, t)
+    ds, tau, i, u, y = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
+    return ds, _channels(tau, r, i, u, y, q, q_dot, s[X_OMEGA])
+
+
+@njit_inline
+def _flags(fl, ch, t, p, limit):
+    """The flags tuple ``(range, t_range, saturated, alpha_min, alpha_max)`` after a sample."""
+    alpha = ch[CH_ALPHA]
+    hit, t_hit = fl[0], fl[1]
+    out = alpha < p[PF_ALPHA_MIN] - _RANGE_TOL or alpha > p[PF_ALPHA_MAX] + _RANGE_TOL
+    if hit == 0.0 and out:
+        hit, t_hit = 1.0, t
+    sat = 1.0 if abs(ch[CH_COMMAND]) >= limit * (1.0 - 1e-9) else fl[2]
+    return (hit, t_hit, sat, min(fl[3], alpha), max(fl[4], alpha))
+
+
+@njit_inline
+def _analyse(spec, t, ch, step, fund, fund_ch, has_step):
+    """The running step figures and fundamental sums after a sample; ``spec = (t_step, y_from,
+    y_to, t_tail, f, t_start)``, ``fund_ch = (channel, channel, count)``."""
+    if has_step:
+        step = step_update(step, t, ch[CH_TAU], (spec[0], spec[1], spec[2], spec[3]))
+    if fund_ch[2] > 0:
+        fund = (fundamental_update(fund[0], t, ch[fund_ch[0]], spec[4], spec[5]),
+                fundamental_update(fund[1], t, ch[fund_ch[1]], spec[4], spec[5]))  # fmt: skip
+    return step, fund
+
+
+@njit
+def _specs(out, b):
+    """The scenario's analysis specification as plain values (no arrays in the step loop)."""
+    has_step = out.step_spec.shape[0] > 0
+    nf = out.fund_channels.size
+    fund_ch = (out.fund_channels[0] if nf else 0, out.fund_channels[nf - 1] if nf else 0, nf)
+    sp = (0.0, 0.0, 0.0, 0.0)
+    if has_step:
+        row = out.step_spec[b]
+        sp = (row[0], row[1], row[2], row[3])
+    spec = (sp[0], sp[1], sp[2], sp[3], out.fund_spec[b, 0], out.fund_spec[b, 1])
+    return has_step, spec, fund_ch
+
+
+@njit
+def _store(out, b, fl, stop, step, fund):
+    """Write a scenario's flags and running figures into ``out``."""
+    row = out.flags[b]
+    row[FL_RANGE], row[FL_T_RANGE], row[FL_SATURATED] = fl[0], fl[1], fl[2]
+    row[4], row[5], row[FL_STOP] = fl[3], fl[4], stop
+    if out.step_spec.shape[0] > 0:
+        for k in range(len(step)):
+            out.step_acc[b, k] = step[k]
+    for c in range(out.fund_channels.size):
+        acc = fund[min(c, 1)]
+        for k in range(len(acc)):
+            out.fund_acc[b, c, k] = acc[k]
+
+
+@njit_inline
+def _rec_index(j, every, n_steps):
+    """Record slot of step ``j`` (-1: not recorded)."""
+    if every > 0 and (j % every == 0 or j == n_steps):
+        return j // every + (1 if j == n_steps and j % every else 0)
+    return -1
+
+
+@njit
+def _finite(s):
+    ok = True
+    for m in range(len(s)):
+        ok = ok and math.isfinite(s[m])
+    return ok
+
+
+@njit
+def _start(bt, b, state):
+    """Tuples of a scenario: parameters, signals, initial state, controller states."""
+    p, c, sig = row_tuple(bt.pf[b], ROW32), row_tuple(bt.cf[b], ROW48), row_tuple(bt.sf[b], ROW16)
+    s = padded_tuple(bt.x0[b], int(p[PF_N_X]), state)
+    q0, qd0 = motion_value(sig, 0.0)
+    y = sense(p, s, q0, qd0)
+    tables = tables_address(bt.blob)
+    z, d = control_start(c, tables, y, reference_value(sig, tables, 0.0))
+    return p, c, sig, tuple_setitem(s, len(s) - 2, z), d
+
+
+@njit
+def _sample(p, c, blob, sig, s, t, d):
+    """A sampled controller's sample at ``t``: ``(held command, next sampled states)``."""
+    q, q_dot = motion_value(sig, t)
+    y = sense(p, s, q, q_dot)
+    return control_sample(c, blob, y, reference_value(sig, blob, t), d)
+
+
+@njit
+def _run_one(bt, out, b, n_steps, state):
+    p, c, sig, s, d = _start(bt, b, state)
+    blob, dt, every = tables_address(bt.blob), bt.dt[b], bt.sample_every[b]
+    sampled = every > 0
+    limit = c[CF_LIMIT]
+    has_step, spec, fund_ch = _specs(out, b)
+    rec, rec_ch, rec_every = out.rec, out.rec_channels, out.record_every
+    fl = (0.0, np.nan, 0.0, np.inf, -np.inf)
+    stop = -1.0
+    step, fund = STEP_START, (FUND_START, FUND_START)
+    held = 0.0
+    h2, h6 = 0.5 * dt, dt / 6.0
+    for j in range(n_steps + 1):
+        t = j * dt
+        if sampled and j % every == 0:
+            held, d = _sample(p, c, blob, sig, s, t, d)
+        hold = (sampled, held)
+        k1, k2, k3 = s, s, s
+        s_new = s
+        ch1 = _channels(0.0, 0.0, 0.0, 0.0, (0.0,) * 6, 0.0, 0.0, 0.0)
+        # the four stages share one call site of the (inlined) closed loop
+        for m in range(1 if j == n_steps else 4):
+            if m == 0:
+                sm, tm = s, t
+            elif m == 1:
+                sm, tm = axpy(s, h2, k1), (j + 0.5) * dt
+            elif m == 2:
+                sm, tm = axpy(s, h2, k2), (j + 0.5) * dt
+            else:
+                sm, tm = axpy(s, dt, k3), (j + STAGE4) * dt
+            k, ch = _stage(p, c, blob, sig, sm, tm, hold)
+            if m == 0:
+                k1, ch1 = k, ch
+            elif m == 1:
+                k2 = k
+            elif m == 2:
+                k3 = k
+            else:
+                s_new = rk4_combine(s, h6, k1, k2, k3, k)
+        fl = _flags(fl, ch1, t, p, limit)
+        r = _rec_index(j, rec_every, n_steps)
+        for kk in range(rec_ch.size if r >= 0 else 0):
+            rec[b, kk, r] = ch1[rec_ch[kk]]
+        step, fund = _analyse(spec, t, ch1, step, fund, fund_ch, has_step)
+        if j == n_steps:
+            break
+        if not _finite(s_new):
+            stop = j + 1.0
+            nan = ch1
+            for kk in range(len(ch1)):
+                nan = tuple_setitem(nan, kk, np.nan)
+            for jj in range(j + 1, n_steps + 1):
+                r = _rec_index(jj, rec_every, n_steps)
+                for kk in range(rec_ch.size if r >= 0 else 0):
+                    rec[b, kk, r] = np.nan
+                step, fund = _analyse(spec, jj * dt, nan, step, fund, fund_ch, has_step)
+            break
+        s = s_new
+    _store(out, b, fl, stop, step, fund)
+
+
+@njit(nogil=True)
+def _integrate4(bt, out, n_steps, lo, hi):
+    for b in range(lo, hi):
+        _run_one(bt, out, b, n_steps, STATE4)
+
+
+@njit(nogil=True)
+def _integrate8(bt, out, n_steps, lo, hi):
+    for b in range(lo, hi):
+        _run_one(bt, out, b, n_steps, STATE8)
+
+
+@njit(nogil=True)
+def _integrate16(bt, out, n_steps, lo, hi):
+    for b in range(lo, hi):
+        _run_one(bt, out, b, n_steps, STATE16)
+
+
+_KERNELS = {4: _integrate4, 8: _integrate8, 16: _integrate16}
+
+
+def integrate(bt: Batch, out: Outputs, n_steps: int, state_size: int, workers: int = 0) -> None:
+    """Integrate every scenario of the batch ``bt`` over ``n_steps`` steps into ``out``, with
+    a stacked state of ``state_size`` floats (:func:`nsea_control._jit.state_template`).
+
+    The scenarios are shared among ``workers`` threads (default: one per core); the compiled
+    kernel releases the GIL, so the threads run in parallel."""
+    kern = _KERNELS[state_size]
+    B = bt.dt.size
+    workers = workers or os.cpu_count() or 1
+    workers = max(1, min(workers, B))
+    if workers == 1:
+        kern(bt, out, n_steps, 0, B)
+        return
+    edges = np.linspace(0, B, 4 * workers + 1).astype(int)  # several slices per thread
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        jobs = [pool.submit(kern, bt, out, n_steps, int(lo), int(hi))
+                for lo, hi in itertools.pairwise(edges) if hi > lo]  # fmt: skip
+        for job in jobs:
+            job.result()
+
+
+def kernel(state_size: int):
+    """The compiled parallel kernel for a state size (for cache and timing checks)."""
+    return _KERNELS[state_size]

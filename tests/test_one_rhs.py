@@ -1,0 +1,106 @@
+"""No physics equation of the model is written twice: a change of one component's term in its
+own module changes every path that evaluates the model (issue 8, item 1).
+
+The friction term is replaced in ``nsea_control.model.friction`` (three times the viscous term
+plus a constant 1 mNm) in a fresh interpreter with numba's JIT disabled (so that the compiled
+functions run as Python and see the replacement), and then each path is asked what it sees:
+the batch integrator, the scipy reference, the linearisation, the equilibrium solver and the
+step guard. Every one of them must see the new term.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+BIAS = 1e-3
+SCRIPT = textwrap.dedent(
+    f"""
+    import json
+    import numpy as np
+    import nsea_control.model.friction as friction
+    viscous = friction.friction_torque
+    friction.friction_torque = lambda pf, omega: 3.0 * viscous(pf, omega) + {BIAS}
+
+    from nsea_control import Config
+    from nsea_control.build import actuator_model, scheduled_controller
+    from nsea_control.sim import StepSignal, fastest_pole, simulate
+    from nsea_control.sim.equilibrium import equilibrium_state
+    from nsea_control.sim.guard import loop_jacobians
+
+    cfg = Config()
+    model, gs = actuator_model(cfg), scheduled_controller(cfg)
+    ref = StepSignal(1.0, 2.0, 0.01)
+    kw = dict(n_steps=300, dt=1e-4)
+    rk4 = simulate(model, gs, ref, **kw)
+    ivp = simulate(model, gs, ref, method="solve_ivp", **kw)
+    x = model.state_at_rest(1.0)
+    print(json.dumps({{
+        "rk4_tau": rk4.tau[0].tolist(),
+        "ivp_tau": ivp.tau[0].tolist(),
+        "A11": float(model.linearize(x).A[1, 1]),
+        "x_rest": equilibrium_state(model, gs, 1.0).tolist(),
+        "pole": fastest_pole(model, gs, tau_span=4.0),
+        "guard_jacobian": loop_jacobians(model, gs, [0.05], held=False)[0].tolist(),
+    }}))
+    """
+)
+
+
+@pytest.fixture(scope="module")
+def patched():
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    out = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True,
+                         check=True, timeout=600)  # fmt: skip
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.fixture(scope="module")
+def unpatched():
+    from nsea_control import Config
+    from nsea_control.build import actuator_model, scheduled_controller
+    from nsea_control.sim import StepSignal, simulate
+    from nsea_control.sim.guard import loop_jacobians
+
+    cfg = Config()
+    model, gs = actuator_model(cfg), scheduled_controller(cfg)
+    res = simulate(model, gs, StepSignal(1.0, 2.0, 0.01), n_steps=300, dt=1e-4)
+    return {"cfg": cfg, "tau": res.tau[0], "gs": gs,
+            "guard_jacobian": loop_jacobians(model, gs, [0.05], held=False)[0]}  # fmt: skip
+
+
+def test_the_batch_integrator_and_the_scipy_reference_see_the_new_friction(patched, unpatched):
+    rk4, ivp = np.array(patched["rk4_tau"]), np.array(patched["ivp_tau"])
+    np.testing.assert_allclose(rk4, ivp, atol=1e-8)
+    assert np.abs(rk4 - unpatched["tau"]).max() > 1e-3
+
+
+def test_the_linearisation_sees_the_new_friction(patched, unpatched):
+    act = unpatched["cfg"].actuator
+    assert patched["A11"] == pytest.approx(-3.0 * act.R_m / act.I_m, rel=1e-9)
+
+
+def test_the_equilibrium_solver_sees_the_new_friction(patched, unpatched):
+    """At rest the bias needs holding current: g_m i = tau/n + c with i = N_FF r - N1 tau,
+    so the torque settles at r - c / (g_m N1 + 1/n)."""
+    act, gs = unpatched["cfg"].actuator, unpatched["gs"]
+    tau_rest = float(gs.profile.tau(patched["x_rest"][0] / act.n))
+    expected = 1.0 - BIAS / (act.g_m * gs.N1 + 1.0 / act.n)
+    assert tau_rest == pytest.approx(expected, abs=1e-10)
+    assert patched["rk4_tau"][0] == pytest.approx(expected, abs=1e-10)  # the run starts there
+
+
+def test_the_step_guard_sees_the_new_friction(patched, unpatched):
+    """The guard's closed-loop Jacobian carries the extra damping -2 R_m / I_m (the pole
+    magnitude of this underdamped loop is its natural frequency, which friction does not move)."""
+    act = unpatched["cfg"].actuator
+    J_new, J_old = np.array(patched["guard_jacobian"]), unpatched["guard_jacobian"]
+    assert J_new[1, 1] - J_old[1, 1] == pytest.approx(-2.0 * act.R_m / act.I_m, rel=1e-6)
+    np.testing.assert_allclose(J_new[:, 0], J_old[:, 0], rtol=1e-9)
+    assert patched["pole"] > 0

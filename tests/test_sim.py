@@ -1,0 +1,302 @@
+"""The compiled batch simulator: accuracy against the scipy reference on the same model, for
+every law, a mismatched profile, magnet-element springs, the current limit and the sampled
+controller; convergence order; flags; zero-order hold; batching; caching."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import control as ct
+import numpy as np
+import pytest
+
+from nsea_control import SimulationError, load_config
+from nsea_control.build import (
+    actuator_model,
+    controllers_from_config,
+    fixed_gain_controller,
+    profile_from_config,
+    scheduled_controller,
+)
+from nsea_control.model import ViscousFriction
+from nsea_control.profile import SinhProfile
+from nsea_control.sim import (
+    SineSignal,
+    SineVelocityMotion,
+    StepSignal,
+    StepSizeError,
+    TableSignal,
+    simulate,
+)
+
+
+@pytest.fixture(scope="module")
+def model(paper_config):
+    return actuator_model(paper_config)
+
+
+@pytest.fixture(scope="module")
+def ctrls(paper_config):
+    return controllers_from_config(paper_config, ["gs", "low", "high"])
+
+
+def _step_batch(ctrls):
+    names = [n for n in ("gs", "low", "high") for _ in range(3)]
+    lv = np.array([[0.0, 1.0], [4.0, 5.0], [9.0, 10.0]] * 3)
+    return [ctrls[n] for n in names], StepSignal(lv[:, 0], lv[:, 1], 0.05)
+
+
+def _against_reference(model, ctrl, ref, n_steps, dt, *, every=10, motion=None):
+    """Largest |tau_rk4 - tau_solve_ivp| [Nm] and the torque span of the run."""
+    kw = {"n_steps": n_steps, "dt": dt, "motion": motion}
+    rk4 = simulate(model, ctrl, ref, **kw)
+    ivp = simulate(model, ctrl, ref, method="solve_ivp", record_every=every, **kw)
+    assert rk4.success
+    assert ivp.success
+    return np.abs(rk4.tau[:, ::every] - ivp.tau).max(), np.ptp(ivp.tau)
+
+
+def test_fixed_step_matches_solve_ivp_on_the_step_batch(model, ctrls):
+    batch, ref = _step_batch(ctrls)
+    err, _ = _against_reference(model, batch, ref, 6000, 1e-4, every=20)
+    assert err < 1e-8  # a factor 2 on any gain moves the torque by ~0.1 Nm
+
+
+@pytest.mark.parametrize("law", ["fit", "lut"])
+def test_the_fit_and_lut_laws_simulated_match_the_reference(paper_config, model, law):
+    ctrl = scheduled_controller(paper_config, law=law)
+    err, span = _against_reference(model, ctrl, StepSignal(8.0, 10.0, 0.01), 2000, 1e-4)
+    assert err < 1e-8 * span
+    exact = simulate(model, scheduled_controller(paper_config), StepSignal(8.0, 10.0, 0.01),
+                     n_steps=2000, dt=1e-4)  # fmt: skip
+    approx = simulate(model, ctrl, StepSignal(8.0, 10.0, 0.01), n_steps=2000, dt=1e-4)
+    assert 1e-6 < np.abs(approx.tau - exact.tau).max() < 0.05  # a real, small difference
+
+
+def test_a_controller_whose_profile_differs_from_the_plant_matches_the_reference(paper_config):
+    """The plant's spring is 20 % softer than the controller believes (model mismatch)."""
+    believed = profile_from_config(paper_config)
+    plant = actuator_model(paper_config, spring=SinhProfile(24.0, believed.lam, believed.alpha_max))
+    gs = scheduled_controller(paper_config, profile=believed)
+    err, span = _against_reference(plant, gs, StepSignal(2.0, 6.0, 0.01), 3000, 1e-4)
+    assert err < 1e-8 * span
+    res = simulate(plant, gs, StepSignal(2.0, 6.0, 0.01), n_steps=3000, dt=1e-4)
+    # at rest g_m i = tau/n with i = N_FF r - N1 tau_hat and tau = 0.8 tau_hat (same lam):
+    # tau_hat = r (1 + 1/c) / (1 + 0.8/c), c = n g_m N1
+    act = paper_config.actuator
+    c = act.n * act.g_m * gs.N1
+    tau_hat = believed.tau(res.alpha[0, [0, -1]])
+    np.testing.assert_allclose(tau_hat, np.array([2.0, 6.0]) * (1 + 1 / c) / (1 + 0.8 / c),
+                               rtol=1e-7)  # fmt: skip
+    np.testing.assert_allclose(res.tau[0, [0, -1]], 0.8 * tau_hat, rtol=1e-7)
+
+
+@pytest.mark.parametrize("name", ["prototype_box", "arc_r40"])
+def test_magnet_element_springs_match_the_reference(name):
+    cfg = load_config(name)
+    gs = scheduled_controller(cfg)
+    err, span = _against_reference(actuator_model(cfg), gs, StepSignal(3.0, 5.0, 0.01), 2000, 1e-4)
+    assert err < 1e-7 * span
+
+
+def test_the_current_limit_matches_the_reference_and_binds(paper_config, model):
+    gs = scheduled_controller(paper_config).with_options(current_limit_A=2.0)
+    ref = StepSignal(0.0, 4.0, 0.01)
+    err, span = _against_reference(model, gs, ref, 3000, 1e-4)
+    assert err < 1e-6 * span  # the saturation's kink costs RK4 its order at the switch
+    res = simulate(model, gs, ref, n_steps=3000, dt=1e-4)
+    assert np.abs(res.current).max() == pytest.approx(2.0, abs=1e-12)
+    assert res.saturated[0]
+    assert res.tau[0, -1] == pytest.approx(4.0, abs=1e-3)  # 2 A hold 4.5 Nm: it gets there
+
+
+def test_the_sampled_controller_matches_the_reference(paper_config, model, ctrls):
+    s = ctrls["gs"].sampled_at(200.0)
+    err, span = _against_reference(model, s, StepSignal(4.0, 5.0, 0.05), 4000, 1e-4, every=50)
+    assert err < 1e-7 * span
+
+
+def test_sine_tracking_and_imposed_motion_match_the_reference_at_per_scenario_steps(
+    paper_config, ctrls
+):
+    gs = ctrls["gs"]
+    f = np.array([0.5, 5.0, 40.0])
+    dt = np.minimum(4e-3, 1 / f / 200)
+    fixed = actuator_model(paper_config)
+    moving = actuator_model(paper_config, output="imposed")
+    cases = [
+        (fixed, SineSignal(np.array([9.0, 0.0, 5.0]), 1.0, f), None),
+        (moving, StepSignal(4.0, 4.0, 0.0), SineVelocityMotion(0.5, f)),
+    ]
+    for m, ref, motion in cases:
+        kw = {"n_steps": 600, "dt": dt, "motion": motion}
+        rk4 = simulate(m, gs, ref, **kw)
+        ivp = simulate(m, gs, ref, method="solve_ivp", record_every=10, **kw)
+        err = np.abs(rk4.tau[:, ::10] - ivp.tau).max(axis=1)
+        assert np.all(err < 1e-4 * np.ptp(ivp.tau, axis=1)), err
+
+
+def test_rk4_error_falls_with_the_fourth_power_of_the_step(model, ctrls):
+    high = ctrls["high"]
+    ref = SineSignal(5.0, 1.0, 20.0)
+    exact = simulate(model, high, ref, n_steps=40, dt=2.5e-3, method="solve_ivp")
+    errs = []
+    for m in (1, 2):
+        res = simulate(model, high, ref, n_steps=40 * m, dt=2.5e-3 / m)
+        errs.append(np.abs(res.tau[0, ::m] - exact.tau[0]).max())
+    assert 10.0 < errs[0] / errs[1] < 24.0  # 16 for a fourth-order method
+
+
+def test_the_initial_state_is_the_loop_at_rest(model, ctrls):
+    gs = ctrls["gs"]
+    res = simulate(model, gs, StepSignal(7.0, 7.0, 1.0), n_steps=500, dt=1e-4)
+    np.testing.assert_allclose(res.tau[0], 7.0, atol=1e-9)
+    np.testing.assert_allclose(res.current[0] * 5.25e-2 * 43.0, 7.0, atol=1e-9)
+
+
+def test_a_step_takes_effect_at_its_grid_time(model, ctrls):
+    res = simulate(model, ctrls["gs"], StepSignal(0.0, 1.0, 0.05), n_steps=1000, dt=1e-4)
+    j = 500
+    assert res.tau_ref[0, j - 1] == 0.0
+    assert res.tau_ref[0, j] == 1.0
+    assert res.tau[0, j] == pytest.approx(0.0, abs=1e-12)  # nothing moved before the step
+    assert res.tau[0, j + 1] > 1e-6
+
+
+def test_a_table_reference_is_interpolated_linearly(model, ctrls):
+    t = np.array([0.0, 0.01, 0.02, 0.1])
+    ref = TableSignal(t, [0.0, 0.0, 2.0, 2.0])
+    res = simulate(model, ctrls["gs"], ref, n_steps=1000, dt=1e-4)
+    np.testing.assert_allclose(res.tau_ref[0, [0, 100, 150, 200, 1000]], [0, 0, 1.0, 2.0, 2.0],
+                               atol=1e-12)  # fmt: skip
+
+
+def test_leaving_the_spring_range_is_flagged_per_scenario(model, ctrls):
+    gs = ctrls["gs"]
+    tau_max = gs.profile.tau_max  # ~42 Nm at 10 deg
+    ref = StepSignal(0.0, np.array([tau_max + 5.0, 5.0]), 0.01)
+    res = simulate(model, gs, ref, n_steps=2000, dt=1e-4, n_scenarios=2)
+    assert res.hit_range_limit.tolist() == [True, False]
+    assert 0.01 < res.t_range_limit[0] < 0.2
+    assert np.isnan(res.t_range_limit[1])
+    assert res.alpha_range[0, 1] > gs.profile.alpha_max
+    assert not res.success
+    assert "#0 gs" in res.message
+    assert "left the spring's range" in res.message
+
+
+def test_a_nonfinite_state_stops_that_scenario_with_a_flag(model, ctrls):
+    gs = ctrls["gs"]
+    # negative damping gain: an exponentially unstable loop that overflows the sinh profile
+    bad = ctrls["low"].with_options(N2_fixed=-1.0, name="bad")
+    res = simulate(model, [bad, gs], StepSignal(0.0, 1.0, 0.01), n_steps=1500, dt=1e-4)
+    assert res.nonfinite.tolist() == [True, False]
+    t_bad = res.t_nonfinite[0]
+    assert 0.01 < t_bad < 0.15
+    assert np.all(np.isnan(res.tau[0, res.t[0] >= t_bad]))
+    assert np.all(np.isfinite(res.tau[0, res.t[0] < t_bad]))
+    assert res.hit_range_limit[0]
+    assert "diverged" in res.message
+    assert "#0 bad" in res.message
+    np.testing.assert_allclose(res.tau[1, -1], 1.0, atol=0.02)  # the other runs on, settling
+
+
+def test_the_sampled_controller_holds_its_command_and_respects_its_limit(paper_config, model):
+    gs = scheduled_controller(paper_config).with_options(current_limit_A=3.0).sampled_at(200.0)
+    res = simulate(model, gs, StepSignal(0.0, 5.0, 0.05), n_steps=3000, dt=1e-4)
+    i = res.current[0, :-1].reshape(-1, 50)  # 200 Hz with dt = 0.1 ms: 50 steps per sample
+    assert np.all(i == i[:, :1])  # zero-order hold
+    assert np.abs(res.current).max() == pytest.approx(3.0)  # the limit is reached and kept
+    assert res.tau[0, -1] == pytest.approx(5.0, abs=1e-3)
+
+
+def test_fast_sampling_approaches_the_continuous_loop(model, ctrls):
+    gs = ctrls["gs"]
+    ref = StepSignal(4.0, 5.0, 0.01)
+    kw = {"n_steps": 1000, "dt": 1e-4}
+    cont = simulate(model, gs, ref, **kw)
+    fast = gs.sampled_at(10_000.0, derivative_filter_hz=5_000.0)
+    slow = gs.sampled_at(200.0)
+    d_fast = np.abs(simulate(model, fast, ref, **kw).tau - cont.tau)
+    d_slow = np.abs(simulate(model, slow, ref, **kw).tau - cont.tau)
+    assert d_fast.max() < 0.02
+    assert d_slow.max() > 5 * d_fast.max()
+
+
+def test_a_sampled_controller_needs_a_step_dividing_its_period(model, ctrls):
+    gs = ctrls["gs"].sampled_at(200.0)
+    with pytest.raises(SimulationError, match="divides its period"):
+        simulate(model, gs, StepSignal(0.0, 1.0, 0.01), n_steps=10, dt=3e-4)
+
+
+def test_a_step_too_large_for_rk4_is_refused_with_the_loops_pole(paper_config, model):
+    fast = fixed_gain_controller(paper_config, 300.0).with_options(N2_fixed=5.0, name="stiff")
+    with pytest.raises(StepSizeError, match=r"controller 'stiff', whose fastest closed-loop pole"):
+        simulate(model, fast, StepSignal(0.0, 1.0, 0.01), n_steps=10, dt=1e-3)
+
+
+def test_the_result_converts_to_python_control_time_response(model, ctrls):
+    batch, ref = _step_batch(ctrls)
+    res = simulate(model, batch, ref, n_steps=100, dt=1e-4)
+    tr = res.to_timeresponse()
+    assert isinstance(tr, ct.TimeResponseData)
+    assert tr.outputs.shape == (3, 9, 101)
+    np.testing.assert_array_equal(tr.outputs[0], res.tau)
+    one = res.to_timeresponse(4)
+    np.testing.assert_array_equal(one.outputs[0], res.tau[4])
+    assert one.success
+
+
+def test_per_scenario_models_batch_like_separate_runs(paper_config, ctrls):
+    """A parameter study in one batch: every scenario its own motor friction."""
+    light = actuator_model(paper_config)
+    heavy = light.replace(friction=ViscousFriction(R_m=40 * paper_config.actuator.R_m))
+    gs = ctrls["gs"]
+    ref = StepSignal(4.0, 5.0, 0.01)
+    both = simulate([light, heavy], gs, ref, n_steps=1500, dt=1e-4)
+    for j, m in enumerate((light, heavy)):
+        one = simulate(m, gs, ref, n_steps=1500, dt=1e-4)
+        np.testing.assert_array_equal(both.tau[j], one.tau[0])
+    assert np.abs(both.tau[0] - both.tau[1]).max() > 0.01  # the parameter reached the dynamics
+
+
+def test_a_batch_larger_than_a_chunk_equals_its_scenarios_run_alone(model, ctrls):
+    n = 600
+    levels = np.linspace(-9.0, 9.0, n)
+    batch = [ctrls[("gs", "low", "high")[j % 3]] for j in range(n)]
+    res = simulate(model, batch, StepSignal(levels, levels + 0.5, 0.001), n_steps=50, dt=1e-4,
+                   record=("tau",), progress=True)  # fmt: skip
+    for j in (0, 511, 512, 599):
+        one = simulate(model, batch[j], StepSignal(levels[j], levels[j] + 0.5, 0.001), n_steps=50,
+                       dt=1e-4, record=("tau",))  # fmt: skip
+        np.testing.assert_array_equal(res.tau[j], one.tau[0])
+
+
+def test_nothing_recorded_keeps_no_samples_and_says_what_is_missing(model, ctrls):
+    res = simulate(model, ctrls["gs"], StepSignal(0.0, 1.0, 0.01), n_steps=100, dt=1e-4, record=())
+    assert res.t.shape == (1, 0)
+    with pytest.raises(SimulationError, match="'tau' was not recorded"):
+        _ = res.tau
+
+
+def test_a_second_process_loads_the_compiled_integrator_from_the_disk_cache(tmp_path):
+    """Run twice in fresh interpreters: the second compiles nothing (numba's cache counters)."""
+    script = (
+        "import json\n"
+        "from nsea_control import Config\n"
+        "from nsea_control.build import actuator_model, scheduled_controller\n"
+        "from nsea_control.sim import StepSignal, simulate\n"
+        "from nsea_control.sim.integrator import kernel\n"
+        "cfg = Config()\n"
+        "simulate(actuator_model(cfg), scheduled_controller(cfg), StepSignal(0.0, 1.0, 0.01),\n"
+        "         n_steps=10, dt=1e-4)\n"
+        "k = kernel(4)\n"
+        "print(json.dumps({'hits': sum(k.stats.cache_hits.values()),\n"
+        "                  'misses': sum(k.stats.cache_misses.values())}))\n"
+    )
+    runs = [json.loads(subprocess.run([sys.executable, "-c", script], capture_output=True,
+                                      text=True, check=True).stdout.splitlines()[-1])
+            for _ in range(2)]  # fmt: skip
+    assert runs[1] == {"hits": 1, "misses": 0}
