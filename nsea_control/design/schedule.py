@@ -14,6 +14,11 @@ Fits minimise the worst relative error (least squares on the relative residual, 
 L^p norms up to p = 16, a close approach to minimax). Every law reports its worst relative error
 against the exact law on a dense grid (2001 log-spaced points) and on the sweep's own points.
 Formulas extrapolate outside the range; the table clamps, as the exported C code does.
+
+:func:`fit_gain` offers the same forms (but ``"exact"``) and the same error report for any
+scheduled gain, e.g. the discrete ``N1d(k)`` and ``N2d(k)`` of
+:mod:`nsea_control.design.discrete`, checked against a reference that evaluates the gain
+densely.
 """
 
 from __future__ import annotations
@@ -27,13 +32,16 @@ from scipy.optimize import least_squares
 from .._version import __version__
 from ..exceptions import ConfigError, DesignError
 from ..plant import linear_coefficients
-from .lqr import LQRSweep, lqr_gains
+from .lqr import LQRSweep, _validated_grid, lqr_gains
 
 __all__ = [
     "FORMS",
+    "GAIN_FORMS",
+    "GainFit",
     "ScheduleDesign",
     "ScheduleFit",
     "exact_N2",
+    "fit_gain",
     "fit_schedule",
     "profile_coverage",
     "schedule_design",
@@ -366,3 +374,205 @@ def schedule_design(
         raise ConfigError("form", f"unknown schedule form {chosen!r}", ", ".join(FORMS), "argument")
     coverage = profile_coverage(profile, float(sweep.k[0]), float(sweep.k[-1]))
     return ScheduleDesign(sweep=sweep, fit=fits[chosen], fits=fits, coverage=coverage)
+
+
+# ---------------------------------------------------------------------------------------------
+# generic gain laws: the same forms and error report for any scheduled gain (N1d, N2d, ...)
+
+GAIN_FORMS = ("power", "rational", "rational2", "lut")
+"""Forms :func:`fit_gain` offers (``"exact"`` is the continuous N2 law only)."""
+_NUMERATOR = {"power": (0, 1), "rational": (0, 1), "rational2": (0, 1, 2)}
+
+
+@dataclass(frozen=True)
+class GainFit:
+    """A law ``g(k)`` for one scheduled gain, with its accuracy over the design range.
+
+    The generic counterpart of :class:`ScheduleFit` (same forms and parameter names, see the
+    module docstring). Call it: ``fit(k)`` returns the gain at stiffness ``k`` [Nm/rad].
+    """
+
+    name: str
+    """Which gain the law is for (``"N1d"``, ``"N2d"``, ...)."""
+    form: str
+    """Form of the law, one of :data:`GAIN_FORMS`."""
+    params: dict[str, float]
+    """Named parameters of the law (see the module docstring)."""
+    k_min: float
+    """Lower end of the design range [Nm/rad]."""
+    k_max: float
+    """Upper end of the design range [Nm/rad]."""
+    max_rel_error: float
+    """Worst ``|g_law/g - 1|`` over the checked stiffnesses [-]."""
+    k_worst: float
+    """Stiffness where the worst error occurs [Nm/rad]."""
+    checked: str
+    """Where the error was checked: ``"dense"`` (2001 log-spaced points and the given ones,
+    the gain evaluated there by the reference) or ``"points"`` (the given points only)."""
+    n_checked: int
+    """Number of stiffnesses the error was checked at [-]."""
+    lut_k: np.ndarray = field(repr=False)
+    """Uniform lookup-table stiffnesses [Nm/rad], shape (lut_points,)."""
+    lut_values: np.ndarray = field(repr=False)
+    """Lookup-table values of the gain, shape (lut_points,): the reference there, or linear
+    interpolation of the given points without one."""
+    version: str = __version__
+    """nsea-control version that made the fit."""
+
+    def __call__(self, k: np.ndarray | float) -> np.ndarray:
+        """The gain at stiffness ``k`` [Nm/rad], any shape."""
+        k = np.asarray(k, dtype=float)
+        if self.form == "lut":
+            return self.lut(k)
+        func, names = _MODELS[self.form]
+        return func(np.array([self.params[n] for n in names]), k)
+
+    def lut(self, k: np.ndarray | float) -> np.ndarray:
+        """The gain from the lookup table (linear interpolation, clamped), shape of ``k``."""
+        dk = (self.lut_k[-1] - self.lut_k[0]) / (self.lut_k.size - 1)
+        return _lut_eval(np.asarray(k, dtype=float), float(self.lut_k[0]), dk, self.lut_values)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"name", "form", "params", "max_rel_error", "k_worst", "k_min", "k_max",
+        "checked", "n_checked"}``."""
+        return {
+            "name": self.name,
+            "form": self.form,
+            "params": dict(self.params),
+            "max_rel_error": self.max_rel_error,
+            "k_worst": self.k_worst,
+            "k_min": self.k_min,
+            "k_max": self.k_max,
+            "checked": self.checked,
+            "n_checked": self.n_checked,
+        }
+
+
+def _validated_gain_args(k, values, form, lut_points) -> tuple[np.ndarray, np.ndarray]:
+    if form not in GAIN_FORMS:
+        raise ConfigError("form", f"unknown gain form {form!r}", ", ".join(GAIN_FORMS), "argument")
+    if isinstance(lut_points, bool) or int(lut_points) != lut_points or lut_points < 2:
+        raise ConfigError("lut_points", f"{lut_points!r} is too small", "integer >= 2", "argument")
+    k = _validated_grid(k)
+    if k.size < 2:
+        raise DesignError(f"a gain law needs a stiffness range, got the single k = {k[0]:g} Nm/rad")
+    values = np.asarray(values, dtype=float)
+    if values.shape != k.shape:
+        raise ConfigError(
+            "values",
+            f"shape {values.shape} differs from k's {k.shape}",
+            "one value per k",
+            "argument",
+        )
+    if not np.all(np.isfinite(values)) or not (np.all(values > 0) or np.all(values < 0)):
+        raise ConfigError(
+            "values",
+            "must be finite and of one sign (the fits minimise the relative error)",
+            "all > 0 or all < 0",
+            "argument",
+        )
+    return k, values
+
+
+def _fit_signed(form: str, k: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """:func:`_fit_params` for a one-signed gain: fit ``|g|``, then flip the numerator (every
+    law is linear in its numerator parameters, and the relative residual is sign-blind)."""
+    sign = float(np.sign(values[0]))
+    x = _fit_params(form, k, sign * values)
+    x[list(_NUMERATOR[form])] *= sign
+    return x
+
+
+def fit_gain(
+    k,
+    values,
+    form: str = "power",
+    *,
+    lut_points: int = 64,
+    reference=None,
+    name: str = "gain",
+) -> GainFit:
+    """Fit a law ``g(k)`` to a scheduled gain and report its worst relative error honestly.
+
+    Parameters
+    ----------
+    k : array_like, shape (n_points,)
+        Stiffness grid [Nm/rad], strictly increasing, at least 2 points.
+    values : array_like, shape (n_points,)
+        The gain at ``k``; finite, one sign.
+    form : {"power", "rational", "rational2", "lut"}
+        Law to fit (module docstring).
+    lut_points : int
+        Entries of the uniform lookup table, >= 2.
+    reference : callable, optional
+        ``reference(k) -> gain`` evaluating the exact gain anywhere in range (e.g. the design
+        engine). With it the law is fitted to, and checked on, 2001 log-spaced points plus
+        ``k`` (as :func:`fit_schedule` does with the exact N2 law) and the table holds exact
+        values; ``values`` must then equal ``reference(k)``. Without it the fit and the error
+        use the given points only (``checked = "points"``), which can understate the error
+        between them.
+    name : str
+        Label of the gain (``"N1d"``, ``"N2d"``, ...), kept in the result.
+
+    Returns
+    -------
+    GainFit
+
+    Raises
+    ------
+    ConfigError
+        For a bad form, table size, grid or values, or values that disagree with the reference.
+    DesignError
+        If the fit fails (non-finite over the range).
+
+    Examples
+    --------
+    >>> k = np.linspace(30.0, 300.0, 50)
+    >>> fit = fit_gain(k, 2.0 * k**-0.5, "power", reference=lambda kk: 2.0 * kk**-0.5)
+    >>> fit.max_rel_error < 1e-9, fit.checked
+    (True, 'dense')
+    """
+    k, values = _validated_gain_args(k, values, form, lut_points)
+    k_min, k_max = float(k[0]), float(k[-1])
+    lut_k = np.linspace(k_min, k_max, int(lut_points))
+    if reference is None:
+        k_chk, g_chk, lut_values = k, values, np.interp(lut_k, k, values)
+    else:
+        k_chk = np.unique(np.concatenate([np.geomspace(k_min, k_max, _N_DENSE), k]))
+        g_chk = np.asarray(reference(k_chk), dtype=float)
+        lut_values = np.asarray(reference(lut_k), dtype=float)
+        at_k = g_chk[np.searchsorted(k_chk, k)]
+        if not np.allclose(at_k, values, rtol=1e-9, atol=0.0):
+            j = int(np.argmax(np.abs(at_k / values - 1.0)))
+            raise ConfigError(
+                "values",
+                f"differ from reference(k) at k = {k[j]:g} ({values[j]:g} vs {at_k[j]:g})",
+                "values = reference(k)",
+                "argument",
+            )
+    if form == "lut":
+        dk = (k_max - k_min) / (lut_points - 1)
+        params = {"k_first": k_min, "dk": dk, "n": float(lut_points)}
+        approx = _lut_eval(k_chk, k_min, dk, lut_values)
+    else:
+        func, names = _MODELS[form]
+        x = _fit_signed(form, k_chk, g_chk)
+        params = {n: float(v) for n, v in zip(names, x, strict=True)}
+        approx = func(x, k_chk)
+    rel = np.abs(approx / g_chk - 1.0)
+    if not np.all(np.isfinite(rel)):
+        raise DesignError(f"gain fit {form!r} of {name} failed: non-finite values over the range")
+    worst = int(np.argmax(rel))
+    return GainFit(
+        name=name,
+        form=form,
+        params=params,
+        k_min=k_min,
+        k_max=k_max,
+        max_rel_error=float(rel[worst]),
+        k_worst=float(k_chk[worst]),
+        checked="points" if reference is None else "dense",
+        n_checked=int(k_chk.size),
+        lut_k=lut_k,
+        lut_values=lut_values,
+    )
