@@ -16,7 +16,7 @@ from .element import (
     plot_r2_study,
     plot_slice_vs_3d,
 )
-from .gains import plot_gains
+from .gains import plot_discrete_gains, plot_gains
 from .simulation import (
     plot_simulation,
     plot_step_study,
@@ -27,6 +27,7 @@ from .simulation import (
 __all__ = [
     "new_axes",
     "plot_beta_max",
+    "plot_discrete_gains",
     "plot_element",
     "plot_force_curve",
     "plot_gains",

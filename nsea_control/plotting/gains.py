@@ -8,7 +8,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-__all__ = ["plot_gains"]
+__all__ = ["plot_discrete_gains", "plot_gains"]
 
 
 def plot_gains(sweep, *, fit=None, ax: Axes | Sequence[Axes] | None = None) -> Figure:
@@ -63,4 +63,50 @@ def plot_gains(sweep, *, fit=None, ax: Axes | Sequence[Axes] | None = None) -> F
         ax3.axhline(0, color="0.5", lw=0.8)
         ax3.set_ylabel("fit error [%]")
         ax3.grid(True, alpha=0.3)
+    return fig
+
+
+def plot_discrete_gains(
+    sweep, *, continuous=None, ax: Axes | Sequence[Axes] | None = None
+) -> Figure:
+    """N1d, N2d (and N_ud with delay) of a discrete LQR sweep over stiffness.
+
+    Parameters
+    ----------
+    sweep : DiscreteLQRSweep
+    continuous : LQRSweep, optional
+        The continuous design, drawn dashed for comparison.
+    ax : sequence of 2 (3 with delay) Axes, optional
+        New figure when omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    n_panels = 3 if sweep.delay else 2
+    if ax is None:
+        fig = Figure(figsize=(7.0, 2.6 * n_panels + 1.0), layout="constrained")
+        axes = list(fig.subplots(n_panels, 1, sharex=True))
+    else:
+        axes = list(ax)
+        fig = axes[0].figure
+    unit = "A" if sweep.input == "current" else "Nm"
+    delay = ", 1-sample delay" if sweep.delay else ""
+    panels = [
+        ("N1d", sweep.N1d, f"N1d [{unit}/Nm]", "N1"),
+        ("N2d", sweep.N2d, f"N2d [{unit} s/Nm]", "N2"),
+    ]
+    if sweep.delay:
+        panels.append(("N_ud", sweep.N_ud, "N_ud [-]", None))
+    for axis, (label, values, ylabel, cont) in zip(axes, panels, strict=False):
+        axis.plot(sweep.k, values, lw=2, label=f"{label} ({sweep.method}, {sweep.rate_hz:g} Hz)")
+        if continuous is not None and cont is not None:
+            axis.plot(
+                continuous.k, getattr(continuous, cont), "k--", lw=1.2, label=f"{cont} (continuous)"
+            )
+        axis.set_ylabel(ylabel)
+        axis.grid(True, alpha=0.3)
+        axis.legend(loc="best")
+    axes[0].set_title(f"Discrete gain schedule ({sweep.k.size} points{delay})")
+    axes[len(panels) - 1].set_xlabel("stiffness k [Nm/rad]")
     return fig
