@@ -25,9 +25,21 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["dare_closed_form", "dare_sda", "mm", "riccati_residual", "schur_stable", "tr"]
+__all__ = [
+    "STABILITY_MARGIN",
+    "dare_closed_form",
+    "dare_sda",
+    "mm",
+    "riccati_residual",
+    "schur_stable",
+    "tr",
+]
 
 _TOL = 1e-15  # relative size of the last doubling update at convergence
+STABILITY_MARGIN = 1e-9
+"""A closed-loop pole closer than this to the unit circle counts as not stabilised: such a
+pole is a rounding error away from a Riccati equation without a stabilising solution (a mode
+the sampled input cannot reach, on the unit circle)."""
 
 
 def mm(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
@@ -76,25 +88,29 @@ def _char_poly(X: np.ndarray) -> list[np.ndarray]:
     return [-trace, minors, -det]
 
 
-def schur_stable(X: np.ndarray) -> np.ndarray:
-    """Whether all eigenvalues of each (n, n) matrix lie inside the unit circle, shape (N,).
-
-    Jury's test on the characteristic polynomial for n = 2, 3; eigenvalues otherwise.
-    """
-    n = X.shape[0]
-    if n == 2:
-        c1, c0 = _char_poly(X)
+def _jury(coeffs: list[np.ndarray], rho: float) -> np.ndarray:
+    """Jury's test that every root of ``z^n + c_{n-1} z^{n-1} + ... + c_0`` (n = 2, 3) has
+    modulus below ``rho``: the test of the polynomial in ``w = z/rho``."""
+    scaled = [c / rho ** (i + 1) for i, c in enumerate(coeffs)]
+    if len(scaled) == 2:
+        c1, c0 = scaled
         return (np.abs(c0) < 1.0) & (np.abs(c1) < 1.0 + c0)
-    if n == 3:
-        a2, a1, a0 = _char_poly(X)
-        return (
-            (1.0 + a2 + a1 + a0 > 0.0)
-            & (1.0 - a2 + a1 - a0 > 0.0)
-            & (np.abs(a0) < 1.0)
-            & (np.abs(a0 * a0 - 1.0) > np.abs(a0 * a2 - a1))
-        )
+    a2, a1, a0 = scaled
+    return (
+        (1.0 + a2 + a1 + a0 > 0.0)
+        & (1.0 - a2 + a1 - a0 > 0.0)
+        & (np.abs(a0) < 1.0)
+        & (np.abs(a0 * a0 - 1.0) > np.abs(a0 * a2 - a1))
+    )
+
+
+def schur_stable(X: np.ndarray, margin: float = STABILITY_MARGIN) -> np.ndarray:
+    """Whether every eigenvalue of each (n, n) matrix has modulus below ``1 - margin``,
+    shape (N,). Jury's test for n = 2, 3; eigenvalues otherwise."""
+    if X.shape[0] in (2, 3):
+        return _jury(_char_poly(X), 1.0 - margin)
     z = np.linalg.eigvals(np.moveaxis(X, -1, 0))
-    return np.all(np.abs(z) < 1.0, axis=-1)
+    return np.all(np.abs(z) < 1.0 - margin, axis=-1)
 
 
 def riccati_residual(
@@ -273,8 +289,8 @@ def _closed_form_check(M, B, Qb, R, Kb, nr) -> dict[str, Any]:
     scale = np.maximum(np.abs(Kb[0]), np.abs(Kb[1]))
     newton = np.maximum(np.abs(KN[0] - Kb[0]), np.abs(KN[1] - Kb[1])) / scale
     trace, det = D[0] + D[3], D[0] * D[3] - D[1] * D[2]
-    c0, c1 = 1.0 + trace + det, -(2.0 + trace)  # det(zI - (I + D)) = z^2 + c1 z + c0
-    stable = (np.abs(c0) < 1.0) & (np.abs(c1) < 1.0 + c0)
+    # det(zI - (I + D)) = z^2 + c1 z + c0
+    stable = _jury([-(2.0 + trace), 1.0 + trace + det], 1.0 - STABILITY_MARGIN)
     return {
         "K": np.array([Kb[0] + nr[0], Kb[1] + nr[1]]),
         "P": np.array([[p00, p01], [p01, p11]]),
