@@ -8,6 +8,7 @@ at 200 Hz, without and with one sample of delay. Contenders are timed interleave
 
 from __future__ import annotations
 
+import os
 import statistics
 import time
 
@@ -50,6 +51,10 @@ def main() -> int:
     k_paper = cfg.schedule.grid()
     k_big = np.linspace(30.0, 300.0, 200_000)
     rows, ok = [], True
+    k_sda = np.linspace(30.0, 300.0, 50_000)
+    (t_sda,) = interleaved_medians(
+        [lambda: discrete_lqr_sweep(act, weights, k_sda, Ts=Ts, engine="sda")], repeats=3
+    )
     for delay in (False, True):
         ref = discrete_lqr_sweep(act, weights, k_small, Ts=Ts, delay=delay)
         t_loop, t_paper, t_big = interleaved_medians(
@@ -73,9 +78,18 @@ def main() -> int:
             f"{t_loop:.3f} | {1e6 * per_loop:,.1f} | {per_loop / per_big:,.0f}x |",
             f"| engine, paper grid ({label}) | {k_paper.size} | {t_paper:.4f} | "
             f"{1e6 * per_paper:,.1f} | {per_paper / per_big:,.1f}x |",
-            f"| engine ({label}) | {k_big.size:,} | {t_big:.3f} | {1e6 * per_big:.2f} | 1x |",
+            f"| engine, `engine='closed-form'` ({label}) | {k_big.size:,} | {t_big:.3f} | "
+            f"{1e6 * per_big:.2f} | 1x |",
         ]
-    print("lqrd at 200 Hz, paper actuator and weights, k in [30, 300] Nm/rad\n")
+    rows.append(
+        f"| engine with the doubling algorithm (`engine='sda'`, no delay) | {k_sda.size:,} | "
+        f"{t_sda:.3f} | {1e6 * t_sda / k_sda.size:.2f} | (not a target) |"
+    )
+    threads = os.environ.get("OPENBLAS_NUM_THREADS", "default")
+    print(
+        "lqrd at 200 Hz, paper actuator and weights, k in [30, 300] Nm/rad; "
+        f"OPENBLAS_NUM_THREADS={threads} (python-control's dlqr runs on LAPACK)\n"
+    )
     print("| sweep | grid points | median total [s] | per point [us] | slower than engine by |")
     print("|---|---:|---:|---:|---:|")
     print("\n".join(rows))

@@ -163,9 +163,11 @@ def dare_sda(
             dH = mm(tr(Ak), mm(H, V1))
             G = G + mm(mm(Ak, mm(Winv, G)), tr(Ak))
             G = 0.5 * (G + tr(G))
-            Ak = mm(Ak, V1)
             H = H + 0.5 * (dH + tr(dH))
             converged = np.abs(dH).max(axis=(0, 1)) <= _TOL * np.abs(H).max(axis=(0, 1))
+            # A_k -> 0 like rho^(2^k): zero it where converged, before it turns subnormal
+            # (and every later operation on it a hundred times slower)
+            Ak = np.where(converged, 0.0, mm(Ak, V1))
         BtP = mm(tr(B), H)
         K = (mm(BtP, A) + tr(N)) / (R + mm(BtP, B)[0, 0])
     return {"K": K, "P": H, "iterations": it, "converged": converged}

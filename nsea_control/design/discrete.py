@@ -372,10 +372,14 @@ def _solve(Phim, Gam, Qx, Rx, Nx, engine: str, max_iter: int) -> dict[str, Any]:
     else:
         out.update(K=np.zeros((2, n)), P=np.zeros((2, 2, n)), stable=np.zeros(n, dtype=bool))
     if todo.any():
-        j = np.flatnonzero(todo)
-        A = Phim[..., j] + np.eye(2)[:, :, None]
-        B = Gam[:, None, j]
-        sda = dare_sda(A, B, Qx[..., j], Rx[j], Nx[:, None, j], max_iter)
+        j = slice(None) if todo.all() else np.flatnonzero(todo)
+
+        def pick(X: np.ndarray) -> np.ndarray:  # keep the batch axis contiguous (speed)
+            return np.ascontiguousarray(X[..., j])
+
+        A = pick(Phim) + np.eye(2)[:, :, None]
+        B = pick(Gam)[:, None, :]
+        sda = dare_sda(A, B, pick(Qx), pick(Rx), pick(Nx)[:, None, :], max_iter)
         out["K"][:, j] = sda["K"][0]
         out["P"][..., j] = sda["P"]
         out["stable"][j] = schur_stable(A - mm(B, sda["K"]))
