@@ -483,6 +483,24 @@ def _fit_signed(form: str, k: np.ndarray, values: np.ndarray) -> np.ndarray:
     return x
 
 
+def _reference_values(k, values, lut_k, reference) -> tuple[np.ndarray, ...]:
+    """The dense check grid (2001 log-spaced points and ``k``), the reference gain on it and on
+    the table; ``values`` must equal ``reference(k)``."""
+    k_chk = np.unique(np.concatenate([np.geomspace(k[0], k[-1], _N_DENSE), k]))
+    g_chk = np.asarray(reference(k_chk), dtype=float)
+    lut_values = np.asarray(reference(lut_k), dtype=float)
+    at_k = g_chk[np.searchsorted(k_chk, k)]
+    if not np.allclose(at_k, values, rtol=1e-9, atol=0.0):
+        j = int(np.argmax(np.abs(at_k / values - 1.0)))
+        raise ConfigError(
+            "values",
+            f"differ from reference(k) at k = {k[j]:g} ({values[j]:g} vs {at_k[j]:g})",
+            "values = reference(k)",
+            "argument",
+        )
+    return k_chk, g_chk, lut_values
+
+
 def fit_gain(
     k,
     values,
@@ -538,18 +556,7 @@ def fit_gain(
     if reference is None:
         k_chk, g_chk, lut_values = k, values, np.interp(lut_k, k, values)
     else:
-        k_chk = np.unique(np.concatenate([np.geomspace(k_min, k_max, _N_DENSE), k]))
-        g_chk = np.asarray(reference(k_chk), dtype=float)
-        lut_values = np.asarray(reference(lut_k), dtype=float)
-        at_k = g_chk[np.searchsorted(k_chk, k)]
-        if not np.allclose(at_k, values, rtol=1e-9, atol=0.0):
-            j = int(np.argmax(np.abs(at_k / values - 1.0)))
-            raise ConfigError(
-                "values",
-                f"differ from reference(k) at k = {k[j]:g} ({values[j]:g} vs {at_k[j]:g})",
-                "values = reference(k)",
-                "argument",
-            )
+        k_chk, g_chk, lut_values = _reference_values(k, values, lut_k, reference)
     if form == "lut":
         dk = (k_max - k_min) / (lut_points - 1)
         params = {"k_first": k_min, "dk": dk, "n": float(lut_points)}
