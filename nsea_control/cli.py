@@ -23,6 +23,7 @@ COMMANDS = (
     "step",
     "bode",
     "transparency",
+    "certify",
     "report",
     "config_cmd",
 )

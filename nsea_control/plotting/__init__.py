@@ -7,6 +7,7 @@ all are re-exported here.
 """
 
 from .base import new_axes, save_figure
+from .certificate import plot_certified_rates, plot_frozen, plot_rate_certificates
 from .element import (
     plot_beta_max,
     plot_element,
@@ -27,12 +28,15 @@ from .simulation import (
 __all__ = [
     "new_axes",
     "plot_beta_max",
+    "plot_certified_rates",
     "plot_element",
     "plot_force_curve",
+    "plot_frozen",
     "plot_gains",
     "plot_measured_fit",
     "plot_n_study",
     "plot_r2_study",
+    "plot_rate_certificates",
     "plot_simulation",
     "plot_slice_vs_3d",
     "plot_step_study",

@@ -1,0 +1,548 @@
+"""Rate-bounded stability certificate of a quasi-LPV family (SPEC section 9).
+
+Continuous family ``x' = A(k(t)) x`` with ``|k_dot| <= nu(k)``: ``V = x' P(k) x`` with
+``P(k) > 0`` decreases along every such motion when, for every ``k`` in ``[k_min, k_max]``,
+
+    ``L_+-(k) = A(k)' P(k) + P(k) A(k) +- nu(k) dP/dk < 0``
+
+(``V' = x' (A'P + PA + k_dot dP/dk) x`` is affine in ``k_dot``, so the two vertices suffice).
+Sampled family ``z_{j+1} = Ad(k_j) z_j`` (``k`` constant over a sample, the assumption of
+:mod:`.lpv`) with ``|k_{j+1} - k_j| <= h(k_j)``: ``V_j = z_j' P(k_j) z_j`` decreases when
+
+    ``Ad(k)' P(k') Ad(k) - P(k) < 0`` for ``k' = clip(k -+ h(k))`` (the interval's ends),
+
+which covers every ``k'`` in between because the left side is affine (affine ``P``) or convex
+(quadratic ``P`` with ``P_2 >= 0``, imposed) in ``k'``. ``P(k)`` is affine in ``k``, quadratic if
+affine does not reach the target; ``P`` constant (the common-P test) needs no rate bound at all.
+
+The rate bound is ``s w(k)``: :data:`UNIFORM` (``w = 1``, ``s = nu`` [Nm/(rad s)], SPEC's
+``nu*``) or the actuator's own (:meth:`.rates.PhysicalRate.shape`: ``w = max |dk/dalpha|`` at
+that stiffness, ``s`` = deflection rate [rad/s]). ``s*`` is found by bisection.
+
+Gridding and the gap: the LMIs are solved (cvxpy, Clarabel, SCS as fallback) at ``n_grid``
+points, then re-checked in numpy at ``refine`` times as many (the solve points included). On a
+re-check cell of width ``h`` the largest eigenvalue of ``L`` is Lipschitz (Weyl) with
+``Lip <= 2 D Pmax + 2 Amax P'max + nu P''max`` (continuous) or
+``2 D Admax Qmax + Admax^2 Q'max + P'max`` (sampled), with ``D`` the family's bound of
+``||dA/dk||`` on the cell and the other norms bounded from the cell ends by the same argument;
+so ``max L <= (L_a + L_b)/2 + Lip h/2`` (:func:`._numerics.cone_max`), and likewise
+``min eig P >= (P_a + P_b)/2 - P'max h/2``. A rate is certified only if both bounds hold over
+every cell: the verdict covers the interval, not the grid.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.ndimage import maximum_filter1d
+
+from ._lmi import ENGINES, Programme, assemble, solve
+from ._numerics import Coordinates, cone_max, coordinates, spectral_norm
+
+__all__ = ["SOLVERS", "UNIFORM", "RateCertificate", "RateShape", "rate_certificate"]
+
+SOLVERS = ("CLARABEL", "SCS")
+"""SDP solvers tried in order (both ship as wheels with cvxpy)."""
+INSTALL_HINT = "pip install 'cvxpy>=1.5' clarabel scs"
+_T_TOL = 1e-7
+
+
+@dataclass(frozen=True)
+class RateShape:
+    """A rate bound ``|k_dot| <= s w(k)`` whose scale ``s`` the certificate maximises."""
+
+    kind: str
+    """``"stiffness rate"`` or ``"deflection rate"``."""
+    unit: str
+    """Unit of the scale ``s``."""
+    weights: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    """``(lo, hi)`` shape (c,) -> ``max w`` over each cell [Nm/rad/s per unit of s];
+    ``None``: ``w = 1``."""
+
+    def cell_weights(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """``max w`` over each cell ``[lo, hi]``, shape (c,)."""
+        if self.weights is None:
+            return np.ones_like(lo)
+        return np.asarray(self.weights(lo, hi), dtype=float)
+
+
+UNIFORM = RateShape("stiffness rate", "Nm/(rad s)")
+"""``|k_dot| <= nu`` at every stiffness: the scale is SPEC's ``nu``."""
+
+
+@dataclass(frozen=True)
+class RateCertificate:
+    """Result of :func:`rate_certificate`. LMI quantities are in balanced coordinates with time
+    in units of ``1/omega0`` (continuous families), so margins are relative [-]."""
+
+    family: str
+    """Name of the family."""
+    sampled: bool
+    """Sampled (discrete) family."""
+    kind: str
+    """What the rate bounds: ``"stiffness rate"`` or ``"deflection rate"``."""
+    unit: str
+    """Unit of ``rate`` and ``target``."""
+    rate: float
+    """Largest certified scale ``s*`` [unit]: ``inf`` with a common P, ``0`` when even frozen
+    variation is not certified."""
+    rate_is_lower_bound: bool
+    """``True`` when the search stopped at its cap still certified (``rate`` is a floor)."""
+    common_p: bool
+    """A constant P works: certified for any rate of change of k."""
+    degree: int | None
+    """Degree of the P(k) behind ``rate`` (0 common, 1 affine, 2 quadratic; ``None``: none)."""
+    target: float | None
+    """Scale the actuator reaches [unit], if given."""
+    certified: bool
+    """``rate >= target`` (``rate > 0`` when no target)."""
+    verdict: str
+    """One line: ``"certified ..."`` or ``"not certified: <reason>"``."""
+    solver: str
+    """Solver of the reported solve (or the one that failed)."""
+    status: str
+    """Its status (``"optimal"``, ``"solver_error"``, ``"solver missing"``, ...)."""
+    lmi_margin: float
+    """Margin ``t`` of the LMIs at the solve grid [-]."""
+    recheck_max_eig: float
+    """Largest eigenvalue of the LMIs on the re-check grid, numpy [-] (< 0 holds)."""
+    gap_bound: float
+    """Upper bound of that eigenvalue over the whole interval [-] (< 0 certifies)."""
+    P_min_eig_bound: float
+    """Lower bound of ``min eig P(k)`` over the interval [-] (> 0 certifies)."""
+    n_grid: int
+    """Solve-grid points."""
+    n_fine: int
+    """Re-check grid points (``refine (n_grid - 1) + 1``)."""
+    n_solves: int
+    """SDP solves used."""
+    runtime_s: float
+    """Wall time [s]."""
+    attempts: tuple[dict[str, Any], ...] = field(repr=False, default=())
+    """Every solve: ``degree``, ``scale``, ``status``, ``margin``, ``verified``, ``reason``."""
+    coefficients: tuple[np.ndarray, ...] = field(repr=False, default=())
+    """``P_j`` of the reported certificate (balanced coordinates), shape (n, n) each."""
+    coords: Coordinates | None = field(repr=False, default=None)
+    """Coordinates of ``coefficients``."""
+
+    def P(self, k: np.ndarray) -> np.ndarray:
+        """The Lyapunov matrix in the family's own coordinates, ``V = x' P(k) x``, shape
+        (m,) -> (m, n, n) (time normalisation does not change P)."""
+        if not self.coefficients:
+            raise ValueError("no certificate: the LMIs were not verified")
+        c = self.coords
+        xi = (np.atleast_1d(np.asarray(k, dtype=float)) - c.k_c) / c.k_h
+        Ps = sum(xi[:, None, None] ** j * Pj for j, Pj in enumerate(self.coefficients))
+        inv = 1.0 / c.scale
+        return Ps * inv[None, :, None] * inv[None, None, :]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Scalars, ``attempts`` and the coefficients as nested lists (JSON: inf as ``null``)."""
+        keys = (
+            "family", "sampled", "kind", "unit", "rate", "rate_is_lower_bound", "common_p",
+            "degree", "target", "certified", "verdict", "solver", "status", "lmi_margin",
+            "recheck_max_eig", "gap_bound", "P_min_eig_bound", "n_grid", "n_fine", "n_solves",
+            "runtime_s",
+        )  # fmt: skip
+        out = {key: getattr(self, key) for key in keys}
+        out["attempts"] = [dict(a) for a in self.attempts]
+        out["P_coefficients"] = [c.tolist() for c in self.coefficients]
+        out["state_scale"] = None if self.coords is None else self.coords.scale.tolist()
+        return out
+
+    def plot(self, ax=None):
+        """Certified rate over k (:func:`nsea_control.plotting.plot_rate_certificates`)."""
+        from ..plotting import plot_rate_certificates
+
+        return plot_rate_certificates([self], ax=ax)
+
+
+# --- the family on the two grids --------------------------------------------------------------
+@dataclass(frozen=True)
+class _Grids:
+    """The family's matrices on the solve and re-check grids (balanced, normalised)."""
+
+    coords: Coordinates
+    k_fine: np.ndarray  # (F,)
+    A_fine: np.ndarray  # (F, n, n)
+    A_norm: np.ndarray  # (F,)
+    D: np.ndarray  # (F-1,) bound of ||dA/dk|| per cell [per Nm/rad]
+    refine: int
+    Ts: float | None
+
+    @property
+    def grid_index(self) -> np.ndarray:
+        return np.arange(0, self.k_fine.size, self.refine)
+
+
+def _grids(family, n_grid: int, refine: int) -> _Grids:
+    coords = coordinates(family)
+    k_fine = np.linspace(family.k_min, family.k_max, refine * (n_grid - 1) + 1)
+    A_fine = coords.matrices(family.A(k_fine))
+    D = coords.bound_norm(family.dA_bound(k_fine[:-1], k_fine[1:]), exact=False)
+    A_norm = spectral_norm(A_fine, exact=False)
+    return _Grids(coords, k_fine, A_fine, A_norm, D, refine, family.Ts)
+
+
+class _LazyGrids:
+    """Re-check grids ``refine``, 4, 16 and 64 times ``refine`` finer than the solve grid, built
+    on first use (``grid_set[0]`` also serves the solve)."""
+
+    FACTORS = (1, 4, 16, 64)
+
+    def __init__(self, family, n_grid: int, refine: int) -> None:
+        self.family, self.n_grid, self.refine = family, n_grid, refine
+        self._cache: dict[int, _Grids] = {}
+
+    def __len__(self) -> int:
+        return len(self.FACTORS)
+
+    def __getitem__(self, i: int) -> _Grids:
+        if not 0 <= i < len(self.FACTORS):
+            raise IndexError(i)
+        if i not in self._cache:
+            self._cache[i] = _grids(self.family, self.n_grid, self.refine * self.FACTORS[i])
+        return self._cache[i]
+
+
+def _steps(grids: _Grids, shape: RateShape, scale: float) -> np.ndarray:
+    """Per re-check cell: the rate ``nu_c`` [Nm/(rad s)] (continuous) or the largest stiffness
+    step over one sample ``h_c`` [Nm/rad] (sampled), for scale ``s``. For a sampled family,
+    ``k`` moves at most ``r = Ts s max w`` in a sample, so ``h_c`` takes the largest ``w`` within
+    ``r`` of the cell (a sliding maximum)."""
+    k = grids.k_fine
+    w = scale * shape.cell_weights(k[:-1], k[1:])
+    if grids.Ts is None:
+        return w
+    reach = grids.Ts * float(w.max(initial=0.0))
+    m = math.ceil(reach / (k[1] - k[0])) if reach > 0 else 0
+    if m >= w.size:
+        return np.full_like(w, grids.Ts * float(w.max()))
+    return grids.Ts * maximum_filter1d(w, size=2 * m + 1, mode="nearest")
+
+
+def _at_points(per_cell: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Largest value of the cells adjacent to each re-check point ``idx``."""
+    left = per_cell[np.clip(idx - 1, 0, per_cell.size - 1)]
+    right = per_cell[np.clip(idx, 0, per_cell.size - 1)]
+    return np.maximum(left, right)
+
+
+# --- one solve and its re-check ---------------------------------------------------------------
+def _assembled(prog, grids: _Grids, steps: np.ndarray) -> np.ndarray:
+    """``G`` of the programme at the solve grid for per-cell rates/steps ``steps``."""
+    idx, c = grids.grid_index, grids.coords
+    at = _at_points(steps, idx)
+    if grids.Ts is None:
+        nu = at / (c.omega0 * c.k_h)
+        rate = np.stack([nu, -nu], axis=1)
+    else:
+        k = grids.k_fine[idx]
+        kq = [np.clip(k + sign * at, grids.k_fine[0], grids.k_fine[-1]) for sign in (-1.0, 1.0)]
+        rate = (np.stack(kq, axis=1) - c.k_c) / c.k_h
+    return assemble(prog, grids.A_fine[idx], rate)
+
+
+def _poly(Pj: list[np.ndarray], xi: np.ndarray, derivative: int = 0) -> np.ndarray:
+    """``sum_j xi^j P_j`` or its xi-derivative, shape (m, n, n)."""
+    out = np.zeros((xi.size, *Pj[0].shape))
+    for j, P in enumerate(Pj):
+        if j >= derivative:
+            coef = math.perm(j, derivative) * xi ** (j - derivative)
+            out += coef[:, None, None] * P
+    return out
+
+
+def _lam_max(L: np.ndarray) -> np.ndarray:
+    return np.linalg.eigvalsh(0.5 * (L + np.swapaxes(L, -1, -2)))[..., -1]
+
+
+@dataclass(frozen=True)
+class _Recheck:
+    max_eig: float
+    gap_bound: float
+    P_min_bound: float
+    n_fine: int
+
+    @property
+    def verified(self) -> bool:
+        return bool(self.gap_bound < 0 and self.P_min_bound > 0)
+
+
+def _point_eigs(grids: _Grids, steps: np.ndarray, Pj, P, dP) -> np.ndarray:
+    """Largest eigenvalue over the vertex LMIs at every re-check point, shape (F,), with the
+    largest rate/step of the two adjacent cells: an upper bound of each cell's LMI at that end,
+    since the vertex maximum is convex and even in the rate (continuous), convex in ``k'``
+    (sampled, affine or ``P_2 >= 0``), so nondecreasing in the rate or step."""
+    A, k, c = grids.A_fine, grids.k_fine, grids.coords
+    at = _at_points(steps, np.arange(k.size))
+    if grids.Ts is None:
+        H = np.swapaxes(A, 1, 2) @ P + P @ A
+        nu = (at / c.omega0)[:, None, None]
+        return np.maximum(_lam_max(H + nu * dP), _lam_max(H - nu * dP))
+    out = np.full(k.size, -np.inf)
+    for sign in (-1.0, 1.0):
+        xq = (np.clip(k + sign * at, k[0], k[-1]) - c.k_c) / c.k_h
+        out = np.maximum(out, _lam_max(np.swapaxes(A, 1, 2) @ _poly(Pj, xq) @ A - P))
+    return out
+
+
+def _recheck(grids: _Grids, steps: np.ndarray, Pj: list[np.ndarray]) -> _Recheck:
+    """The LMIs on the re-check grid (numpy) and their bound over every cell (module doc)."""
+    c, k = grids.coords, grids.k_fine
+    xi, h = (k - c.k_c) / c.k_h, np.diff(k)
+    P, dP = _poly(Pj, xi), _poly(Pj, xi, 1) / c.k_h
+    P2n = float(np.abs(np.linalg.eigvalsh(2.0 * Pj[2])).max()) / c.k_h**2 if len(Pj) > 2 else 0.0
+    mu = np.linalg.eigvalsh(P)
+    Pn = np.abs(mu).max(axis=1)
+    dPn = np.abs(np.linalg.eigvalsh(dP if len(Pj) > 2 else dP[:1])).max(axis=1)
+    dPn = np.broadcast_to(dPn, k.shape)
+    P1max = np.maximum(dPn[:-1], dPn[1:]) + P2n * h / 2
+    Pmax = np.maximum(Pn[:-1], Pn[1:]) + P1max * h / 2
+    Amax = np.maximum(grids.A_norm[:-1], grids.A_norm[1:]) + grids.D * h / 2
+    lam = _point_eigs(grids, steps, Pj, P, dP)
+    if grids.Ts is None:
+        lip = 2 * grids.D * Pmax + 2 * Amax * P1max + steps / c.omega0 * P2n
+        defect = np.zeros_like(h)
+    else:
+        lip = 2 * grids.D * Amax * Pmax.max() + Amax**2 * P1max.max() + P1max
+        neg = max(0.0, -float(np.linalg.eigvalsh(Pj[2])[0])) if len(Pj) > 2 else 0.0
+        defect = Amax**2 * neg * (steps / c.k_h) ** 2  # P_2 >= 0 only up to solver tolerance
+    gap = float(np.max(cone_max(lam[:-1], lam[1:], lip, lip, h) + defect))
+    P_min = -float(np.max(cone_max(-mu[:-1, 0], -mu[1:, 0], P1max, P1max, h)))
+    return _Recheck(float(lam.max()), gap, P_min, int(k.size))
+
+
+def _verified_recheck(grid_set, shape, scale, Pj) -> _Recheck:
+    """Re-check on the base fine grid, then on grids 4, 16, 64 times finer while the bound
+    between points is all that fails (the values at the points hold)."""
+    for grids in grid_set:
+        rc = _recheck(grids, _steps(grids, shape, scale), Pj)
+        if rc.verified or rc.max_eig >= 0 or rc.P_min_bound <= -1.0:
+            break
+    return rc
+
+
+def _check(prog, grid_set, shape, scale, solvers, engine) -> dict[str, Any]:
+    """Solve at one scale and re-check; the attempt record (``P`` kept under ``"_P"``)."""
+    base = grid_set[0]
+    G = _assembled(prog, base, _steps(base, shape, scale))
+    for solver in solvers:
+        status, ok, t, Pj, note = solve(prog, G, solver, engine)
+        if ok:
+            break
+    rec = {"degree": prog.degree, "scale": float(scale), "solver": solver, "status": status,
+           "margin": t, "verified": False, "reason": ""}  # fmt: skip
+    what = f"{'nu' if shape is UNIFORM else shape.kind} = {scale:.4g} {shape.unit}"
+    if not ok:
+        rec["reason"] = f"solver status {status} at {what}" + (f" ({note})" if note else "")
+    elif t <= _T_TOL:
+        rec["reason"] = f"LMI infeasible at {what}"
+    else:
+        rc = _verified_recheck(grid_set, shape, scale, Pj)
+        rec.update(verified=rc.verified, recheck=rc, _P=Pj)
+        if not rc.verified:
+            rec["reason"] = (
+                f"LMI holds on the grid but its re-check bound between points is not negative "
+                f"at {what} (bound {rc.gap_bound:.3g}, P min eig {rc.P_min_bound:.3g})"
+            )
+    return rec
+
+
+# --- the search -------------------------------------------------------------------------------
+def _search(run, s_start: float, rel_tol: float, cap: float, lo: float = 0.0):
+    """Largest verified scale: bracket by factors of 4 from ``s_start``, then geometric
+    bisection to ``hi/lo <= 1 + rel_tol``. ``run(s)`` returns an attempt record. Returns
+    ``(rate, best attempt or None, capped)``; ``lo > 0`` is a scale already verified."""
+    best, hi = None, None
+    if lo <= 0:
+        first = run(0.0)
+        if not first["verified"]:
+            return 0.0, first, False
+        best = first
+    s = max(s_start, lo * 4.0) if lo > 0 else s_start
+    while hi is None:
+        a = run(s)
+        if a["verified"]:
+            lo, best = s, a
+            if s >= cap:
+                return lo, best, True
+            s = min(4.0 * s, cap)
+        else:
+            hi = s
+            if lo <= 0:
+                if s < 1e-6 * s_start:
+                    return 0.0, best, False
+                hi, s = None, s / 4.0
+    while hi / lo > 1.0 + rel_tol:
+        s = math.sqrt(lo * hi)
+        a = run(s)
+        if a["verified"]:
+            lo, best = s, a
+        else:
+            hi = s
+    return lo, best, False
+
+
+def _solver_problem(solvers) -> str | None:
+    try:
+        import cvxpy as cp
+    except ImportError:
+        return f"cvxpy is not installed ({INSTALL_HINT})"
+    if not [s for s in solvers if s in cp.installed_solvers()]:
+        return f"no SDP solver among {', '.join(solvers)} is installed ({INSTALL_HINT})"
+    return None
+
+
+def _missing_solver(family, shape, target, reason: str, started: float) -> RateCertificate:
+    nan = math.nan
+    return RateCertificate(
+        family=family.name, sampled=family.sampled, kind=shape.kind, unit=shape.unit,
+        rate=0.0, rate_is_lower_bound=False, common_p=False, degree=None, target=target,
+        certified=False, verdict=f"not certified: {reason}", solver="", status="solver missing",
+        lmi_margin=nan, recheck_max_eig=nan, gap_bound=nan, P_min_eig_bound=nan, n_grid=0,
+        n_fine=0, n_solves=0, runtime_s=time.perf_counter() - started,
+    )  # fmt: skip
+
+
+def _verdict(shape, rate, capped, common, degree, target, best, attempts) -> tuple[bool, str]:
+    form = {0: "common P", 1: "affine P(k)", 2: "quadratic P(k)"}.get(degree, "")
+    if common:
+        return True, "certified for any rate of change of k (common P)"
+    if rate <= 0:
+        reasons = [a["reason"] for a in attempts if a["scale"] == 0.0 and a["reason"]]
+        if best is not None and best["verified"]:
+            reasons = [a["reason"] for a in attempts if a["reason"]][-1:]
+        return False, "not certified: " + (reasons[-1] if reasons else "no verified LMI")
+    floor = "at least " if capped else ""
+    text = f"up to {floor}{rate:.4g} {shape.unit} of {shape.kind} ({form})"
+    if target is None:
+        return True, f"certified {text}"
+    if rate >= target:
+        return True, f"certified {text}; the actuator reaches {target:.4g}"
+    return (
+        False,
+        f"not certified at the {target:.4g} {shape.unit} the actuator reaches: certified {text}",
+    )
+
+
+def rate_certificate(
+    family,
+    shape: RateShape = UNIFORM,
+    *,
+    target: float | None = None,
+    degrees: tuple[int, ...] = (1, 2),
+    common_p: bool = True,
+    n_grid: int = 31,
+    refine: int = 10,
+    rel_tol: float = 0.05,
+    solvers: tuple[str, ...] = SOLVERS,
+    engine: str = "direct",
+) -> RateCertificate:
+    """Largest rate of change of ``k`` under which the family is certified stable.
+
+    Parameters
+    ----------
+    family : LPVFamily
+        Continuous or sampled closed-loop family (module docstring for the LMIs).
+    shape : RateShape
+        Form of the rate bound ``|k_dot| <= s w(k)``; default :data:`UNIFORM` (``s = nu``).
+    target : float, optional
+        The scale the actuator reaches [shape.unit]: the search starts there, and quadratic
+        P is tried when affine P does not reach it.
+    degrees : tuple of int
+        Degrees of P(k) tried in order (1 affine, 2 quadratic); the next only if the previous
+        does not certify ``target`` (or any positive rate, without a target).
+    common_p : bool
+        First test a constant P (certifies any rate).
+    n_grid : int
+        Solve-grid points (uniform over the interval), >= 3.
+    refine : int
+        Re-check grid factor (``refine (n_grid - 1) + 1`` points), >= 2.
+    rel_tol : float
+        Bisection stops at ``hi/lo <= 1 + rel_tol``.
+    solvers : tuple of str
+        Solvers tried in order for each solve (cvxpy's names: ``"CLARABEL"``, ``"SCS"``).
+    engine : {"direct", "cvxpy"}
+        Hand the programme to the solver's own API, or state it in cvxpy (:mod:`._lmi`).
+
+    Returns
+    -------
+    RateCertificate
+        Never raises for an infeasible LMI, a solver failure or a missing solver: the verdict
+        says why (``"not certified: LMI infeasible at nu = ..."``, ``"solver status ..."``).
+
+    Examples
+    --------
+    >>> from nsea_control import Config, scheduled_controller
+    >>> from nsea_control.analysis.lpv import paper_family
+    >>> cfg = Config()
+    >>> fam = paper_family(cfg.actuator, scheduled_controller(cfg), k_min=30.0, k_max=300.0)
+    >>> cert = rate_certificate(fam)
+    >>> cert.common_p, cert.verdict, cert.gap_bound < 0
+    (True, 'certified for any rate of change of k (common P)', True)
+    """
+    started = time.perf_counter()
+    if engine not in ENGINES:
+        from ..exceptions import ConfigError
+
+        raise ConfigError("engine", f"unknown engine {engine!r}", ", ".join(ENGINES), "argument")
+    problem = _solver_problem(solvers)
+    if problem is not None:
+        return _missing_solver(family, shape, target, problem, started)
+    grid_set = _LazyGrids(family, int(n_grid), int(refine))
+    grids = grid_set[0]
+    n, attempts = family.n, []
+
+    def runner(degree):
+        prog = Programme(n, int(n_grid), degree, family.sampled)
+
+        def run(scale):
+            attempts.append(_check(prog, grid_set, shape, scale, solvers, engine))
+            return attempts[-1]
+
+        return run
+
+    if common_p and runner(0)(0.0)["verified"]:
+        return _result(
+            family, shape, grids, target, math.inf, False, attempts[-1], attempts, started
+        )
+    w_max = float(shape.cell_weights(grids.k_fine[:-1], grids.k_fine[1:]).max())
+    s0 = target or grids.coords.omega0 * (family.k_max - family.k_min) / max(w_max, 1e-300)
+    rate, best, capped = 0.0, None, False
+    for degree in degrees:
+        r, b, c = _search(runner(degree), s0, rel_tol, 1e3 * s0, lo=rate)
+        if b is not None and b["verified"] and (r > rate or best is None or not best["verified"]):
+            rate, best, capped = r, b, c
+        elif best is None:
+            best = b
+        if rate > 0 and (target is None or rate >= target):
+            break
+    return _result(family, shape, grids, target, rate, capped, best, attempts, started)
+
+
+def _result(family, shape, grids, target, rate, capped, best, attempts, started):
+    common = math.isinf(rate)
+    ok = best is not None and best["verified"]
+    degree = best["degree"] if ok else None
+    certified, verdict = _verdict(shape, rate, capped, common, degree, target, best, attempts)
+    rc = best.get("recheck") if best is not None else None
+    nan = math.nan
+    return RateCertificate(
+        family=family.name, sampled=family.sampled, kind=shape.kind, unit=shape.unit,
+        rate=float(rate), rate_is_lower_bound=bool(capped), common_p=common, degree=degree,
+        target=target, certified=certified, verdict=verdict,
+        solver=best["solver"] if best else "", status=best["status"] if best else "",
+        lmi_margin=float(best["margin"]) if best and best["margin"] is not None else nan,
+        recheck_max_eig=rc.max_eig if rc else nan, gap_bound=rc.gap_bound if rc else nan,
+        P_min_eig_bound=rc.P_min_bound if rc else nan, n_grid=grids.grid_index.size,
+        n_fine=rc.n_fine if rc else grids.k_fine.size, n_solves=len(attempts),
+        runtime_s=time.perf_counter() - started,
+        attempts=tuple({k: v for k, v in a.items() if k not in ("_P", "recheck")} for a in attempts),  # noqa: E501
+        coefficients=tuple(best["_P"]) if ok else (), coords=grids.coords if ok else None,
+    )  # fmt: skip

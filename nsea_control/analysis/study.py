@@ -1,0 +1,226 @@
+"""The certificate study of a config: every controller, continuous and sampled, against the
+actuator's own stiffness rate (what ``nsea certify`` runs)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from .certificate import SOLVERS, UNIFORM, RateCertificate, rate_certificate
+from .frozen import FrozenVerdict, frozen_verdict
+from .lpv import CONTROLLERS, families_from_config
+from .rates import PhysicalRate, default_speed_bounds, physical_rate
+
+__all__ = ["CertifyRecord", "CertifyStudy", "certify_study"]
+
+EVERY_MOTION = "certified for every motion of this actuator"
+
+
+@dataclass(frozen=True)
+class CertifyRecord:
+    """One controller in one mode: frozen verdict, the two rate certificates, the verdict."""
+
+    controller: str
+    """``gs-exact``, ``gs-fit``, ``gs-lut``, ``low`` or ``high``."""
+    mode: str
+    """``"continuous"`` or the sampled rate, e.g. ``"200 Hz"``."""
+    family: dict[str, Any]
+    """:meth:`LPVFamily.describe` of the loop."""
+    frozen: FrozenVerdict
+    """Frozen-time verdict over the interval."""
+    stiffness_rate: RateCertificate | None
+    """Uniform ``|k_dot| <= nu`` certificate (SPEC's ``nu*``); ``None`` if frozen-unstable."""
+    deflection_rate: RateCertificate | None
+    """Certificate under the actuator's own rate shape (scale in rad/s); ``None`` likewise."""
+    verdict: str
+    """``"certified for every motion of this actuator ..."``, ``"certified up to X rad/s of
+    deflection rate (the actuator can reach Y)"`` or ``"not certified: <reason>"``."""
+    every_motion: bool
+    """The verdict covers every motion within the speed bounds (while k stays in range)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """Flat record for ``summary.json`` plus the nested frozen verdict and certificates."""
+        s, d = self.stiffness_rate, self.deflection_rate
+        f = self.frozen
+        return {
+            "controller": self.controller,
+            "mode": self.mode,
+            "frozen_stable": f.stable,
+            "spectral_bound": f.bound,
+            "worst_damping": f.worst_damping,
+            "k_worst_damping": f.k_worst_damping,
+            "worst_decay_rate_per_s": f.worst_decay_rate,
+            "k_worst_decay": f.k_worst_decay,
+            "nu_star_Nm_per_rad_s": None if s is None else s.rate,
+            "deflection_rate_star_rad_s": None if d is None else d.rate,
+            "common_p": bool(s is not None and s.common_p),
+            "certified_every_motion": self.every_motion,
+            "verdict": self.verdict,
+            "family": self.family,
+            "frozen": f.to_dict(),
+            "stiffness_rate_certificate": None if s is None else s.to_dict(),
+            "deflection_rate_certificate": None if d is None else d.to_dict(),
+        }
+
+
+@dataclass(frozen=True)
+class CertifyStudy:
+    """The certificate study of a config."""
+
+    config_name: str
+    """Config name."""
+    config_source: str
+    """Config file (with overrides)."""
+    physical: PhysicalRate
+    """The actuator's stiffness-rate bound."""
+    records: tuple[CertifyRecord, ...]
+    """One per (controller, mode), controller-major."""
+    assumptions: tuple[str, ...]
+    """What the verdicts rest on."""
+    runtime_s: float
+    """Wall time [s]."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """``summary.json`` keys: ``physical``, ``assumptions``, ``results`` (records)."""
+        return {
+            "physical": self.physical.to_dict(),
+            "assumptions": list(self.assumptions),
+            "results": [r.to_dict() for r in self.records],
+            "all_certified_every_motion": all(r.every_motion for r in self.records),
+            "certify_runtime_s": self.runtime_s,
+        }
+
+    def plot(self, ax=None):
+        """Spectral abscissa / radius over k per controller (:func:`plot_frozen`)."""
+        from ..plotting import plot_frozen
+
+        return plot_frozen([r.frozen for r in self.records], ax=ax)
+
+    def plot_rates(self, ax=None):
+        """Certified vs physical stiffness rate over k (:func:`plot_certified_rates`)."""
+        from ..plotting import plot_certified_rates
+
+        return plot_certified_rates(self, ax=ax)
+
+
+def _verdict(frozen, defl: RateCertificate | None, physical: PhysicalRate) -> tuple[str, bool]:
+    if not frozen.stable:
+        return f"not certified: frozen-time {frozen.message}", False
+    y = physical.max_deflection_rate
+    if defl.common_p:
+        return f"{EVERY_MOTION} (any rate of change of k: common P)", True
+    if defl.rate <= 0:
+        return defl.verdict, False
+    x = defl.rate
+    if x >= y:
+        return f"{EVERY_MOTION} (up to {x:.4g} rad/s of deflection rate; it reaches {y:.4g})", True
+    text = f"certified up to {x:.4g} rad/s of deflection rate (the actuator can reach {y:.4g})"
+    return text, False
+
+
+def _assumptions(physical: PhysicalRate, delay_samples: int) -> tuple[str, ...]:
+    out = [
+        "output fixed; the controller's stiffness estimate equals the plant's (k_hat = k)",
+        f"k stays in [{physical.k_min:g}, {physical.k_max:g}] Nm/rad (the schedule range)",
+        f"|alpha_dot| <= {physical.max_deflection_rate:.4g} rad/s: motor "
+        f"{physical.max_motor_speed_rad_s:.4g} rad/s / n + output "
+        f"{physical.max_output_speed_rad_s:.4g} rad/s",
+        "sampled loops: k constant over each sample, |k_{j+1} - k_j| <= Ts max|k_dot|; "
+        f"{delay_samples} sample(s) of computation delay",
+        "no current limit (saturation is not modelled by the LPV family)",
+    ]
+    if physical.tau_leaving_range is not None:
+        out.append(
+            f"the profile reaches k = {physical.profile_k_max:.4g} Nm/rad: beyond "
+            f"|tau| = {physical.tau_leaving_range:.4g} Nm, k leaves the certified range"
+        )
+    out += [f"{key}: {text}" for key, text in physical.sources.items()]
+    return tuple(out)
+
+
+def _record(fam, physical, *, n_grid, solvers, engine) -> CertifyRecord:
+    frozen = frozen_verdict(fam)
+    stiff = defl = None
+    if frozen.stable:
+        opts = {"n_grid": n_grid, "solvers": solvers, "engine": engine}
+        defl = rate_certificate(fam, physical.shape(), target=physical.max_deflection_rate, **opts)
+        stiff = rate_certificate(fam, UNIFORM, target=physical.nu_max, **opts)
+    verdict, every = _verdict(frozen, defl, physical)
+    return CertifyRecord(
+        controller=fam.info["controller"], mode=fam.info["mode"], family=fam.describe(),
+        frozen=frozen, stiffness_rate=stiff, deflection_rate=defl, verdict=verdict,
+        every_motion=every,
+    )  # fmt: skip
+
+
+def certify_study(
+    config,
+    controllers: Sequence[str] = CONTROLLERS,
+    *,
+    continuous: bool = True,
+    sampled: bool = True,
+    delay_samples: int = 0,
+    k_range: tuple[float, float] | None = None,
+    max_motor_speed_rad_s: float | None = None,
+    max_output_speed_rad_s: float | None = None,
+    n_grid: int = 31,
+    solvers: tuple[str, ...] = SOLVERS,
+    engine: str = "direct",
+) -> CertifyStudy:
+    """Frozen verdicts and rate certificates of a config's controllers.
+
+    Parameters
+    ----------
+    config : Config, or a config path or shipped name
+    controllers : sequence of str
+        Subset of :data:`nsea_control.analysis.lpv.CONTROLLERS`.
+    continuous, sampled : bool
+        Modes to study (sampled at ``[controller] rate_hz``).
+    delay_samples : {0, 1}
+        Computation delay of the sampled law [samples].
+    k_range : (float, float), optional
+        Stiffness interval to certify [Nm/rad]; default the schedule range
+        ``[schedule] k_min, k_max`` (e.g. a sub-interval where a sampled loop is frozen-stable).
+    max_motor_speed_rad_s, max_output_speed_rad_s : float, optional
+        Speed bounds [rad/s]; defaults: :func:`.rates.default_speed_bounds` (example values).
+    n_grid : int
+        LMI solve-grid points.
+    solvers : tuple of str
+        SDP solvers in order.
+    engine : {"direct", "cvxpy"}
+        How the LMIs reach the solver.
+
+    Returns
+    -------
+    CertifyStudy
+    """
+    from ..config import as_config
+    from ..profile import profile_from_config
+
+    started = time.perf_counter()
+    config = as_config(config)
+    motor, output, sources = default_speed_bounds(config)
+    if max_motor_speed_rad_s is not None:
+        motor, sources["max_motor_speed_rad_s"] = max_motor_speed_rad_s, "argument"
+    if max_output_speed_rad_s is not None:
+        output, sources["max_output_speed_rad_s"] = max_output_speed_rad_s, "argument"
+    k_min, k_max = k_range or (config.schedule.k_min, config.schedule.k_max)
+    physical = physical_rate(
+        profile_from_config(config), k_min, k_max,
+        max_motor_speed_rad_s=motor, gear_ratio=config.actuator.n,
+        max_output_speed_rad_s=output, sources=sources,
+    )  # fmt: skip
+    families = families_from_config(
+        config, controllers, continuous=continuous, sampled=sampled,
+        delay_samples=delay_samples, k_range=(k_min, k_max),
+    )  # fmt: skip
+    records = tuple(
+        _record(f, physical, n_grid=n_grid, solvers=solvers, engine=engine) for f in families
+    )
+    return CertifyStudy(
+        config_name=config.name, config_source=config.source, physical=physical,
+        records=records, assumptions=_assumptions(physical, delay_samples),
+        runtime_s=time.perf_counter() - started,
+    )  # fmt: skip
