@@ -9,7 +9,14 @@ stiffness, :func:`certify_study` puts them together for a config (``nsea certify
 building an :class:`LPVFamily`.
 """
 
-from .certificate import SOLVERS, UNIFORM, RateCertificate, RateShape, rate_certificate
+from .certificate import (
+    SOLVERS,
+    UNIFORM,
+    RateCertificate,
+    RateShape,
+    certify_at,
+    rate_certificate,
+)
 from .frozen import FrozenVerdict, frozen_verdict
 from .lpv import CONTROLLERS, LPVFamily, N2Law, families_from_config, n2_law, paper_family
 from .rates import PhysicalRate, default_speed_bounds, physical_rate
@@ -27,6 +34,7 @@ __all__ = [
     "PhysicalRate",
     "RateCertificate",
     "RateShape",
+    "certify_at",
     "certify_study",
     "default_speed_bounds",
     "families_from_config",

@@ -44,7 +44,14 @@ from scipy.ndimage import maximum_filter1d
 from ._lmi import ENGINES, Programme, assemble, solve
 from ._numerics import Coordinates, cone_max, coordinates, spectral_norm
 
-__all__ = ["SOLVERS", "UNIFORM", "RateCertificate", "RateShape", "rate_certificate"]
+__all__ = [
+    "SOLVERS",
+    "UNIFORM",
+    "RateCertificate",
+    "RateShape",
+    "certify_at",
+    "rate_certificate",
+]
 
 SOLVERS = ("CLARABEL", "SCS")
 """SDP solvers tried in order (both ship as wheels with cvxpy)."""
@@ -546,3 +553,50 @@ def _result(family, shape, grids, target, rate, capped, best, attempts, started)
         attempts=tuple({k: v for k, v in a.items() if k not in ("_P", "recheck")} for a in attempts),  # noqa: E501
         coefficients=tuple(best["_P"]) if ok else (), coords=grids.coords if ok else None,
     )  # fmt: skip
+
+
+def certify_at(
+    family,
+    scale: float,
+    shape: RateShape = UNIFORM,
+    *,
+    degree: int = 1,
+    n_grid: int = 31,
+    refine: int = 10,
+    solvers: tuple[str, ...] = SOLVERS,
+    engine: str = "direct",
+) -> dict[str, Any]:
+    """One solve and re-check at a given rate: is the family certified at ``scale``?
+
+    Parameters
+    ----------
+    family : LPVFamily
+    scale : float
+        Rate scale [shape.unit], >= 0 (``nu`` for :data:`UNIFORM`).
+    shape : RateShape
+    degree : {0, 1, 2}
+        Degree of P(k).
+    n_grid, refine, solvers, engine
+        As :func:`rate_certificate`.
+
+    Returns
+    -------
+    dict
+        ``degree``, ``scale``, ``solver``, ``status``, ``margin`` (``t``), ``verified``,
+        ``reason``, and (when solved) ``recheck_max_eig``, ``gap_bound``, ``P_min_eig_bound``,
+        ``n_fine``.
+    """
+    problem = _solver_problem(solvers)
+    if problem is not None:
+        return {"degree": degree, "scale": float(scale), "solver": "",
+                "status": "solver missing", "margin": None, "verified": False,
+                "reason": problem}  # fmt: skip
+    grid_set = _LazyGrids(family, int(n_grid), int(refine))
+    prog = Programme(family.n, int(n_grid), int(degree), family.sampled)
+    rec = _check(prog, grid_set, shape, float(scale), solvers, engine)
+    rc = rec.pop("recheck", None)
+    rec.pop("_P", None)
+    if rc is not None:
+        rec.update(recheck_max_eig=rc.max_eig, gap_bound=rc.gap_bound,
+                   P_min_eig_bound=rc.P_min_bound, n_fine=rc.n_fine)  # fmt: skip
+    return rec

@@ -114,9 +114,9 @@ class LPVFamily:
 
     def __post_init__(self) -> None:
         lo, hi = float(self.k_min), float(self.k_max)
-        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise ConfigError(
-                "k_min, k_max", f"[{lo!r}, {hi!r}] is not an interval", "0 < k_min < k_max"
+                "k_min, k_max", f"[{lo!r}, {hi!r}] is not an interval", "finite k_min < k_max"
             )
         if self.Ts is not None and not (math.isfinite(self.Ts) and self.Ts > 0):
             raise ConfigError("Ts", f"{self.Ts!r} must be positive", "Ts > 0 [s] or None")
