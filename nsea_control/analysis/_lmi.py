@@ -6,7 +6,9 @@ solve-grid point ``xi_i``::
 
     continuous:  -(A_i' P_i + P_i A_i + r_is dP_i) - t I >= 0  (s = +-, r_is = +-nu_i/(omega0 k_h))
     sampled:     -(Ad_i' Q_is Ad_i - P_i) - t I >= 0           (Q_is = P at clip(k_i -+ h_i))
-    both:        P_i - t I >= 0,  I - P_i >= 0;   sampled quadratic: P_2 >= 0
+    both:        P - t I >= 0,  I - P >= 0 (at the ends for constant and affine P, where that
+                 bounds the whole interval; at every grid point for quadratic P)
+    sampled quadratic: P_2 >= 0
 
 ``dP`` is ``dP/dxi``. Every block is affine in ``y = [svec P_0, ..., svec P_degree, t]``:
 ``vec(M_b) = G_b y + c_b``, with ``G`` assembled in numpy from the family's matrices and the rate.
@@ -68,9 +70,17 @@ class Programme:
         """Solve grid in ``[-1, 1]``, shape (n_grid,)."""
         return np.linspace(-1.0, 1.0, self.n_grid)
 
+    @property
+    def xi_bounds(self) -> np.ndarray:
+        """Where ``t I <= P <= I`` is imposed: the interval's ends for a constant or affine P
+        (``min eig P`` is concave and ``max eig P`` convex along an affine P, so the ends
+        bound the whole interval), every grid point for a quadratic one."""
+        return self.xi if self.degree == 2 else np.array([-1.0, 1.0])
+
     def blocks(self) -> list[tuple[int, int]]:
         """``(first row, size)`` of every block, in assembly order."""
-        sizes = [self.n] * (self.n_grid * (self.n_vertices + 2))
+        n_b = self.xi_bounds.size
+        sizes = [self.n] * (self.n_grid * self.n_vertices + 2 * n_b)
         sizes += [self.n] if (self.sampled and self.degree == 2) else []
         starts = np.concatenate([[0], np.cumsum(np.square(sizes))[:-1]])
         return list(zip(starts.astype(int).tolist(), sizes, strict=True))
@@ -79,8 +89,9 @@ class Programme:
         """``c``: zero but for the ``I`` of the ``I - P_i >= 0`` blocks, shape (rows,)."""
         blocks = self.blocks()
         c = np.zeros(sum(m * m for _, m in blocks))
-        first_upper = self.n_grid * (self.n_vertices + 1)
-        for r0, m in blocks[first_upper : first_upper + self.n_grid]:
+        n_b = self.xi_bounds.size
+        first_upper = self.n_grid * self.n_vertices + n_b
+        for r0, m in blocks[first_upper : first_upper + n_b]:
             c[r0 : r0 + m * m] = np.eye(m).ravel()
         return c
 
@@ -112,7 +123,7 @@ def _continuous_blocks(prog: Programme, A: np.ndarray, r: np.ndarray, E: np.ndar
         coef[:, s] -= (r[:, s, None] * dpw)[:, :, None, None, None] * E[None, None]
     vert = coef.reshape(N * V, -1, n, n)
     vert = np.concatenate([vert, np.broadcast_to(-np.eye(n), (N * V, 1, n, n))], axis=1)
-    return [vert, *_bound_blocks(pw, E, n)]
+    return [vert, *_bound_blocks(_powers(prog.xi_bounds, d), E, n)]
 
 
 def _bound_blocks(pw: np.ndarray, E: np.ndarray, n: int):
@@ -136,7 +147,7 @@ def _sampled_blocks(prog: Programme, A: np.ndarray, xq: np.ndarray, E: np.ndarra
         coef[:, s] -= cq[:, :, None, None, None] * AEA[:, None]
     vert = coef.reshape(N * V, -1, n, n)
     vert = np.concatenate([vert, np.broadcast_to(-np.eye(n), (N * V, 1, n, n))], axis=1)
-    blocks = [vert, *_bound_blocks(pw, E, n)]
+    blocks = [vert, *_bound_blocks(_powers(prog.xi_bounds, d), E, n)]
     if d == 2:
         ns = E.shape[0]
         P2 = np.zeros((1, (d + 1) * ns + 1, n, n))

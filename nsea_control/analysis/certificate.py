@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -196,6 +197,9 @@ def _grids(family, n_grid: int, refine: int) -> _Grids:
     return _Grids(coords, k_fine, A_fine, A_norm, D, refine, family.Ts)
 
 
+_GRID_CACHE: dict[tuple[int, int, int], tuple[weakref.ref, _LazyGrids]] = {}
+
+
 class _LazyGrids:
     """Re-check grids ``refine``, 4, 16 and 64 times ``refine`` finer than the solve grid, built
     on first use (``grid_set[0]`` also serves the solve)."""
@@ -205,6 +209,19 @@ class _LazyGrids:
     def __init__(self, family, n_grid: int, refine: int) -> None:
         self.family, self.n_grid, self.refine = family, n_grid, refine
         self._cache: dict[int, _Grids] = {}
+
+    @classmethod
+    def of(cls, family, n_grid: int, refine: int) -> _LazyGrids:
+        """The grids of a family, shared by the certificates of one family (weakly cached)."""
+        key = (id(family), n_grid, refine)
+        hit = _GRID_CACHE.get(key)
+        if hit is not None and hit[0]() is family:
+            return hit[1]
+        grids = cls(family, n_grid, refine)
+        _GRID_CACHE[key] = (weakref.ref(family), grids)
+        for stale in [k for k, (ref, _) in _GRID_CACHE.items() if ref() is None]:
+            del _GRID_CACHE[stale]
+        return grids
 
     def __len__(self) -> int:
         return len(self.FACTORS)
@@ -326,12 +343,22 @@ def _recheck(grids: _Grids, steps: np.ndarray, Pj: list[np.ndarray]) -> _Recheck
 
 
 def _verified_recheck(grid_set, shape, scale, Pj) -> _Recheck:
-    """Re-check on the base fine grid, then on grids 4, 16, 64 times finer while the bound
-    between points is all that fails (the values at the points hold)."""
-    for grids in grid_set:
-        rc = _recheck(grids, _steps(grids, shape, scale), Pj)
-        if rc.verified or rc.max_eig >= 0 or rc.P_min_bound <= -1.0:
+    """Re-check on the base fine grid (``refine`` times the solve grid), then, while only the
+    bound between points fails (the values at the points hold), on the first finer grid whose
+    spacing can close the gap (the Lipschitz term shrinks with the spacing)."""
+    rc = _recheck(grid_set[0], _steps(grid_set[0], shape, scale), Pj)
+    level = 0
+    while not rc.verified and rc.max_eig < 0 and rc.P_min_bound > -1.0:
+        excess = rc.gap_bound - rc.max_eig  # ~ Lip h / 2 at this level
+        need = excess / (0.8 * -rc.max_eig)  # spacing factor that would close it
+        ratios = [grid_set.FACTORS[j] / grid_set.FACTORS[level] for j in range(len(grid_set))]
+        finer = [j for j in range(level + 1, len(grid_set)) if ratios[j] >= need]
+        if not finer and level + 1 < len(grid_set) and ratios[-1] * 4 >= need:
+            finer = [len(grid_set) - 1]  # the finest grid, when it may just close the gap
+        if not finer:
             break
+        level = finer[0]
+        rc = _recheck(grid_set[level], _steps(grid_set[level], shape, scale), Pj)
     return rc
 
 
@@ -366,26 +393,26 @@ def _search(run, s_start: float, rel_tol: float, cap: float, lo: float = 0.0):
     """Largest verified scale: bracket by factors of 4 from ``s_start``, then geometric
     bisection to ``hi/lo <= 1 + rel_tol``. ``run(s)`` returns an attempt record. Returns
     ``(rate, best attempt or None, capped)``; ``lo > 0`` is a scale already verified."""
-    best, hi = None, None
+    best, hi = None, math.inf
     if lo <= 0:
-        first = run(0.0)
-        if not first["verified"]:
-            return 0.0, first, False
-        best = first
-    s = max(s_start, lo * 4.0) if lo > 0 else s_start
-    while hi is None:
+        best = run(0.0)
+        if not best["verified"]:
+            return 0.0, best, False
+    s = max(s_start, 4.0 * lo)
+    while lo <= 0 or math.isinf(hi):  # bracket
         a = run(s)
         if a["verified"]:
             lo, best = s, a
             if s >= cap:
                 return lo, best, True
-            s = min(4.0 * s, cap)
+            if math.isinf(hi):
+                s = min(4.0 * s, cap)
         else:
             hi = s
             if lo <= 0:
                 if s < 1e-6 * s_start:
                     return 0.0, best, False
-                hi, s = None, s / 4.0
+                s /= 4.0
     while hi / lo > 1.0 + rel_tol:
         s = math.sqrt(lo * hi)
         a = run(s)
@@ -502,7 +529,7 @@ def rate_certificate(
     problem = _solver_problem(solvers)
     if problem is not None:
         return _missing_solver(family, shape, target, problem, started)
-    grid_set = _LazyGrids(family, int(n_grid), int(refine))
+    grid_set = _LazyGrids.of(family, int(n_grid), int(refine))
     grids = grid_set[0]
     n, attempts = family.n, []
 
@@ -591,7 +618,7 @@ def certify_at(
         return {"degree": degree, "scale": float(scale), "solver": "",
                 "status": "solver missing", "margin": None, "verified": False,
                 "reason": problem}  # fmt: skip
-    grid_set = _LazyGrids(family, int(n_grid), int(refine))
+    grid_set = _LazyGrids.of(family, int(n_grid), int(refine))
     prog = Programme(family.n, int(n_grid), int(degree), family.sampled)
     rec = _check(prog, grid_set, shape, float(scale), solvers, engine)
     rc = rec.pop("recheck", None)
