@@ -19,8 +19,10 @@ The rate bound is ``s w(k)``: :data:`UNIFORM` (``w = 1``, ``s = nu`` [Nm/(rad s)
 ``nu*``) or the actuator's own (:meth:`.rates.PhysicalRate.shape`: ``w = max |dk/dalpha|`` at
 that stiffness, ``s`` = deflection rate [rad/s]). ``s*`` is found by bisection.
 
-Gridding and the gap: the LMIs are solved (cvxpy, Clarabel, SCS as fallback) at ``n_grid``
-points, then re-checked in numpy at ``refine`` times as many (the solve points included). On a
+Gridding and the gap: the LMIs are solved (Clarabel, SCS as fallback; through the solvers' own
+API or through cvxpy, :mod:`._lmi`) at ``n_grid`` points, then re-checked in numpy at
+``refine`` times as many (the solve points included), and 4, 16, 64 times finer when only the
+gap term fails. On a
 re-check cell of width ``h`` the largest eigenvalue of ``L`` is Lipschitz (Weyl) with
 ``Lip <= 2 D Pmax + 2 Amax P'max + nu P''max`` (continuous) or
 ``2 D Admax Qmax + Admax^2 Q'max + P'max`` (sampled), with ``D`` the family's bound of

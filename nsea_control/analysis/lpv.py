@@ -79,6 +79,10 @@ MatrixFunction = Callable[[np.ndarray], np.ndarray]
 class LPVFamily:
     """A closed-loop matrix family over a stiffness interval: the engine's only input.
 
+    The state must be one in which ``k`` enters only through ``A(k)``: physical states (eq 7's
+    ``alpha``/``v`` or ``theta``/``omega``, the law's own states, held inputs), never a state
+    defined through ``k`` such as ``tau_dot = k v`` (its time derivative carries ``k_dot``).
+
     Examples
     --------
     >>> fam = LPVFamily("toy", lambda k: np.array([[[-1.0, 1.0], [0.0, -1.0]]] * k.size) * k[:, None, None],
@@ -110,7 +114,9 @@ class LPVFamily:
     states: tuple[str, ...] = ()
     """State names (for reports)."""
     info: dict[str, Any] = field(default_factory=dict)
-    """JSON-serialisable description (controller, law, mode, assumptions)."""
+    """JSON-serialisable description; :func:`~nsea_control.analysis.certify_study` reads
+    ``"controller"`` and ``"mode"`` (e.g. ``"gs-exact"``, ``"200 Hz"``), the rest is reported
+    (law, assumptions)."""
 
     def __post_init__(self) -> None:
         lo, hi = float(self.k_min), float(self.k_max)
@@ -154,9 +160,8 @@ class LPVFamily:
         lo, hi = np.atleast_1d(lo).astype(float), np.atleast_1d(hi).astype(float)
         if self.derivative_bound is not None:
             return np.asarray(self.derivative_bound(lo, hi), dtype=float)
-        pts = np.concatenate([lo, 0.5 * (lo + hi), hi])
-        d = np.abs(self.dA(pts)).reshape(3, lo.size, *self.dA(pts[:1]).shape[1:])
-        return self.bound_safety * d.max(axis=0)
+        d = np.abs(self.dA(np.concatenate([lo, 0.5 * (lo + hi), hi])))
+        return self.bound_safety * d.reshape(3, lo.size, *d.shape[1:]).max(axis=0)
 
     def describe(self) -> dict[str, Any]:
         """Name, interval, period and ``info``, JSON-serialisable."""

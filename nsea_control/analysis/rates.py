@@ -17,10 +17,10 @@ spans.
 
 Speed bounds: the config has no supply voltage yet (issue 9 adds ``V_bus`` and ``k_e = g_m``), so
 they are arguments. :data:`EXAMPLE_SUPPLY_V` / ``g_m`` is the default motor speed: an example
-value, the no-load speed of the paper's torque constant on a 24 V supply (457 rad/s, 4370 rpm;
-Maxon lists the EC 60 flat's 24 V winding at about 4300 rpm no-load: check the datasheet of the
-motor at hand). The default output speed is the config's transparency sweep amplitude, the
-fastest output motion its studies impose: an example value too.
+value, the no-load speed ``V / k_e`` (``k_e = g_m`` in SI) of the paper's motor on an assumed
+24 V supply (457 rad/s, 4370 rpm). It is not read from a datasheet: replace it by the no-load
+speed of the motor at hand at its supply voltage. The default output speed is the config's
+transparency sweep amplitude, the fastest output motion its studies impose: an example too.
 """
 
 from __future__ import annotations

@@ -42,10 +42,10 @@ schedule range [schedule] k_min..k_max):
      rate reaches the actuator's (motor speed / n + output speed), else "certified up to X rad/s
      of deflection rate (the actuator can reach Y)", or "not certified: <reason>".
 Speed bounds: the config has no supply voltage yet, so they are flags with EXAMPLE defaults:
-{EXAMPLE_SUPPLY_V:g} V / g_m for the motor (the no-load speed of a 24 V supply on the torque
-constant: 457 rad/s for the paper's motor; Maxon lists the EC 60 flat's 24 V winding at about
-4300 rpm, check your datasheet) and the config's [experiments.transparency]
-velocity_amplitude_rad_s for the output.
+{EXAMPLE_SUPPLY_V:g} V / g_m for the motor (the no-load speed V/k_e of an assumed 24 V supply,
+457 rad/s for the paper's motor; not a datasheet value: pass your motor's no-load speed at its
+supply voltage) and the config's [experiments.transparency] velocity_amplitude_rad_s for the
+output (the fastest output motion the config's studies impose).
 Writes into DIR:
   summary.json   physical (speed bounds, max |dk/dalpha|, nu_max), assumptions, and results:
                  one record per (controller, mode) with frozen_stable, spectral_bound,
