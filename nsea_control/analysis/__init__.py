@@ -1,5 +1,25 @@
-"""Linear analysis of the closed loops: linearised loops through python-control, stability."""
+"""Linear analysis of the closed loops and their stability.
 
+:mod:`.loop` linearises a model with a controller at an operating point into python-control
+systems (continuous and sampled closed loops, poles, frequency responses).
+The certificate engine (SPEC section 9) takes a closed-loop matrix family (:class:`LPVFamily`:
+``A(k)`` over ``[k_min, k_max]``, continuous or sampled) and gives a frozen-time verdict that
+covers the interval (:func:`frozen_verdict`) and a rate-bounded Lyapunov certificate
+(:func:`rate_certificate`); :func:`physical_rate` is how fast the actuator can change its own
+stiffness, :func:`certify_study` puts them together for a config (``nsea certify``).
+:func:`paper_family` adapts the paper's plant (eq 7) and LQR laws; a new controller plugs in by
+building an :class:`LPVFamily`.
+"""
+
+from .certificate import (
+    SOLVERS,
+    UNIFORM,
+    RateCertificate,
+    RateShape,
+    certify_at,
+    rate_certificate,
+)
+from .frozen import FrozenVerdict, frozen_verdict
 from .loop import (
     OperatingPoint,
     closed_loop,
@@ -8,12 +28,35 @@ from .loop import (
     operating_point,
     sampled_closed_loop,
 )
+from .lpv import CONTROLLERS, LPVFamily, N2Law, families_from_config, n2_law, paper_family
+from .rates import PhysicalRate, default_speed_bounds, physical_rate
+from .study import CertifyRecord, CertifyStudy, certify_study
 
 __all__ = [
+    "CONTROLLERS",
+    "SOLVERS",
+    "UNIFORM",
+    "CertifyRecord",
+    "CertifyStudy",
+    "FrozenVerdict",
+    "LPVFamily",
+    "N2Law",
     "OperatingPoint",
+    "PhysicalRate",
+    "RateCertificate",
+    "RateShape",
+    "certify_at",
+    "certify_study",
     "closed_loop",
+    "default_speed_bounds",
+    "families_from_config",
+    "frozen_verdict",
     "loop_poles",
     "loop_stable",
+    "n2_law",
     "operating_point",
+    "paper_family",
+    "physical_rate",
+    "rate_certificate",
     "sampled_closed_loop",
 ]
