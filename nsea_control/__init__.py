@@ -2,74 +2,107 @@
 
 Magnet spring design, gain-scheduled LQR torque control, gain-table export, and non-linear
 simulation studies. See ``SPEC.md`` for the model and ``README.md`` for a quickstart.
+
+The names below are re-exported from their modules and imported on first use (PEP 562), so
+that ``import nsea_control`` stays fast (python-control, scipy.signal and matplotlib, which the
+numerics need, take seconds to import): ``nsea_control.load_config`` imports
+:mod:`nsea_control.config` only.
 """
 
+from __future__ import annotations
+
+import importlib
+import types
+from typing import TYPE_CHECKING, Any
+
 from ._version import __version__
-from .config import dump_config, load_config, shipped_configs
-from .controllers import (
-    TorqueController,
-    controllers_from_config,
-    fixed_gain_controller,
-    scheduled_controller,
-)
-from .design.lqr import LQRSweep, lqr_gains, lqr_sweep
-from .design.schedule import ScheduleDesign, ScheduleFit, exact_N2, fit_schedule, schedule_design
-from .element import (
-    ElementGeometry,
-    ElementMetrics,
-    ElementProfile,
-    ForceCurve,
-    element_geometry,
-    element_metrics,
-    element_profile,
-)
-from .exceptions import (
-    ConfigError,
-    DesignError,
-    NseaError,
-    ProfileRangeError,
-    SimulationError,
-)
-from .experiments import (
-    StepStudy,
-    TrackingStudy,
-    TransparencyStudy,
-    step_study,
-    tracking_study,
-    transparency_study,
-)
-from .metrics import StepMetrics, bandwidth, fundamental, step_metrics
-from .params import (
-    ActuatorParams,
-    Config,
-    ControllerParams,
-    ElementParams,
-    LQRParams,
-    ProfileParams,
-    ScheduleParams,
-    SimulationParams,
-    StepParams,
-    TrackingParams,
-    TransparencyParams,
-)
-from .plant import linear_plant, nonlinear_iosystem, nonlinear_rhs
-from .profile import (
-    MeasuredFit,
-    PolynomialProfile,
-    Profile,
-    SinhProfile,
-    TableProfile,
-    fit_measured_profile,
-    profile_from_config,
-)
-from .report import STUDIES, Report, ReportTable, StudyOutcome, build_report, write_report
-from .simulate import (
-    SimulationResult,
-    SineSignal,
-    SineVelocityMotion,
-    StepSignal,
-    simulate,
-)
+
+_EXPORTS: dict[str, str] = {
+    # build
+    "profile_from_config": "build",
+    "schedule_design": "build",
+    # config
+    "dump_config": "config",
+    "load_config": "config",
+    "shipped_configs": "config",
+    # controllers
+    "TorqueController": "controllers",
+    "controllers_from_config": "controllers",
+    "fixed_gain_controller": "controllers",
+    "scheduled_controller": "controllers",
+    # design.lqr
+    "LQRSweep": "design.lqr",
+    "lqr_gains": "design.lqr",
+    "lqr_sweep": "design.lqr",
+    # design.schedule
+    "ScheduleDesign": "design.schedule",
+    "ScheduleFit": "design.schedule",
+    "exact_N2": "design.schedule",
+    "fit_schedule": "design.schedule",
+    # element
+    "ElementGeometry": "element",
+    "ElementMetrics": "element",
+    "ElementProfile": "element",
+    "ForceCurve": "element",
+    "element_geometry": "element",
+    "element_metrics": "element",
+    "element_profile": "element",
+    # exceptions
+    "ConfigError": "exceptions",
+    "DesignError": "exceptions",
+    "NseaError": "exceptions",
+    "ProfileRangeError": "exceptions",
+    "SimulationError": "exceptions",
+    # experiments
+    "StepStudy": "experiments",
+    "TrackingStudy": "experiments",
+    "TransparencyStudy": "experiments",
+    "step_study": "experiments",
+    "tracking_study": "experiments",
+    "transparency_study": "experiments",
+    # metrics
+    "StepMetrics": "metrics",
+    "bandwidth": "metrics",
+    "fundamental": "metrics",
+    "step_metrics": "metrics",
+    # params
+    "ActuatorParams": "params",
+    "Config": "params",
+    "ControllerParams": "params",
+    "ElementParams": "params",
+    "LQRParams": "params",
+    "ProfileParams": "params",
+    "ScheduleParams": "params",
+    "SimulationParams": "params",
+    "StepParams": "params",
+    "TrackingParams": "params",
+    "TransparencyParams": "params",
+    # plant
+    "linear_plant": "plant",
+    "nonlinear_iosystem": "plant",
+    "nonlinear_rhs": "plant",
+    # profile
+    "MeasuredFit": "profile",
+    "PolynomialProfile": "profile",
+    "Profile": "profile",
+    "SinhProfile": "profile",
+    "TableProfile": "profile",
+    "fit_measured_profile": "profile",
+    # report
+    "Report": "report",
+    "ReportTable": "report",
+    "STUDIES": "report",
+    "StudyOutcome": "report",
+    "build_report": "report",
+    "write_report": "report",
+    # simulate
+    "SimulationResult": "simulate",
+    "SineSignal": "simulate",
+    "SineVelocityMotion": "simulate",
+    "StepSignal": "simulate",
+    "simulate": "simulate",
+}
+"""Public name -> module of the package that defines it."""
 
 __all__ = [
     "STUDIES",
@@ -143,3 +176,95 @@ __all__ = [
     "transparency_study",
     "write_report",
 ]
+"""Every public name: the keys of ``_EXPORTS`` and ``__version__`` (a test checks they agree)."""
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
+
+class _Package(types.ModuleType):
+    """Keeps an exported function when a submodule of the same name is imported.
+
+    ``nsea_control.simulate`` is the function (as it was with eager imports); importing the
+    submodule ``nsea_control.simulate`` would otherwise rebind the attribute to the module.
+    """
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if (
+            isinstance(value, types.ModuleType)
+            and name in _EXPORTS
+            and value.__name__ == f"{__name__}.{name}"
+        ):
+            return
+        super().__setattr__(name, value)
+
+
+import sys as _sys  # noqa: E402
+
+_sys.modules[__name__].__class__ = _Package
+del _sys
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .build import profile_from_config, schedule_design
+    from .config import dump_config, load_config, shipped_configs
+    from .controllers import (
+        TorqueController,
+        controllers_from_config,
+        fixed_gain_controller,
+        scheduled_controller,
+    )
+    from .design.lqr import LQRSweep, lqr_gains, lqr_sweep
+    from .design.schedule import ScheduleDesign, ScheduleFit, exact_N2, fit_schedule
+    from .element import (
+        ElementGeometry,
+        ElementMetrics,
+        ElementProfile,
+        ForceCurve,
+        element_geometry,
+        element_metrics,
+        element_profile,
+    )
+    from .exceptions import ConfigError, DesignError, NseaError, ProfileRangeError, SimulationError
+    from .experiments import (
+        StepStudy,
+        TrackingStudy,
+        TransparencyStudy,
+        step_study,
+        tracking_study,
+        transparency_study,
+    )
+    from .metrics import StepMetrics, bandwidth, fundamental, step_metrics
+    from .params import (
+        ActuatorParams,
+        Config,
+        ControllerParams,
+        ElementParams,
+        LQRParams,
+        ProfileParams,
+        ScheduleParams,
+        SimulationParams,
+        StepParams,
+        TrackingParams,
+        TransparencyParams,
+    )
+    from .plant import linear_plant, nonlinear_iosystem, nonlinear_rhs
+    from .profile import (
+        MeasuredFit,
+        PolynomialProfile,
+        Profile,
+        SinhProfile,
+        TableProfile,
+        fit_measured_profile,
+    )
+    from .report import STUDIES, Report, ReportTable, StudyOutcome, build_report, write_report
+    from .simulate import SimulationResult, SineSignal, SineVelocityMotion, StepSignal, simulate

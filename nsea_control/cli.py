@@ -1,8 +1,11 @@
 """The ``nsea`` command line: ``nsea CMD [CONFIG] [--out DIR] [--set section.key=value ...]``.
 
-Every command reads a config, writes ``summary.json`` + CSV + PNG into its output folder and prints
-a short table; it exits 0 on success and 2 with a one-line ``error: ...`` for a user error
-(a bad config value, a malformed file, an infeasible design), writing nothing in that case.
+Every command reads a config, writes ``summary.json`` + CSV + PNG (and ``manifest.json``) into
+its output folder and prints a short table; it exits 0 on success and 2 with a one-line
+``error: <file or --set or --flag>: <key>: <problem> (allowed: ...)`` for a user error (a bad
+config value, a malformed file, an infeasible design), writing nothing in that case. The output
+folder is published all at once (:class:`nsea_control._io.OutputDir`): interrupted (Ctrl-C,
+exit 130) or terminated (SIGTERM, exit 143), a run leaves the earlier results as they were.
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ import argparse
 import importlib
 import sys
 
+from ._io import Terminated, signals_raise
 from ._version import __version__
 from .exceptions import NseaError
 
@@ -61,18 +65,23 @@ def main(argv: list[str] | None = None) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    args = build_parser().parse_args(argv)
-    try:
-        return int(args._run(args))
-    except NseaError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:
-        print(f"error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    with signals_raise():
+        try:
+            args = build_parser().parse_args(argv)
+            return int(args._run(args))
+        except NseaError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        except OSError as exc:
+            where = f"{exc.filename}: " if exc.filename else ""
+            print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            return 130
+        except Terminated:
+            print("terminated", file=sys.stderr)
+            return 143
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -39,15 +39,23 @@ def shipped_configs() -> dict[str, Path]:
 
 
 def _resolve(path_or_name: str | Path) -> Path:
+    if not isinstance(path_or_name, str | Path):
+        raise ConfigError(
+            "config",
+            f"expected a .toml path or a shipped config name, got {type(path_or_name).__name__}",
+            "str or Path",
+            "argument",
+        )
     path = Path(path_or_name)
     if path.is_file():
         return path
     shipped = shipped_configs()
     if str(path_or_name) in shipped:
         return shipped[str(path_or_name)]
+    what = "is a folder, not a config file" if path.is_dir() else "no such config file"
     raise ConfigError(
-        "",
-        f"no such config file or shipped config: {str(path_or_name)!r}",
+        str(path_or_name) if str(path_or_name).strip() else repr(str(path_or_name)),
+        what + " or shipped config" + _suggest(str(path_or_name), shipped),
         "a path to a .toml file or one of " + ", ".join(shipped),
     )
 
@@ -143,7 +151,52 @@ def _build(sections: dict[str, dict[str, Any]], base_dir: Path, source: str, nam
     return Config(**kwargs, source=source, name=name)
 
 
-def load_config(path_or_name: str | Path | None = None, overrides: Iterable[str] = ()) -> Config:
+def _override_items(overrides: Iterable[str] | str) -> tuple[str, ...]:
+    """``overrides`` as a tuple of strings; one string is one item (never split into letters)."""
+    if isinstance(overrides, str):
+        return (overrides,)
+    try:
+        items = tuple(overrides)
+    except TypeError:
+        raise ConfigError(
+            "overrides",
+            f"expected a list of 'section.key=value' strings, got {type(overrides).__name__}",
+            "a list of strings, e.g. ['lqr.R=0.1']",
+            "argument",
+        ) from None
+    for item in items:
+        if not isinstance(item, str):
+            raise ConfigError(
+                "overrides",
+                f"expected 'section.key=value' strings, got {item!r}",
+                "a list of strings, e.g. ['lqr.R=0.1']",
+                "argument",
+            )
+    return items
+
+
+def _check_files(config: Config) -> None:
+    """The data files a config uses must exist (named by the config field that names them)."""
+    used = []
+    if config.profile.kind == "table" and config.profile.csv:
+        used.append(("profile.csv", config.profile.csv))
+    element = config.element
+    if element is not None and element.force_source == "vendor" and element.vendor_csv:
+        used.append(("element.vendor_csv", element.vendor_csv))
+    for key, path in used:
+        if not Path(path).is_file():
+            what = "is a folder" if Path(path).is_dir() else "no such file"
+            raise ConfigError(
+                key,
+                f"{what}: {path}",
+                "an existing CSV file; relative paths resolve against the config file",
+                config.origin(key),
+            )
+
+
+def load_config(
+    path_or_name: str | Path | None = None, overrides: Iterable[str] | str = ()
+) -> Config:
     """Load and validate a config.
 
     Parameters
@@ -151,8 +204,9 @@ def load_config(path_or_name: str | Path | None = None, overrides: Iterable[str]
     path_or_name : str or Path, optional
         A ``.toml`` path, or the name of a shipped config (see :func:`shipped_configs`).
         ``None`` gives the shipped ``paper_sim``.
-    overrides : iterable of str
-        ``section.key=value`` items applied on top of the file, validated the same way.
+    overrides : iterable of str, or str
+        ``section.key=value`` items applied on top of the file, validated the same way; a
+        single string is one item.
 
     Returns
     -------
@@ -163,7 +217,9 @@ def load_config(path_or_name: str | Path | None = None, overrides: Iterable[str]
     ------
     ConfigError
         For a missing file, invalid TOML, an unknown section or key, or a value out of range;
-        the message names the file, the dotted key and the allowed range.
+        the message names the file, the dotted key and the allowed range. Also for a data
+        file the config uses (``profile.csv`` of a table profile, ``element.vendor_csv`` of a
+        vendor force table) that does not exist. A UTF-8 byte-order mark is accepted.
 
     Examples
     --------
@@ -171,10 +227,11 @@ def load_config(path_or_name: str | Path | None = None, overrides: Iterable[str]
     >>> cfg.lqr.R, cfg.actuator.n
     (0.1, 43.0)
     """
+    overrides = _override_items(overrides)
     path = _resolve("paper_sim" if path_or_name is None else path_or_name)
     source = str(path)
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        raw = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # -sig: a BOM is accepted
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError("", f"invalid TOML: {exc}", source=source) from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -190,14 +247,16 @@ def load_config(path_or_name: str | Path | None = None, overrides: Iterable[str]
             value = str(Path(value).resolve())  # a path typed on the command line is cwd-relative
         sections.setdefault(section, {})[key] = value
         overridden.add(f"{section}.{key}")
-    overrides = tuple(overrides)
     # what later errors and summaries name as the config: the file and what --set changed in it
     origin = f"{source} (with --set {', '.join(overrides)})" if overrides else source
     try:
-        return _build(sections, path.parent, origin, path.stem)
+        config = _build(sections, path.parent, origin, path.stem)
     except ConfigError as exc:
         field_key = exc.key.split("[")[0]
         raise exc.with_source("--set" if field_key in overridden else source) from None
+    config = dataclasses.replace(config, file=source, overrides=overrides)
+    _check_files(config)
+    return config
 
 
 def as_config(config: Config | str | Path) -> Config:

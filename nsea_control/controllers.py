@@ -28,12 +28,13 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
+from .build import profile_from_config
 from .design.lqr import LQRSweep, lqr_sweep
 from .design.schedule import ScheduleFit, fit_schedule
 from .exceptions import ConfigError
 from .params import ActuatorParams, Config
 from .plant import linear_coefficients
-from .profile import PolynomialProfile, Profile, profile_from_config
+from .profile import PolynomialProfile, Profile
 
 __all__ = [
     "CONTROLLER_NAMES",

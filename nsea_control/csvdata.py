@@ -15,8 +15,12 @@ __all__ = ["read_numeric_csv"]
 
 
 def read_numeric_csv(
-    path: str | Path, columns: Sequence[Sequence[str]], *, min_rows: int = 2
-) -> tuple[dict[str, np.ndarray], list[str]]:
+    path: str | Path,
+    columns: Sequence[Sequence[str]],
+    *,
+    min_rows: int = 2,
+    with_lines: bool = False,
+) -> tuple[dict[str, np.ndarray], list[str]] | tuple[dict[str, np.ndarray], list[str], list[int]]:
     """Read a CSV with a header row and numeric data rows.
 
     Parameters
@@ -28,6 +32,9 @@ def read_numeric_csv(
         ``[("alpha_rad", "alpha_deg"), ("tau_Nm",)]``.
     min_rows : int
         Fewest data rows accepted.
+    with_lines : bool
+        Also return the file line number (1-based) of every data row, so that callers can
+        name the line of a value they reject.
 
     Returns
     -------
@@ -35,6 +42,8 @@ def read_numeric_csv(
         Column arrays keyed by the header name found in the file, each shape (n_rows,).
     names : list of str
         The header names found, in column order.
+    lines : list of int
+        Only with ``with_lines``: the line number of each data row.
 
     Raises
     ------
@@ -42,15 +51,23 @@ def read_numeric_csv(
         Naming the file and the line for a missing file, a wrong header, a row with the wrong
         number of fields, a field that is not a finite number, or too few rows.
     """
+    if isinstance(columns, str) or any(isinstance(c, str) for c in columns):
+        raise TypeError("columns: a sequence of sequences of header names, e.g. [('a',), ('b',)]")
     path = Path(path)
     src = str(path)
     allowed_header = ",".join("|".join(c) for c in columns)
     try:
         text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError("", f"cannot read: {exc.__class__.__name__}: {exc}", source=src) from None
+    except OSError as exc:
+        problem = f"cannot read: {exc.strerror or exc}"
+        raise ConfigError("", problem, "a readable CSV file", src) from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            "", f"cannot read: not UTF-8 text ({exc.reason} at byte {exc.start})", "UTF-8 CSV", src
+        ) from None
     names: list[str] | None = None
     rows: list[list[float]] = []
+    row_lines: list[int] = []
     for lineno, fields in enumerate(csv.reader(text.splitlines()), start=1):
         if not fields or not "".join(fields).strip() or fields[0].lstrip().startswith("#"):
             continue
@@ -91,9 +108,11 @@ def read_numeric_csv(
                 src,
             )
         rows.append(values)
+        row_lines.append(lineno)
     if names is None:
         raise ConfigError("line 1", "no header row", f"header {allowed_header}", src)
     if len(rows) < min_rows:
         raise ConfigError("", f"has {len(rows)} data rows", f">= {min_rows} rows", src)
     table = np.array(rows, dtype=float)
-    return {name: table[:, j] for j, name in enumerate(names)}, names
+    data = {name: table[:, j] for j, name in enumerate(names)}
+    return (data, names, row_lines) if with_lines else (data, names)

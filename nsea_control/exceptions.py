@@ -9,7 +9,9 @@ from __future__ import annotations
 __all__ = [
     "ConfigError",
     "DesignError",
+    "DesignFieldError",
     "NseaError",
+    "OutputError",
     "ProfileRangeError",
     "SimulationError",
 ]
@@ -50,11 +52,28 @@ class ConfigError(NseaError, ValueError):
 
     def with_source(self, source: str) -> ConfigError:
         """Return a copy of this error attributed to ``source`` (kept if already set)."""
-        return ConfigError(self.key, self.problem, self.allowed, self.source or source)
+        return type(self)(self.key, self.problem, self.allowed, self.source or source)
+
+
+class OutputError(ConfigError):
+    """An output folder cannot take a run: a bad ``--out``, or the system refused a write.
+
+    ``key`` is the path as the user gave it (``results/step`` or ``results/step/step.csv``),
+    never the staging folder the run was built in; ``source`` is ``"--out"`` from the CLI.
+    """
 
 
 class DesignError(NseaError, ValueError):
     """A design cannot be built: magnets that do not fit, an unstabilisable plant, a failed fit."""
+
+
+class DesignFieldError(ConfigError, DesignError):
+    """A config field (or argument) makes the design infeasible: magnets that do not fit, an
+    element or profile that is not a spring (stiffness <= 0 somewhere in its range).
+
+    Both a :class:`ConfigError` (it names the key, the source and the allowed range, so the CLI
+    prints ``error: <file>: element.b_mm: ... (allowed: ...)``) and a :class:`DesignError`.
+    """
 
 
 class ProfileRangeError(NseaError, ValueError):

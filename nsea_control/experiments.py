@@ -30,6 +30,7 @@ import control as ct
 import numpy as np
 
 from ._version import __version__
+from .build import profile_from_config
 from .config import as_config
 from .controllers import (
     TorqueController,
@@ -44,7 +45,7 @@ from .exceptions import ConfigError
 from .metrics import StepMetrics, bandwidth, fundamental, step_metrics
 from .params import Config
 from .plant import linear_plant
-from .profile import Profile, profile_from_config
+from .profile import Profile
 from .simulate import (
     SimulationResult,
     SineSignal,

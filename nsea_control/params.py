@@ -35,6 +35,7 @@ __all__ = [
     "StepParams",
     "TrackingParams",
     "TransparencyParams",
+    "require_config",
 ]
 
 _INF = math.inf
@@ -737,6 +738,30 @@ class Config:
     """File the config was read from, with the ``--set`` overrides applied to it if any."""
     name: str = "defaults"
     """Short name (file stem)."""
+    file: str = ""
+    """Path of the config file alone ("" for ``Config()``)."""
+    overrides: tuple[str, ...] = ()
+    """The ``--set`` items (``section.key=value``) applied on top of the file."""
+
+    def origin(self, key: str) -> str:
+        """What an error about field ``key`` (``"lqr.R"``) names as its source.
+
+        ``"--set"`` when an override set that field, else the config file (or ``source`` for a
+        config built in Python).
+
+        Examples
+        --------
+        >>> Config(file="c.toml", overrides=("lqr.R=1",)).origin("lqr.R")
+        '--set'
+        >>> Config(file="c.toml", overrides=("lqr.R=1",)).origin("lqr.Q")
+        'c.toml'
+        """
+        field_key = key.split("[")[0].strip()
+        for item in self.overrides:
+            dotted = item.partition("=")[0].strip()
+            if dotted == field_key or field_key.startswith(dotted + "."):
+                return "--set"
+        return self.file or self.source
 
     def to_dict(self) -> dict[str, Any]:
         """Nested plain dict in config-file layout (``experiments.step`` nested), for provenance."""
@@ -751,3 +776,29 @@ class Config:
                 node = node.setdefault(p, {})
             node[last] = section.to_dict()
         return out
+
+
+def require_config(config: Any, name: str = "config") -> Config:
+    """``config`` itself if it is a :class:`Config`, else a :class:`ConfigError` saying how.
+
+    The numerics take :class:`Config` objects only (they never read files); a path or a shipped
+    name is resolved by :func:`nsea_control.load_config` or the factories of
+    :mod:`nsea_control.build`.
+
+    Examples
+    --------
+    >>> require_config("paper_sim")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    nsea_control.exceptions.ConfigError: argument: config: expected a Config, got str ...
+    """
+    if isinstance(config, Config):
+        return config
+    shown = f" {config!r}" if isinstance(config, str) else ""
+    example = repr(config) if isinstance(config, str) else "'paper_sim'"
+    raise ConfigError(
+        name,
+        f"expected a Config, got {type(config).__name__}{shown}",
+        f"a Config; load a file or shipped name with nsea_control.load_config({example})",
+        "argument",
+    )

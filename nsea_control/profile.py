@@ -9,7 +9,12 @@ valid on ``[alpha_min, alpha_max]`` only: a deflection or torque outside that ra
 Implementations: :class:`SinhProfile` (the paper's simulation model), :class:`PolynomialProfile`
 (odd polynomial, e.g. fitted to measurements), :class:`TableProfile` (measured or computed
 (alpha, tau) points, monotone cubic interpolation). Magnet-element profiles live in
-:mod:`nsea_control.element`.
+:mod:`nsea_control.element`; building the profile a config asks for is
+:func:`nsea_control.build.profile_from_config` (this module knows no config).
+
+Every profile is a spring: its stiffness is positive over its whole range (so its torque
+increases); a profile that is not raises :class:`~nsea_control.exceptions.DesignFieldError`
+naming the field.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from .csvdata import read_numeric_csv
-from .exceptions import ConfigError, DesignError, ProfileRangeError
+from .exceptions import ConfigError, DesignFieldError, ProfileRangeError
 
 __all__ = [
     "MeasuredFit",
@@ -33,19 +38,34 @@ __all__ = [
     "SinhProfile",
     "TableProfile",
     "fit_measured_profile",
-    "profile_from_config",
 ]
 
 _RANGE_TOL = 1e-12
 
 
 def _positive(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+        raise ConfigError(name, f"expected a number, got {value!r}", "value > 0", "argument")
     value = float(value)
     if not (math.isfinite(value) and value > 0):
         raise ConfigError(
             name, f"{value!r} is not a positive finite number", "value > 0", "argument"
         )
     return value
+
+
+def _float_array(name: str, values, source: str = "argument") -> np.ndarray:
+    """``values`` as a 1-D float array; a string (even ``"0.1"``) is refused, not iterated."""
+    if isinstance(values, str | bytes):
+        raise ConfigError(
+            name, f"expected an array of numbers, got the string {values!r}", "numbers", source
+        )
+    try:
+        return np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ConfigError(
+            name, f"expected an array of numbers, got {values!r:.60}", "numbers", source
+        ) from None
 
 
 class Profile(ABC):
@@ -214,7 +234,7 @@ class PolynomialProfile(Profile):
 
     Raises
     ------
-    DesignError
+    DesignFieldError
         If the stiffness is not positive over the whole range (the profile must be monotonic).
 
     Examples
@@ -225,7 +245,7 @@ class PolynomialProfile(Profile):
     """
 
     def __init__(self, coeffs, alpha_max: float) -> None:
-        c = np.asarray(coeffs, dtype=float).ravel()
+        c = _float_array("coeffs", coeffs)
         if c.size == 0 or not np.all(np.isfinite(c)):
             raise ConfigError(
                 "coeffs", "needs at least one finite coefficient", "finite numbers", "argument"
@@ -239,9 +259,12 @@ class PolynomialProfile(Profile):
         if np.any(k <= 0):
             j = int(np.argmax(k <= 0))
             bad = float(a[j])
-            raise DesignError(
-                f"profile.coeffs: polynomial is not monotonic: stiffness {float(k[j]):.4g} "
-                f"Nm/rad at alpha = {bad:.4g} rad (allowed: stiffness > 0 on |alpha| <= alpha_max)"
+            raise DesignFieldError(
+                "coeffs",
+                f"polynomial is not monotonic: stiffness {float(k[j]):.4g} Nm/rad at alpha = "
+                f"{bad:.4g} rad ({math.degrees(bad):.4g} deg)",
+                "stiffness > 0 on |alpha| <= alpha_max",
+                "argument",
             )
 
     def describe(self) -> dict[str, Any]:
@@ -265,9 +288,15 @@ class TableProfile(Profile):
     Parameters
     ----------
     alpha : array_like, shape (n,)
-        Deflections [rad], strictly increasing.
+        Deflections [rad], strictly increasing, within +-pi rad.
     tau : array_like, shape (n,)
         Torques [Nm], strictly increasing.
+    source : str
+        Where the points came from, for errors (a CSV path, or ``"argument"``).
+    lines : sequence of int, optional
+        File line of each point: errors then name ``line N`` (else ``point N``, 1-based).
+    alpha_unit : {"rad", "deg"}
+        Unit the points were given in, for errors (the values are always radians).
 
     Examples
     --------
@@ -276,9 +305,17 @@ class TableProfile(Profile):
     (-0.1, -2.0)
     """
 
-    def __init__(self, alpha, tau, *, source: str = "argument") -> None:
-        a = np.asarray(alpha, dtype=float).ravel()
-        t = np.asarray(tau, dtype=float).ravel()
+    def __init__(
+        self,
+        alpha,
+        tau,
+        *,
+        source: str = "argument",
+        lines=None,
+        alpha_unit: str = "rad",
+    ) -> None:
+        a = _float_array("alpha", alpha, source)
+        t = _float_array("tau", tau, source)
         if a.size != t.size or a.size < 2:
             raise ConfigError(
                 "alpha, tau",
@@ -286,13 +323,30 @@ class TableProfile(Profile):
                 ">= 2 points",
                 source,
             )
-        for name, v in (("alpha", a), ("tau", t)):
+        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(t))):
+            i = int(np.flatnonzero(~(np.isfinite(a) & np.isfinite(t)))[0])
+            raise ConfigError(
+                self._where(i, lines), "not a finite number", "finite alpha and tau", source
+            )
+        deg = alpha_unit == "deg"
+        unit, scale, limit = ("deg", 180 / math.pi, "180") if deg else ("rad", 1.0, "3.14159")
+        far = np.flatnonzero(np.abs(a) > math.pi * (1 + 1e-12))
+        if far.size:
+            i = int(far[0])
+            hint = "" if deg else " (degrees written under an alpha_rad header?)"
+            raise ConfigError(
+                self._where(i, lines),
+                f"deflection {a[i] * scale:g} {unit} is beyond +-{limit} {unit}{hint}",
+                f"|alpha_{unit}| <= {limit}; for degrees use the header alpha_deg",
+                source,
+            )
+        for name, v, s, u in (("alpha", a, scale, f" {unit}"), ("tau", t, 1.0, " Nm")):
             bad = np.flatnonzero(np.diff(v) <= 0)
             if bad.size:
                 i = int(bad[0])
                 raise ConfigError(
-                    f"point {i + 2}",
-                    f"{name} not strictly increasing ({v[i]:g} then {v[i + 1]:g})",
+                    self._where(i + 1, lines),
+                    f"{name} not strictly increasing ({v[i] * s:g}{u} then {v[i + 1] * s:g}{u})",
                     f"strictly increasing {name}",
                     source,
                 )
@@ -308,6 +362,10 @@ class TableProfile(Profile):
         self._inverse = PchipInterpolator(t, a, extrapolate=True)
         self.source = source
 
+    @staticmethod
+    def _where(i: int, lines) -> str:
+        return f"line {lines[i]}" if lines is not None else f"point {i + 1}"
+
     @classmethod
     def from_csv(cls, path: str | Path) -> TableProfile:
         """Read a table with header ``alpha_rad,tau_Nm`` or ``alpha_deg,tau_Nm``.
@@ -315,13 +373,23 @@ class TableProfile(Profile):
         Raises
         ------
         ConfigError
-            Naming the file and line of a malformed row or a non-monotonic point.
+            Naming the file and line of a malformed row, a non-monotonic point or a deflection
+            beyond +-pi rad (180 deg), with the value in the file's own unit.
         """
-        data, names = read_numeric_csv(path, [("alpha_rad", "alpha_deg"), ("tau_Nm",)])
+        data, names, lines = read_numeric_csv(
+            path, [("alpha_rad", "alpha_deg"), ("tau_Nm",)], with_lines=True
+        )
         alpha = data[names[0]]
-        if names[0] == "alpha_deg":
+        deg = names[0] == "alpha_deg"
+        if deg:
             alpha = np.radians(alpha)
-        return cls(alpha, data["tau_Nm"], source=str(path))
+        return cls(
+            alpha,
+            data["tau_Nm"],
+            source=str(path),
+            lines=lines,
+            alpha_unit="deg" if deg else "rad",
+        )
 
     def describe(self) -> dict[str, Any]:
         return {"kind": "table", "source": self.source, "n_points": int(self.alpha_points.size)}
@@ -337,37 +405,6 @@ class TableProfile(Profile):
         for _ in range(3):
             alpha = alpha - (self._interp(alpha) - tau) / self._deriv(alpha)
         return alpha
-
-
-def profile_from_config(config) -> Profile:
-    """Build the profile a config asks for (``[profile] kind``).
-
-    Parameters
-    ----------
-    config : Config
-        Loaded config; ``kind = "element"`` needs its ``[element]`` section.
-
-    Returns
-    -------
-    Profile
-    """
-    p = config.profile
-    if p.kind == "sinh":
-        return SinhProfile(p.k0, p.lam, p.alpha_max)
-    if p.kind == "polynomial":
-        return PolynomialProfile(p.coeffs, p.alpha_max)
-    if p.kind == "table":
-        return TableProfile.from_csv(p.csv)
-    if config.element is None:
-        raise ConfigError(
-            "profile.kind",
-            "'element' needs an [element] section",
-            "[element] present",
-            config.source,
-        )
-    from .element import element_profile
-
-    return element_profile(config.element)
 
 
 @dataclass(frozen=True)
@@ -440,7 +477,9 @@ def fit_measured_profile(alpha, tau, *, degree: int = 5) -> MeasuredFit:
     Raises
     ------
     ConfigError
-        For mismatched or too few points, or an even or non-positive degree.
+        For mismatched lengths, non-finite values, an even or non-positive degree, or fewer
+        distinct non-zero ``|alpha|`` than the degree has coefficients (the fit would be
+        underdetermined: four rows at one angle gave coefficients of 1e12).
 
     Examples
     --------
@@ -451,25 +490,37 @@ def fit_measured_profile(alpha, tau, *, degree: int = 5) -> MeasuredFit:
     """
     from scipy.optimize import lsq_linear
 
-    a = np.asarray(alpha, dtype=float).ravel()
-    t = np.asarray(tau, dtype=float).ravel()
+    a = _float_array("alpha", alpha)
+    t = _float_array("tau", tau)
     if a.size != t.size:
         raise ConfigError(
             "alpha, tau", f"lengths differ ({a.size} and {t.size})", "equal lengths", "argument"
         )
-    if degree < 1 or degree % 2 == 0:
-        raise ConfigError("degree", f"{degree} is not a positive odd number", "1, 3, 5, ...")
-    n_coef = (degree + 1) // 2
-    if a.size < n_coef or not (np.all(np.isfinite(a)) and np.all(np.isfinite(t))):
+    if (
+        isinstance(degree, bool)
+        or not isinstance(degree, int | np.integer)
+        or degree < 1
+        or (degree % 2 == 0)
+    ):
         raise ConfigError(
-            "alpha, tau",
-            f"need >= {n_coef} finite points for degree {degree}, got {a.size}",
-            f">= {n_coef} finite points",
+            "degree", f"{degree!r} is not a positive odd integer", "1, 3, 5, ...", "argument"
+        )
+    n_coef = (degree + 1) // 2
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(t))):
+        raise ConfigError("alpha, tau", "has non-finite values", "finite numbers", "argument")
+    # an odd polynomial sees alpha and -alpha as one constraint: count distinct |alpha| > 0
+    distinct = np.unique(np.round(np.abs(a[a != 0]) / max(np.abs(a).max(), 1e-300), 9)).size
+    if distinct < n_coef:
+        raise ConfigError(
+            "alpha",
+            f"{distinct} distinct non-zero |deflection|"
+            + ("s" if distinct != 1 else "")
+            + f" in {a.size} points; degree {degree} has {n_coef} coefficients and needs "
+            f"at least {n_coef}",
+            f">= {n_coef} distinct |alpha| > 0, or a lower degree",
             "argument",
         )
     alpha_max = float(np.max(np.abs(a)))
-    if alpha_max <= 0:
-        raise ConfigError("alpha", "all deflections are zero", "some alpha != 0", "argument")
     powers = 2 * np.arange(n_coef) + 1
     scale = alpha_max**powers  # fit in alpha/alpha_max for conditioning
     X = (a[:, None] / alpha_max) ** powers

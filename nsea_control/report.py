@@ -406,7 +406,7 @@ def _figures(obj: Any) -> list[Any]:
 
 
 def _study_gains(config: Config) -> dict[str, Any]:
-    from .design.schedule import schedule_design
+    from .build import schedule_design
 
     design = schedule_design(config)
     sweep, fits, fit, coverage = design.sweep, design.fits, design.fit, design.coverage
@@ -892,7 +892,7 @@ def write_report(report: Report, directory: str | Path) -> Path:
     Path
         Path of ``report.html``.
     """
-    from .export import OutputDir, csv_text, json_text
+    from ._io import OutputDir, csv_text, json_text
 
     figures = render_figures(report)
     with OutputDir(directory) as out:

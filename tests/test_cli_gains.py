@@ -32,6 +32,7 @@ def test_gains_writes_every_promised_file_with_its_keys(tmp_path, capsys):
         "schedule.json",
         "gains.png",
         "gains.mat",
+        "manifest.json",
     }
     summary = json.loads((tmp_path / "g" / "summary.json").read_text())
     assert {"N1", "N_FF", "k_min", "k_max", "n_points", "engine", "fit"} <= set(summary)

@@ -25,7 +25,8 @@ def test_nsea_step_writes_records_csv_and_figure(tmp_path, capsys):
     out_dir = tmp_path / "step"
     status, out, _ = run(capsys, "step", "paper_sim", "--out", str(out_dir))
     assert status == 0
-    assert {p.name for p in out_dir.iterdir()} == {"summary.json", "step.csv", "step.png"}
+    files = {p.name for p in out_dir.iterdir()}
+    assert files == {"summary.json", "step.csv", "step.png", "manifest.json"}
     summary = _summary(out_dir)
     assert summary["command"] == "step"
     results = summary["results"]
@@ -120,7 +121,8 @@ def test_nsea_bode_writes_bandwidth_records(tmp_path, capsys):
     out_dir = tmp_path / "bode"
     status, out, _ = run(capsys, "bode", "--out", str(out_dir))
     assert status == 0
-    assert {p.name for p in out_dir.iterdir()} == {"summary.json", "bode.csv", "bode.png"}
+    files = {p.name for p in out_dir.iterdir()}
+    assert files == {"summary.json", "bode.csv", "bode.png", "manifest.json"}
     results = _summary(out_dir)["results"]
     assert [(r["plant"], r["offset_Nm"]) for r in results] == [
         (p, o) for p in ("nonlinear", "linear_k30", "linear_k300") for o in (0.0, 9.0)
@@ -144,6 +146,7 @@ def test_nsea_transparency_writes_error_lists(tmp_path, capsys):
         "summary.json",
         "transparency.csv",
         "transparency.png",
+        "manifest.json",
     }
     results = _summary(out_dir)["results"]
     assert len(results) == 6

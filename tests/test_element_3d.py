@@ -8,7 +8,7 @@ import magpylib as magpy
 import numpy as np
 import pytest
 
-from nsea_control import DesignError, ElementParams
+from nsea_control import ConfigError, ElementParams
 from nsea_control.element import element_geometry
 from nsea_control.element.field3d import (
     _cuboid_sources,
@@ -59,8 +59,8 @@ def test_quadrature_is_converged_near_contact(geom):
 
 
 def test_deflection_beyond_contact_is_rejected(geom):
-    with pytest.raises(DesignError, match="contact"):
+    with pytest.raises(ConfigError, match="contact"):
         element_torque_3d(geom, [math.radians(11)])
     g = element_geometry(ElementParams(shape="arc", R1_mm=24, R2_mm=40))
-    with pytest.raises(DesignError, match="arc"):
+    with pytest.raises(ConfigError, match="arc"):
         element_torque_3d(g, [0.1], engine="magpylib")

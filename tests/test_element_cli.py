@@ -94,7 +94,7 @@ def test_nsea_gains_accepts_an_element_config(tmp_path):
                 "--set",
                 "element.vendor_csv=/nonexistent.csv",
             ],
-            "cannot read",
+            "error: --set: element.vendor_csv: no such file: /nonexistent.csv",
         ),
     ],
 )

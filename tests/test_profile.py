@@ -126,7 +126,10 @@ def test_table_profile_reads_degrees_and_mirrors_half_tables(tmp_path):
         ("alpha_rad,tau_Nm\n0,0\n0.1,nan\n", r"line 3: non-finite value"),
         ("angle,torque\n0,0\n0.1,1\n", r"line 1: header 'angle,torque' not recognised"),
         ("alpha_rad,tau_Nm\n0,0\n", r"has 1 data rows"),
-        ("alpha_rad,tau_Nm\n0,0\n0.1,2\n0.05,3\n", r"point 3: alpha not strictly increasing"),
+        (
+            "alpha_rad,tau_Nm\n0,0\n0.1,2\n0.05,3\n",
+            r"line 4: alpha not strictly increasing \(0.1 rad then 0.05 rad\)",
+        ),
     ],
 )
 def test_malformed_profile_csv_names_the_line(tmp_path, text, pattern):

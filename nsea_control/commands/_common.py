@@ -5,18 +5,19 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
+from .._io import OutputDir, check_output_dir, json_text
 from .._version import __version__
 from ..config import load_config, shipped_configs
-from ..export import OutputDir, json_text
 from ..params import Config
 
 __all__ = [
     "add_config_arguments",
+    "add_out_argument",
     "config_from_args",
     "format_table",
+    "output_dir",
     "save_figure",
     "summary_header",
 ]
@@ -42,18 +43,35 @@ def add_config_arguments(parser: argparse.ArgumentParser, *, default_out: str | 
         help="override a config field, validated like the file (repeatable), e.g. --set lqr.R=0.1",
     )
     if default_out is not None:
-        parser.add_argument(
-            "--out",
-            type=Path,
-            default=Path(default_out),
-            metavar="DIR",
-            help=f"output folder (default: {default_out})",
-        )
+        add_out_argument(parser, default_out)
+
+
+def add_out_argument(parser: argparse.ArgumentParser, default_out: str) -> None:
+    """Add ``--out DIR`` (kept as typed, so that errors name it as the user wrote it)."""
+    parser.add_argument(
+        "--out",
+        default=default_out,
+        metavar="DIR",
+        help=f"output folder, replaced as a whole by the run's files (default: {default_out}); "
+        "must be new, empty or written by nsea",
+    )
 
 
 def config_from_args(args: argparse.Namespace) -> Config:
-    """Load the config named on the command line with its ``--set`` overrides."""
-    return load_config(args.config, overrides=args.overrides)
+    """Load the config named on the command line with its ``--set`` overrides.
+
+    Also checks ``--out`` (when the command has one) before any work is done, so that a bad
+    output folder is reported at once, not after the simulation.
+    """
+    config = load_config(args.config, overrides=args.overrides)
+    if getattr(args, "out", None) is not None:
+        check_output_dir(args.out, flag="--out")
+    return config
+
+
+def output_dir(args: argparse.Namespace) -> OutputDir:
+    """The run's :class:`~nsea_control._io.OutputDir` for ``--out`` (errors name ``--out``)."""
+    return OutputDir(args.out, flag="--out")
 
 
 def summary_header(config: Config, command: str, started: float) -> dict[str, Any]:
@@ -75,7 +93,7 @@ def write_summary(out: OutputDir, summary: dict[str, Any]) -> None:
 
 def print_results_location(out: OutputDir) -> None:
     """Tell the user where the run's files are (after the output folder was published)."""
-    print(f"results in {out.directory}/ (" + ", ".join(out.written) + ")")
+    print(f"results in {out.directory}/ (" + ", ".join([*out.written, "manifest.json"]) + ")")
 
 
 def save_figure(out: OutputDir, name: str, fig) -> None:

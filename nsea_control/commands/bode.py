@@ -7,12 +7,13 @@ import time
 
 import numpy as np
 
+from .._io import csv_text
 from ..experiments import tracking_study
-from ..export import OutputDir, csv_text
 from ._common import (
     add_config_arguments,
     config_from_args,
     format_table,
+    output_dir,
     print_results_location,
     save_figure,
     summary_header,
@@ -57,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         "linearised_gain_db": 20 * np.log10(np.abs(lin)).ravel(),
         "linearised_phase_deg": lin_phase.ravel(),
     }
-    with OutputDir(args.out) as out:
+    with output_dir(args) as out:
         out.write_text("bode.csv", csv_text(columns))
         save_figure(out, "bode.png", study.plot())
         summary = summary_header(config, NAME, started)

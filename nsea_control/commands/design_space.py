@@ -4,13 +4,19 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 import numpy as np
 
+from .._io import check_output_dir, csv_text
 from .._version import __version__
-from ..export import OutputDir, csv_text
-from ._common import format_table, print_results_location, save_figure, write_summary
+from ._common import (
+    add_out_argument,
+    format_table,
+    output_dir,
+    print_results_location,
+    save_figure,
+    write_summary,
+)
 
 NAME = "design-space"
 HELP = "magnet element design space: beta_max(alpha_max, N), curves over N, R2 study"
@@ -29,13 +35,7 @@ Reproduce the design-space study of SPEC section 2 (physics pair force, unscaled
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--out",
-        type=Path,
-        default=Path("results/design_space"),
-        metavar="DIR",
-        help="output folder (default: results/design_space)",
-    )
+    add_out_argument(parser, "results/design_space")
     parser.add_argument(
         "--no-cache", action="store_true", help="do not read or write the force-curve disk cache"
     )
@@ -43,6 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
+    check_output_dir(args.out, flag="--out")
     from tqdm import tqdm
 
     from ..element.design_space import R2_TABLE_COLUMNS, beta_max_study, n_study, r2_study
@@ -56,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
         r2 = r2_study(use_cache=cache)
         bar.update()
 
-    with OutputDir(args.out) as out:
+    with output_dir(args) as out:
         cols = {"alpha_max_deg": np.degrees(beta.alpha_max)}
         for N, b in zip(beta.N, beta.beta_max, strict=True):
             cols[f"beta_max_deg_N{N}"] = np.degrees(b)

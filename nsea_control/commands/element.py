@@ -7,12 +7,14 @@ import math
 import time
 from pathlib import Path
 
+from .._io import csv_text
+from ..build import element_profile_from_config
 from ..exceptions import ConfigError
-from ..export import OutputDir, csv_text
 from ._common import (
     add_config_arguments,
     config_from_args,
     format_table,
+    output_dir,
     print_results_location,
     save_figure,
     summary_header,
@@ -80,43 +82,52 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _measured_fit(path: Path, degree: int):
+    """The measured-data fit of ``--measured``; errors name the file (or ``--degree``)."""
+    import numpy as np
+
+    from ..csvdata import read_numeric_csv
+    from ..profile import fit_measured_profile
+
+    data, names = read_numeric_csv(path, [("alpha_deg", "alpha_rad"), ("tau_Nm",)])
+    alpha = data[names[0]]
+    if names[0] == "alpha_deg":
+        alpha = np.radians(alpha)
+    try:
+        return fit_measured_profile(alpha, data["tau_Nm"], degree=degree)
+    except ConfigError as exc:
+        if exc.key == "degree":
+            raise ConfigError(str(degree), exc.problem, exc.allowed, "--degree") from None
+        key = names[0] if exc.key == "alpha" else exc.key
+        problem = exc.problem
+        if exc.key == "alpha":  # the message counts rows of the file, which is what it says
+            problem = problem.replace(" points;", " rows;")
+        raise ConfigError(key, problem, exc.allowed, str(path)) from None
+
+
 def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     config = config_from_args(args)
-    if config.element is None:
-        raise ConfigError(
-            "element",
-            "the config has no [element] section",
-            "a config with [element], e.g. prototype_box, arc_r40, arc_r63",
-            config.source,
-        )
     if args.n_alpha < 3:
-        raise ConfigError("--n-alpha", f"{args.n_alpha} is too small", ">= 3", "argument")
-    from ..element import element_profile
+        raise ConfigError(str(args.n_alpha), "is too few deflections", ">= 3", "--n-alpha")
+    if args.degree < 1 or args.degree % 2 == 0:
+        raise ConfigError(
+            str(args.degree), "is not a positive odd number", "1, 3, 5, ...", "--degree"
+        )
     from ..plotting import plot_element
 
-    profile = element_profile(config.element, use_cache=not args.no_cache)
+    profile = element_profile_from_config(config, use_cache=not args.no_cache)
     metrics = profile.metrics()
     fit = None
     if args.measured is not None:
-        import numpy as np
-
-        from ..csvdata import read_numeric_csv
-        from ..profile import fit_measured_profile
-
-        data, names = read_numeric_csv(args.measured, [("alpha_deg", "alpha_rad"), ("tau_Nm",)])
-        alpha_m = data[names[0]]
-        if names[0] == "alpha_deg":
-            alpha_m = np.radians(alpha_m)
-        fit = fit_measured_profile(alpha_m, data["tau_Nm"], degree=args.degree)
+        fit = _measured_fit(args.measured, args.degree)
     comparison = None
     if args.method == "3d":
         from ..element.field3d import slice_vs_3d
 
         comparison = slice_vs_3d(profile, n_alpha=args.n_alpha, progress=True)
 
-    out_dir = Path(args.out)
-    with OutputDir(out_dir) as out:
+    with output_dir(args) as out:
         out.write_text(
             "profile.csv",
             csv_text(

@@ -7,13 +7,16 @@ import time
 
 import numpy as np
 
+from .._io import csv_text, json_text, mat_bytes
+from ..build import schedule_design
+from ..design.export import gains_table, gains_variables, schedule_header, schedule_json
 from ..design.lqr import ENGINES
-from ..design.schedule import FORMS, schedule_design
-from ..export import OutputDir, csv_text, json_text, mat_bytes, schedule_header, schedule_json
+from ..design.schedule import FORMS
 from ._common import (
     add_config_arguments,
     config_from_args,
     format_table,
+    output_dir,
     print_results_location,
     save_figure,
     summary_header,
@@ -58,36 +61,13 @@ def run(args: argparse.Namespace) -> int:
     design = schedule_design(config, engine=args.engine, form=args.fit)
     sweep, fit, coverage, unit = design.sweep, design.fit, design.coverage, design.input_unit
 
-    with OutputDir(args.out) as out:
-        out.write_text(
-            "gains.csv",
-            csv_text(
-                {
-                    "k_Nm_per_rad": sweep.k,
-                    "N1": sweep.N1,
-                    "N2": sweep.N2,
-                    "N2_fit": fit(sweep.k),
-                }
-            ),
-        )
+    with output_dir(args) as out:
+        out.write_text("gains.csv", csv_text(gains_table(sweep, fit)))
         out.write_text("schedule.h", schedule_header(fit, config_name=config.name, input_unit=unit))
         out.write_text(
             "schedule.json", json_text(schedule_json(fit, config_name=config.name, input_unit=unit))
         )
-        out.write_bytes(
-            "gains.mat",
-            mat_bytes(
-                {
-                    "k": sweep.k,
-                    "N1": sweep.N1,
-                    "N2": sweep.N2,
-                    "N2_fit": fit(sweep.k),
-                    "N_FF": sweep.N_FF,
-                    "lut_k": fit.lut_k,
-                    "lut_N2": fit.lut_N2,
-                }
-            ),
-        )
+        out.write_bytes("gains.mat", mat_bytes(gains_variables(sweep, fit)))
         save_figure(out, "gains.png", design.plot())
         summary = summary_header(config, NAME, started)
         summary.update(design.to_dict())

@@ -6,6 +6,7 @@ import argparse
 import sys
 import time
 
+from ..exceptions import ConfigError, OutputError
 from ..report import STUDIES, StudyOutcome, build_report, write_report
 from ._common import add_config_arguments, config_from_args
 
@@ -50,10 +51,22 @@ def _line(outcome: StudyOutcome) -> None:
     )
 
 
+def _only(text: str) -> list[str]:
+    """The studies of ``--only a,b``; an unknown or missing name is a one-line error."""
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    allowed = "a comma-separated subset of " + ", ".join(STUDIES)
+    if not names:
+        raise ConfigError(repr(text), "names no study", allowed, "--only")
+    for name in names:
+        if name not in STUDIES:
+            raise ConfigError(name, "unknown study", allowed, "--only")
+    return names
+
+
 def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     config = config_from_args(args)
-    studies = None if args.only is None else [s for s in args.only.split(",") if s.strip()]
+    studies = None if args.only is None else _only(args.only)
     print(f"nsea report {config.name}:", flush=True)
     report = build_report(
         config,
@@ -61,7 +74,10 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         on_study=_line,
     )
-    page = write_report(report, args.out)
+    try:
+        page = write_report(report, args.out)
+    except OutputError as exc:
+        raise exc.with_source("--out") from None
     skipped = [o for o in report.outcomes if not o.ran]
     if skipped:
         print("not run: " + "; ".join(f"{o.name} ({o.status})" for o in skipped))

@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 import time
 
+from .._io import csv_text
 from ..experiments import step_study
-from ..export import OutputDir, csv_text
 from ._common import (
     add_config_arguments,
     config_from_args,
     format_table,
+    output_dir,
     print_results_location,
     save_figure,
     summary_header,
@@ -49,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     for j, name in enumerate(study.controller):
         key = f"tau_{name}_{study.tau_from[j]:g}_{study.tau_to[j]:g}_Nm"
         columns[key] = sim.tau[j]
-    with OutputDir(args.out) as out:
+    with output_dir(args) as out:
         out.write_text("step.csv", csv_text(columns))
         save_figure(out, "step.png", study.plot())
         summary = summary_header(config, NAME, started)

@@ -7,12 +7,13 @@ import time
 
 import numpy as np
 
+from .._io import csv_text
 from ..experiments import transparency_study
-from ..export import OutputDir, csv_text
 from ._common import (
     add_config_arguments,
     config_from_args,
     format_table,
+    output_dir,
     print_results_location,
     save_figure,
     summary_header,
@@ -51,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
         "error_amp_Nm": study.error_amp.ravel(),
         "linearised_error_amp_Nm": np.abs(study.linearised_error).ravel(),
     }
-    with OutputDir(args.out) as out:
+    with output_dir(args) as out:
         out.write_text("transparency.csv", csv_text(columns))
         save_figure(out, "transparency.png", study.plot())
         summary = summary_header(config, NAME, started)

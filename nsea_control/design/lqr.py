@@ -23,9 +23,8 @@ import control as ct
 import numpy as np
 
 from .._version import __version__
-from ..config import as_config
 from ..exceptions import ConfigError, DesignError
-from ..params import ActuatorParams, Config, LQRParams
+from ..params import ActuatorParams, Config, LQRParams, require_config
 from ..plant import linear_coefficients, linear_plant
 
 __all__ = ["ENGINES", "LQRSweep", "lqr_gains", "lqr_sweep"]
@@ -171,8 +170,9 @@ def lqr_sweep(config: Config, k=None, engine: str | None = None) -> LQRSweep:
 
     Parameters
     ----------
-    config : Config, or a config path or shipped name
-        Actuator, LQR weights and (unless ``k`` is given) the grid ``[schedule]``.
+    config : Config
+        Actuator, LQR weights and (unless ``k`` is given) the grid ``[schedule]``. (A path or
+        shipped name: :func:`nsea_control.load_config` it first.)
     k : array_like, shape (n_points,), optional
         Stiffness grid [Nm/rad], strictly increasing; overrides the config's grid.
     engine : {"closed-form", "python-control"}, optional
@@ -192,7 +192,7 @@ def lqr_sweep(config: Config, k=None, engine: str | None = None) -> LQRSweep:
     >>> round(sweep.N_FF, 5)
     4.49402
     """
-    config = as_config(config)
+    config = require_config(config)
     engine = engine or config.lqr.engine
     if engine not in ENGINES:
         raise ConfigError("engine", f"unknown engine {engine!r}", ", ".join(ENGINES), "argument")

@@ -26,6 +26,7 @@ from scipy.optimize import least_squares
 
 from .._version import __version__
 from ..exceptions import ConfigError, DesignError
+from ..params import Config, require_config
 from ..plant import linear_coefficients
 from .lqr import LQRSweep, lqr_gains
 
@@ -296,8 +297,9 @@ class ScheduleDesign:
     """The exported N2(k) law (``[schedule] fit`` unless overridden)."""
     fits: dict[str, ScheduleFit]
     """Every law of :data:`FORMS`, for comparison."""
-    coverage: dict[str, Any]
-    """:func:`profile_coverage` of the config's element profile."""
+    coverage: dict[str, Any] | None
+    """:func:`profile_coverage` of the element profile, ``None`` when no profile was given
+    (:func:`nsea_control.build.schedule_design` always gives the config's)."""
 
     @property
     def input_unit(self) -> str:
@@ -328,19 +330,22 @@ class ScheduleDesign:
 
 
 def schedule_design(
-    config, *, engine: str | None = None, form: str | None = None, profile=None
+    config: Config, *, engine: str | None = None, form: str | None = None, profile=None
 ) -> ScheduleDesign:
-    """Design a config's gain schedule: LQR sweep, every N2(k) law, coverage of the profile.
+    """Design a config's gain schedule: LQR sweep, every N2(k) law, coverage of a profile.
+
+    The Config-level entry point, which also builds the config's profile for the coverage, is
+    :func:`nsea_control.build.schedule_design` (``nsea_control.schedule_design``).
 
     Parameters
     ----------
-    config : Config, or a config path or shipped name
+    config : Config
     engine : {"closed-form", "python-control"}, optional
         Default ``[lqr] engine``.
     form : str, optional
         Exported law, one of :data:`FORMS`; default ``[schedule] fit``.
     profile : Profile, optional
-        Element profile; default ``profile_from_config(config)``.
+        Element profile whose coverage to report; without one ``coverage`` is ``None``.
 
     Returns
     -------
@@ -348,21 +353,20 @@ def schedule_design(
 
     Examples
     --------
-    >>> design = schedule_design("paper_sim")
-    >>> design.fit.form, design.to_dict()["fit"]["max_rel_error"] < 0.01
-    ('power', True)
+    >>> from nsea_control import Config
+    >>> design = schedule_design(Config())
+    >>> design.fit.form, design.to_dict()["fit"]["max_rel_error"] < 0.01, design.coverage
+    ('power', True, None)
     """
-    from ..config import as_config
-    from ..profile import profile_from_config
     from .lqr import lqr_sweep
 
-    config = as_config(config)
-    profile = profile if profile is not None else profile_from_config(config)
+    config = require_config(config)
     sweep = lqr_sweep(config, engine=engine)
     lut_points = config.schedule.lut_points
     fits = {f: fit_schedule(sweep, f, lut_points=lut_points) for f in FORMS}
     chosen = form or config.schedule.fit
     if chosen not in fits:
         raise ConfigError("form", f"unknown schedule form {chosen!r}", ", ".join(FORMS), "argument")
-    coverage = profile_coverage(profile, float(sweep.k[0]), float(sweep.k[-1]))
+    k_lo, k_hi = float(sweep.k[0]), float(sweep.k[-1])
+    coverage = None if profile is None else profile_coverage(profile, k_lo, k_hi)
     return ScheduleDesign(sweep=sweep, fit=fits[chosen], fits=fits, coverage=coverage)

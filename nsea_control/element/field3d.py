@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
-from ..exceptions import DesignError
+from ..exceptions import ConfigError
 from ._sheets import Faces, quadrature, sheet_field
 from .force import MU0
 from .geometry import ElementGeometry
@@ -171,18 +171,24 @@ def element_torque_3d(
     """
     g = geometry
     if engine not in ENGINES:
-        raise DesignError(f"engine: unknown {engine!r} (allowed: {', '.join(ENGINES)})")
+        raise ConfigError("engine", f"unknown {engine!r}", ", ".join(ENGINES), "argument")
     if engine == "auto":
         engine = "magpylib" if g.shape == "box" else "sheets"
     if engine == "magpylib" and g.shape != "box":
-        raise DesignError(
-            "engine: magpylib has no circumferentially polarised arc (allowed: 'sheets' for arc)"
+        raise ConfigError(
+            "engine",
+            "magpylib has no circumferentially polarised arc",
+            "'sheets' or 'auto' for arc magnets",
+            "argument",
         )
     alpha = np.atleast_1d(np.asarray(alpha, dtype=float))
     if np.any(np.abs(alpha) > g.alpha_max * (1 + 1e-9)):
-        raise DesignError(
-            f"alpha: deflections beyond contact (allowed: |alpha| <= "
-            f"{math.degrees(g.alpha_max):.6g} deg)"
+        worst = float(alpha[np.argmax(np.abs(alpha))])
+        raise ConfigError(
+            "alpha",
+            f"deflection {math.degrees(worst):.6g} deg is beyond contact",
+            f"|alpha| <= {math.degrees(g.alpha_max):.6g} deg",
+            "argument",
         )
     sources_a = element_faces(g, "A")
     cuboids = _cuboid_sources(g) if engine == "magpylib" else None
@@ -281,6 +287,8 @@ def slice_vs_3d(
     -------
     Element3DResult
     """
+    if isinstance(n_alpha, bool) or not isinstance(n_alpha, int | np.integer) or n_alpha < 3:
+        raise ConfigError("n_alpha", f"{n_alpha!r} is too few deflections", ">= 3", "argument")
     g = profile.geometry
     am = g.alpha_max
     alpha = np.linspace(-am, am, n_alpha)

@@ -352,7 +352,7 @@ def _cached(kind: str, inputs: dict, compute, use_cache: bool, directory: Path |
             pass  # a damaged cache file is recomputed and replaced
     d, F = compute()
     if use_cache:
-        from ..export import atomic_write_bytes
+        from .._io import atomic_write_bytes
 
         buf = io.BytesIO()
         np.savez(buf, d=d, F=F, inputs=json.dumps(inputs))

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import DesignError
+from ..exceptions import DesignFieldError
 
 __all__ = [
     "GRADES",
@@ -100,7 +100,8 @@ _TOL = 1e-9
 class ElementGeometry:
     """A checked magnet element geometry, SI units.
 
-    Construction raises :class:`~nsea_control.exceptions.DesignError` naming the limit broken
+    Construction raises :class:`~nsea_control.exceptions.DesignFieldError` (a ``DesignError``
+    and a ``ConfigError``) naming the field and the limit broken
     when the magnets do not fit (``alpha_max >= pi/N``, ``R1 >= R2``, box thicker than eq 3
     allows, arc angle above ``beta_max``).
     """
@@ -128,35 +129,38 @@ class ElementGeometry:
 
     def __post_init__(self) -> None:
         if self.shape not in ("box", "arc"):
-            raise DesignError(f"element.shape: unknown shape {self.shape!r} (allowed: box, arc)")
+            raise DesignFieldError("element.shape", f"unknown shape {self.shape!r}", "box, arc")
         for name in ("R1", "R2", "h", "J", "alpha_max", "density"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
-                raise DesignError(f"element.{name}: {v!r} must be positive (allowed: value > 0)")
+                raise DesignFieldError(f"element.{name}", f"{v!r} must be positive", "value > 0")
         if self.N < 1:
-            raise DesignError(f"element.N: {self.N} must be >= 1 (allowed: N >= 1)")
+            raise DesignFieldError("element.N", f"{self.N} must be >= 1", "N >= 1")
         if self.alpha_max >= math.pi / self.N - _TOL:
-            raise DesignError(
-                f"element.alpha_max_deg: {math.degrees(self.alpha_max):.6g} deg leaves no room "
-                f"for magnets with N = {self.N} (allowed: alpha_max < pi/N = "
-                f"{180.0 / self.N:.6g} deg)"
+            raise DesignFieldError(
+                "element.alpha_max_deg",
+                f"{math.degrees(self.alpha_max):.6g} deg leaves no room for magnets with "
+                f"N = {self.N}",
+                f"alpha_max < pi/N = {180.0 / self.N:.6g} deg",
             )
         if self.R1 >= self.R2:
-            raise DesignError(
-                f"element.R1_mm: inner radius {self.R1 * 1e3:.6g} mm is not below R2 = "
-                f"{self.R2 * 1e3:.6g} mm (allowed: 0 < R1 < R2)"
+            raise DesignFieldError(
+                "element.R1_mm",
+                f"inner radius {self.R1 * 1e3:.6g} mm is not below R2 = {self.R2 * 1e3:.6g} mm",
+                "0 < R1 < R2",
             )
         if self.shape == "box":
             if not (math.isfinite(self.a) and self.a > 0):
-                raise DesignError(
-                    f"element.a_mm: box thickness {self.a!r} must be positive (allowed: a > 0)"
+                raise DesignFieldError(
+                    "element.a_mm", f"box thickness {self.a!r} must be positive", "a > 0"
                 )
             a_fit = float(box_max_thickness(self.R2, self.b, self.beta))
             if self.a > a_fit * (1 + 1e-9):
-                raise DesignError(
-                    f"element.a_mm: the two boxes of a segment overlap: a = {self.a * 1e3:.6g} mm "
-                    f"> (R2 - b) tan(beta/2) = {a_fit * 1e3:.6g} mm (allowed: a <= "
-                    f"{a_fit * 1e3:.6g} mm, eq 3)"
+                raise DesignFieldError(
+                    "element.a_mm",
+                    f"the two boxes of a segment overlap: a = {self.a * 1e3:.6g} mm > "
+                    f"(R2 - b) tan(beta/2) = {a_fit * 1e3:.6g} mm",
+                    f"a <= {a_fit * 1e3:.6g} mm, eq 3",
                 )
 
     # --- derived -------------------------------------------------------------------------
@@ -244,8 +248,8 @@ def element_geometry(params) -> ElementGeometry:
 
     Raises
     ------
-    DesignError
-        When the magnets do not fit or overlap, naming the limit.
+    DesignFieldError
+        When the magnets do not fit or overlap, naming the field and the limit.
 
     Examples
     --------
@@ -261,25 +265,28 @@ def element_geometry(params) -> ElementGeometry:
         if p.b_mm is not None:
             b = p.b_mm * 1e-3
             if p.R1_mm is not None and abs(p.R1_mm * 1e-3 - (R2 - b)) > 1e-9:
-                raise DesignError(
-                    f"element.R1_mm: {p.R1_mm:g} mm contradicts R2 - b = {(R2 - b) * 1e3:g} mm "
-                    "(allowed: omit R1_mm for box magnets, or R1 = R2 - b)"
+                raise DesignFieldError(
+                    "element.R1_mm",
+                    f"{p.R1_mm:g} mm contradicts R2 - b = {(R2 - b) * 1e3:g} mm",
+                    "omit R1_mm for box magnets, or R1 = R2 - b",
                 )
         elif p.R1_mm is not None:
             b = R2 - p.R1_mm * 1e-3
         else:
             b = float(best_box_length(R2))
         if b >= R2:
-            raise DesignError(
-                f"element.b_mm: radial length {b * 1e3:g} mm reaches the axis "
-                f"(allowed: b < R2 = {R2 * 1e3:g} mm)"
+            raise DesignFieldError(
+                "element.b_mm",
+                f"radial length {b * 1e3:g} mm reaches the axis",
+                f"b < R2 = {R2 * 1e3:g} mm",
             )
         R1 = R2 - b
     else:
         if p.a_mm is not None:
-            raise DesignError(
-                f"element.a_mm: {p.a_mm:g} mm is a box thickness; arc magnets span beta "
-                "(allowed: omit a_mm for shape = 'arc')"
+            raise DesignFieldError(
+                "element.a_mm",
+                f"{p.a_mm:g} mm is a box thickness; arc magnets span beta",
+                "omit a_mm for shape = 'arc'",
             )
         if p.R1_mm is not None:
             R1 = p.R1_mm * 1e-3
@@ -290,15 +297,17 @@ def element_geometry(params) -> ElementGeometry:
     if p.beta_deg is not None:
         bmax = 180.0 / p.N - p.alpha_max_deg
         if abs(p.beta_deg - bmax) > 1e-6:
-            raise DesignError(
-                f"element.beta_deg: {p.beta_deg:g} deg does not match pi/N - alpha_max = "
-                f"{bmax:g} deg (allowed: beta = {bmax:g} deg, or omit beta_deg; set "
-                "alpha_max_deg = 180/N - beta_deg to design from beta)"
+            raise DesignFieldError(
+                "element.beta_deg",
+                f"{p.beta_deg:g} deg does not match pi/N - alpha_max = {bmax:g} deg",
+                f"beta = {bmax:g} deg, or omit beta_deg; set alpha_max_deg = 180/N - beta_deg "
+                "to design from beta",
             )
     if alpha_max >= math.pi / p.N:
-        raise DesignError(
-            f"element.alpha_max_deg: {p.alpha_max_deg:g} deg leaves no room for magnets with "
-            f"N = {p.N} (allowed: alpha_max < pi/N = {180.0 / p.N:.6g} deg)"
+        raise DesignFieldError(
+            "element.alpha_max_deg",
+            f"{p.alpha_max_deg:g} deg leaves no room for magnets with N = {p.N}",
+            f"alpha_max < pi/N = {180.0 / p.N:.6g} deg",
         )
     beta = math.pi / p.N - alpha_max
     a = math.nan

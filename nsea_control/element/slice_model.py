@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
+from ..exceptions import DesignFieldError
 from ..profile import Profile
 from .force import ForceCurve
 from .geometry import ElementGeometry
@@ -130,6 +131,14 @@ class ElementProfile(Profile):
     table_points : int
         Nodes of the evaluation table (< 2: evaluate the slice model on every call).
 
+    Raises
+    ------
+    DesignFieldError
+        When the element is not a spring: its stiffness is not positive everywhere on
+        ``[-alpha_max, alpha_max]``, or its torque is not odd (key ``element``). Tiny magnets
+        scaled to a quoted force do this: ``h_mm = 1e-6`` gives a force that vanishes within
+        nanometres of contact, and a stiffness at rest that rounds to below zero.
+
     Examples
     --------
     >>> from nsea_control.params import ElementParams
@@ -158,6 +167,46 @@ class ElementProfile(Profile):
         self.alpha_max = geometry.alpha_max
         self.alpha_min = -geometry.alpha_max
         self._table = None
+        self._check_spring()
+
+    def _check_spring(self) -> None:
+        """Refuse an element whose torque is not odd and increasing over its range."""
+        u = np.linspace(-1.0, 1.0, max(self.table_points, 401))
+        alpha = self.alpha_max * np.sin(0.5 * np.pi * u)  # symmetric, dense towards contact
+        tau, k = self.torque_stiffness(alpha)
+        if self.table_points >= 2:  # the table is built from these nodes: keep them
+            from scipy.interpolate import CubicHermiteSpline
+
+            nodes = alpha.copy()
+            nodes[0], nodes[-1] = self.alpha_min, self.alpha_max
+            if self.table_points == alpha.size:
+                spline = CubicHermiteSpline(nodes, tau, k)
+                self._table = (spline, spline.derivative())
+        scale = float(np.max(np.abs(tau))) if tau.size else 0.0
+        if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(k))):
+            raise DesignFieldError(
+                "element", "torque or stiffness is not finite", "finite magnet forces"
+            )
+        allowed = (
+            "an element whose stiffness k(alpha) > 0 on |alpha| <= alpha_max (torque odd and "
+            "increasing); check h_mm, a_mm, b_mm and the force data"
+        )
+        bad = np.flatnonzero(k <= 0)
+        if bad.size or scale <= 0:
+            j = int(bad[np.argmin(np.abs(alpha[bad]))]) if bad.size else alpha.size // 2
+            raise DesignFieldError(
+                "element",
+                f"is not a spring: stiffness {float(k[j]):.3g} Nm/rad at alpha = "
+                f"{math.degrees(float(alpha[j])):.3g} deg (peak torque {scale:.3g} Nm)",
+                allowed,
+            )
+        odd = float(np.max(np.abs(tau + tau[::-1])))
+        if odd > 1e-9 * scale:
+            raise DesignFieldError(
+                "element",
+                f"torque is not odd: tau(alpha) + tau(-alpha) reaches {odd:.3g} Nm",
+                allowed,
+            )
 
     def describe(self) -> dict[str, Any]:
         return {

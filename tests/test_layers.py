@@ -1,0 +1,116 @@
+"""Import layers (DESIGN.md): the import-linter contract holds, fails on a new upward import or
+cycle, numerics never import `config`/`build`, and `import nsea_control` stays fast."""
+
+from __future__ import annotations
+
+import importlib
+import shutil
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+import nsea_control
+
+ROOT = Path(__file__).resolve().parents[1]
+LINT = shutil.which("lint-imports", path=str(Path(sys.executable).parent)) or shutil.which(
+    "lint-imports"
+)
+needs_linter = pytest.mark.skipif(LINT is None, reason="import-linter not installed (test extra)")
+
+NUMERICS = (
+    "profile", "element", "model", "plant", "design", "controllers", "sim", "simulate",
+    "analysis", "metrics",
+)  # fmt: skip
+"""The numerics of the brief: none may import `config` or `build`."""
+
+
+def lint(cwd: Path, pythonpath: Path | None = None) -> subprocess.CompletedProcess:
+    env = None
+    if pythonpath is not None:
+        import os
+
+        env = {**os.environ, "PYTHONPATH": str(pythonpath)}
+    return subprocess.run(
+        [LINT, "--no-cache"], cwd=cwd, capture_output=True, text=True, env=env, check=False
+    )
+
+
+@needs_linter
+def test_the_import_contracts_are_kept():
+    result = lint(ROOT)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "3 kept, 0 broken" in result.stdout
+
+
+@pytest.fixture(scope="module")
+def package_copy(tmp_path_factory):
+    """A copy of the package and its contract, to break on purpose."""
+    root = tmp_path_factory.mktemp("layers")
+    shutil.copytree(
+        ROOT / "nsea_control", root / "nsea_control", ignore=shutil.ignore_patterns("__pycache__")
+    )
+    shutil.copy(ROOT / "pyproject.toml", root / "pyproject.toml")
+    return root
+
+
+@needs_linter
+@pytest.mark.parametrize(
+    ("module", "line", "broken"),
+    [
+        (
+            "profile.py",
+            "from . import controllers",
+            "nsea_control.profile is not allowed to import",
+        ),
+        ("params.py", "from . import config", "nsea_control.params is not allowed to import"),
+        ("_io.py", "from . import params", "nsea_control._io is not allowed to import"),
+        ("design/lqr.py", "from ..config import load_config", "Numerics never read configs"),
+        ("element/geometry.py", "from .slice_model import ARC_COEFFICIENT", "No import cycles"),
+    ],
+)
+def test_a_new_upward_import_or_cycle_breaks_the_contract(package_copy, module, line, broken):
+    path = package_copy / "nsea_control" / module
+    original = path.read_text()
+    try:
+        path.write_text(original + f"\n{line}  # noqa\n")
+        result = lint(package_copy, pythonpath=package_copy)
+    finally:
+        path.write_text(original)
+    assert result.returncode != 0, result.stdout
+    assert broken in result.stdout, result.stdout
+
+
+def test_every_existing_numerics_module_is_in_the_forbidden_contract():
+    contracts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
+    (forbidden,) = [c for c in contracts["contracts"] if c["type"] == "forbidden"]
+    package = ROOT / "nsea_control"
+    existing = {m for m in NUMERICS if (package / m).is_dir() or (package / f"{m}.py").is_file()}
+    assert {m.removeprefix("nsea_control.") for m in forbidden["source_modules"]} == existing
+    assert set(forbidden["forbidden_modules"]) == {"nsea_control.config", "nsea_control.build"}
+
+
+def test_import_nsea_control_loads_no_numerics_and_takes_well_under_a_second():
+    code = (
+        "import sys, time; t = time.perf_counter(); import nsea_control; "
+        "dt = time.perf_counter() - t; "
+        "heavy = [m for m in ('control', 'scipy', 'matplotlib', 'numpy') if m in sys.modules]; "
+        "print(dt, ','.join(heavy))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    seconds, heavy = out.stdout.split()[0], out.stdout.split()[1:]
+    assert heavy == [], heavy
+    assert float(seconds) < 0.5
+
+
+def test_every_public_name_resolves_and_all_agrees_with_the_lazy_table():
+    assert set(nsea_control.__all__) == {*nsea_control._EXPORTS, "__version__"}
+    for name in nsea_control.__all__:
+        assert getattr(nsea_control, name) is not None
+    importlib.import_module("nsea_control.simulate")  # must not shadow the function simulate
+    assert callable(nsea_control.simulate)
+    assert nsea_control.profile_from_config.__module__ == "nsea_control.build"
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        _ = nsea_control.nope
