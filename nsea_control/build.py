@@ -89,12 +89,13 @@ def element_profile_from_config(
 
     config = as_config(config)
     if config.element is None:
+        wanted = config.profile.kind == "element"  # else a command that needs an element
+        key = "profile.kind" if wanted else "element"
         raise ConfigError(
-            "element" if config.profile.kind != "element" else "profile.kind",
-            "the config has no [element] section"
-            + (" (profile kind 'element' needs one)" if config.profile.kind == "element" else ""),
+            key,
+            "the config has no [element] section" + (" (kind 'element' needs one)" * wanted),
             "a config with [element], e.g. prototype_box, arc_r40, arc_r63",
-            _origin(config),
+            config.origin(key) if wanted else _origin(config),
         )
     try:
         return element_profile(config.element, use_cache=use_cache)

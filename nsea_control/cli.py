@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 
 from ._io import Terminated, signals_raise
@@ -37,9 +38,35 @@ def _command_modules():
     return [importlib.import_module(f".commands.{name}", __package__) for name in COMMANDS]
 
 
+_CHOICE = re.compile(r"argument (\S+): invalid choice: (.+?) \(choose from (.+)\)$")
+_VALUE = re.compile(r"argument (\S+): invalid (\w+) value: (.+)$")
+_ARG = re.compile(r"argument (\S+): (.+)$")
+_KINDS = {"int": "an integer", "float": "a number"}
+
+
+def _one_line(prog: str, message: str) -> str:
+    """An argparse message in the form of every nsea error: ``--flag: value: problem (allowed)``."""
+    see = f"see {prog} --help"
+    if m := _CHOICE.match(message):
+        return f"{m[1]}: {m[2]}: invalid choice (allowed: {m[3]})"
+    if m := _VALUE.match(message):
+        return f"{m[1]}: {m[3]}: not {_KINDS.get(m[2], m[2])} (allowed: {_KINDS.get(m[2], see)})"
+    if m := _ARG.match(message):
+        return f"{m[1]}: {m[2]} (allowed: {see})"
+    return f"{prog}: {message} (allowed: {see})"
+
+
+class _Parser(argparse.ArgumentParser):
+    """Argument errors as one ``error: ...`` line and exit 2, like every other nsea error."""
+
+    def error(self, message: str):
+        print(f"error: {_one_line(self.prog, message)}", file=sys.stderr)
+        raise SystemExit(2)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``nsea`` argument parser with every subcommand."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="nsea",
         description="nsea-control: design and verify gain-scheduled torque control of progressive "
         "(magnet-based) series-elastic actuators.",

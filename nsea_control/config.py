@@ -233,9 +233,17 @@ def load_config(
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # -sig: a BOM is accepted
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("", f"invalid TOML: {exc}", source=source) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError("", f"cannot read: {exc}", source=source) from None
+        raise ConfigError(
+            "", f"invalid TOML: {exc}", "TOML as `nsea config` prints it", source
+        ) from None
+    except OSError as exc:
+        raise ConfigError(
+            "", f"cannot read: {exc.strerror or exc}", "a readable file", source
+        ) from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            "", f"cannot read: not UTF-8 text ({exc.reason} at byte {exc.start})", "UTF-8", source
+        ) from None
     try:
         sections = _flatten_sections(raw)
     except ConfigError as exc:

@@ -337,7 +337,8 @@ class TableProfile(Profile):
             raise ConfigError(
                 self._where(i, lines),
                 f"deflection {a[i] * scale:g} {unit} is beyond +-{limit} {unit}{hint}",
-                f"|alpha_{unit}| <= {limit}; for degrees use the header alpha_deg",
+                f"|alpha_{unit}| <= {limit}"
+                + ("" if deg else "; for degrees use the header alpha_deg"),
                 source,
             )
         for name, v, s, u in (("alpha", a, scale, f" {unit}"), ("tau", t, 1.0, " Nm")):

@@ -1,4 +1,8 @@
-"""``nsea config``: show a validated config (after ``--set``) and the meaning of every field."""
+"""``nsea config``: show a validated config (after ``--set``) and the meaning of every field.
+
+Validating a config also reads the data files it names (a table profile's CSV, a vendor force
+table): every named file must exist, and the ones the config uses must parse.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +14,11 @@ from ._common import add_config_arguments, config_from_args
 
 NAME = "config"
 HELP = "print a validated config as TOML, list the shipped configs, or document every field"
-DESCRIPTION = "Validate CONFIG (with --set overrides) and print it as TOML that nsea reads back."
+DESCRIPTION = """\
+Validate CONFIG (with --set overrides) and print it as TOML that nsea reads back. The data files
+it names must exist, and the ones it uses (profile.csv of kind = "table", element.vendor_csv of
+force_source = "vendor") are read and checked as the commands would; an error names the file
+and its line."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,5 +42,34 @@ def run(args: argparse.Namespace) -> int:
             for key, doc in cls.field_docs().items():
                 print(f"  {key}: {doc}")
         return 0
-    print(dump_config(config_from_args(args)), end="")
+    config = config_from_args(args)
+    check_data_files(config)
+    print(dump_config(config), end="")
     return 0
+
+
+def check_data_files(config) -> None:
+    """Every data file ``config`` names exists; those it uses parse (errors name file and line)."""
+    from pathlib import Path
+
+    from ..exceptions import ConfigError
+
+    named = [("profile.csv", config.profile.csv)]
+    if config.element is not None:
+        named.append(("element.vendor_csv", config.element.vendor_csv))
+    for key, path in named:
+        if path is not None and not Path(path).is_file():
+            raise ConfigError(
+                key,
+                f"no such file: {path}",
+                "an existing CSV file; relative paths resolve against the config file",
+                config.origin(key),
+            )
+    if config.profile.kind == "table":
+        from ..build import profile_from_config
+
+        profile_from_config(config)
+    if config.element is not None and config.element.force_source == "vendor":
+        from ..element import vendor_force_curve
+
+        vendor_force_curve(config.element.vendor_csv)

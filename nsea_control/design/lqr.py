@@ -139,6 +139,8 @@ class LQRSweep:
 
 
 def _validated_grid(k) -> np.ndarray:
+    if isinstance(k, str | bytes):
+        raise ConfigError("k", f"expected numbers, got the string {k!r}", "a 1-D grid", "argument")
     k = np.asarray(k, dtype=float)
     if k.ndim != 1 or k.size == 0:
         raise ConfigError(

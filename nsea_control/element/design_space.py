@@ -68,6 +68,23 @@ class BetaMaxStudy:
         return plot_beta_max(self, ax=ax)
 
 
+def _values(name: str, values, kind: type) -> tuple:
+    """``values`` as a tuple of ``kind``: one number is one item, a string is refused (a string
+    would otherwise be iterated letter by letter: ``"35"`` is not ``(3, 5)``)."""
+    from ..exceptions import ConfigError
+
+    if isinstance(values, str | bytes):
+        raise ConfigError(
+            name, f"expected numbers, got the string {values!r}", "a list of numbers", "argument"
+        )
+    items = np.atleast_1d(np.asarray(values, dtype=float)).ravel()
+    if items.size == 0 or not np.all(np.isfinite(items)) or np.any(items <= 0):
+        raise ConfigError(name, f"needs positive numbers, got {values!r}", "values > 0", "argument")
+    if kind is int and not np.all(items == np.round(items)):
+        raise ConfigError(name, f"needs integers, got {values!r}", "whole numbers", "argument")
+    return tuple(kind(v) for v in items)
+
+
 def beta_max_study(
     N_values: Sequence[int] = (2, 3, 5, 8, 10, 15), *, alpha_max_deg_max: float = 30.0, n=301
 ) -> BetaMaxStudy:
@@ -79,6 +96,7 @@ def beta_max_study(
     >>> np.degrees(s.beta_max[0]).round(6).tolist()
     [60.0, 50.0, 40.0]
     """
+    N_values = _values("N_values", N_values, int)
     a = np.radians(np.linspace(0.0, alpha_max_deg_max, n))
     b = beta_max(np.asarray(N_values)[:, None], a[None, :])
     return BetaMaxStudy(tuple(int(x) for x in N_values), a, np.where(b > 0, b, np.nan))
@@ -134,6 +152,7 @@ def n_study(
     -------
     NStudy
     """
+    N_values = _values("N_values", N_values, int)
     out = []
     for N in N_values:
         g = ElementGeometry(
@@ -211,6 +230,7 @@ def r2_study(
     -------
     R2Study
     """
+    R2_mm = _values("R2_mm", R2_mm, float)
     alpha_max = math.radians(180.0 / N - beta_deg)
     beta = math.radians(beta_deg)
     rows_box, rows_arc = [], []
