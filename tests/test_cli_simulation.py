@@ -10,6 +10,51 @@ import pytest
 
 from nsea_control.cli import main
 
+# The paper's actuator (SPEC section 3) and LQR weights, typed here so that the expectations
+# below do not come from the code under test.
+I_M, R_M, G_M, N_GEAR = 8.32e-5, 1.5e-4, 5.25e-2, 43.0
+Q, R = np.diag([1.0, 7e-5]), 5e-2
+K0, LAM = 30.0, 0.0413  # sinh profile of paper_sim
+
+
+def lqr_loop(k_plant: float, k_design: float):
+    """Eq 8 at stiffness ``k_plant`` under python-control's LQR designed at ``k_design``:
+    ``(A_cl, b, N_FF)`` of ``x' = A_cl x + b N_FF tau_ref``, ``x = [tau, tau']``."""
+    import control as ct
+
+    def plant(k):
+        A = np.array([[0.0, 1.0], [-k / (I_M * N_GEAR**2), -R_M / I_M]])
+        return A, np.array([[0.0], [k * G_M / (I_M * N_GEAR)]])
+
+    K, _, _ = ct.lqr(*plant(k_design), Q, R)
+    A, B = plant(k_plant)
+    N_FF = K[0, 0] + 1 / (G_M * N_GEAR)  # eq 9
+    return A - B @ K, B, N_FF
+
+
+def tracking_bandwidth_hz(k_plant: float, k_design: float) -> float:
+    """-3 dB frequency of tau_ref -> tau (its DC gain is 1), by bisection on |H(j w)|."""
+    A, B, N_FF = lqr_loop(k_plant, k_design)
+    a0, a1, b0 = -A[1, 0], -A[1, 1], B[1, 0] * N_FF
+
+    def gain(w):
+        return abs(b0 / complex(a0 - w * w, a1 * w))
+
+    lo, hi = 1e-3, 1e5
+    for _ in range(200):
+        mid = np.sqrt(lo * hi)
+        lo, hi = (mid, hi) if gain(mid) > 1 / np.sqrt(2) else (lo, mid)
+    return lo / (2 * np.pi)
+
+
+def transparency_error_amp(k: float, freqs_hz, v_amp: float) -> np.ndarray:
+    """|tau| [Nm] for an imposed output velocity of amplitude ``v_amp``: alpha = theta/n - q,
+    so the loop gives tau = -k (s + c) / (s^2 + (c + b N2) s + a + b N1) q'."""
+    A, _, _ = lqr_loop(k, k)
+    c = R_M / I_M
+    s = 2j * np.pi * np.asarray(freqs_hz)
+    return np.abs(-k * (s + c) / (s * s - A[1, 1] * s - A[1, 0])) * v_amp
+
 
 def run(capsys, *argv):
     status = main(list(argv))
@@ -127,10 +172,23 @@ def test_nsea_bode_writes_bandwidth_records(tmp_path, capsys):
     assert [(r["plant"], r["offset_Nm"]) for r in results] == [
         (p, o) for p in ("nonlinear", "linear_k30", "linear_k300") for o in (0.0, 9.0)
     ]
+    # what the model predicts: the linear SEAs their own loop's -3 dB frequency (7.2 and 16.9
+    # Hz), the scheduled loop that of the linearisation at its offset (k(0) = 30, k(9 Nm) = 220)
+    k9 = K0 * np.sqrt(1 + (9.0 / (K0 * LAM)) ** 2)
+    expected = {
+        ("linear_k30", 0.0): (tracking_bandwidth_hz(30, 30), 0.02),
+        ("linear_k30", 9.0): (tracking_bandwidth_hz(30, 30), 0.02),
+        ("linear_k300", 0.0): (tracking_bandwidth_hz(300, 300), 0.02),
+        ("linear_k300", 9.0): (tracking_bandwidth_hz(300, 300), 0.02),
+        ("nonlinear", 0.0): (tracking_bandwidth_hz(K0, K0), 0.05),
+        ("nonlinear", 9.0): (tracking_bandwidth_hz(k9, k9), 0.05),
+    }
+    assert expected["linear_k30", 0.0][0] == pytest.approx(7.18, abs=0.02)
     for r in results:
         assert {"plant", "offset_Nm", "bandwidth_hz", "linearised_bandwidth_hz"} <= set(r)
-        assert 1.0 < r["bandwidth_hz"] < 60.0
-        assert abs(r["bandwidth_hz"] / r["linearised_bandwidth_hz"] - 1) < 0.05
+        want, tol = expected[r["plant"], r["offset_Nm"]]
+        assert r["bandwidth_hz"] == pytest.approx(want, rel=tol), r
+        assert r["linearised_bandwidth_hz"] == pytest.approx(want, rel=0.01), r
     with open(out_dir / "bode.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 3 * 2 * 30
@@ -153,5 +211,12 @@ def test_nsea_transparency_writes_error_lists(tmp_path, capsys):
     for r in results:
         assert {"plant", "tau_ref_Nm", "freq_hz", "error_amp_Nm"} <= set(r)
         assert len(r["freq_hz"]) == len(r["error_amp_Nm"]) == 25
-        assert np.all(np.asarray(r["error_amp_Nm"]) > 0)
+        # what the model predicts: the error of the loop linearised at the reference (0.5
+        # rad/s velocity amplitude); the linear SEAs are linear, the scheduled loop nearly so
+        k = {"linear_k30": 30.0, "linear_k300": 300.0}.get(r["plant"])
+        if k is None:
+            k = K0 * np.sqrt(1 + (r["tau_ref_Nm"] / (K0 * LAM)) ** 2)
+        want = transparency_error_amp(k, r["freq_hz"], 0.5)
+        tol = 1e-3 if r["plant"] != "nonlinear" else 0.02
+        np.testing.assert_allclose(r["error_amp_Nm"], want, rtol=tol, err_msg=str(r["plant"]))
     assert "peak error" in out

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 
 import pytest
 
@@ -36,8 +37,19 @@ def test_nsea_element_writes_summary_profile_and_figure(tmp_path, capsys):
     assert SUMMARY_KEYS <= set(s)
     assert not KEYS_3D & set(s)
     assert s["n_magnets"] == 12
-    assert s["magnet_volume_mm3"] == pytest.approx(4320.0)
+    assert s["magnet_volume_mm3"] == pytest.approx(30 * 12 * 12)
+    assert s["element_volume_mm3"] == pytest.approx(math.pi * 60**2 * 12)
     assert s["stiffness_ratio"] == pytest.approx(s["k_max_Nm_per_rad"] / s["k0_Nm_per_rad"])
+    # at contact every slice of the closing pairs carries the quoted 90 N at its radius: the
+    # closing side gives N F0 (R1 + R2)/2 = 12.15 Nm; the opening side (gaps >= 10 mm) takes a
+    # little back. A factor 2 anywhere in eqs 4-6 or the scaling fails both lines.
+    closing = 3 * 90.0 * (0.030 + 0.060) / 2
+    assert 0.9 * closing < s["peak_torque_Nm"] < closing
+    assert s["peak_torque_Nm"] == pytest.approx(11.30, rel=0.005)  # regression value
+    assert s["k0_Nm_per_rad"] == pytest.approx(32.09, rel=0.01)
+    assert s["torque_density_Nm_per_mm3"] == pytest.approx(
+        s["peak_torque_Nm"] / s["element_volume_mm3"]
+    )
     rows = list(csv.reader((out / "profile.csv").read_text().splitlines()))
     assert rows[0] == ["alpha_rad", "tau_Nm", "k_Nm_per_rad"]
     assert len(rows) == 402

@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
+import nsea_control
 from nsea_control import ElementParams, load_config, profile_from_config
 from nsea_control.element import (
+    ARC_COEFFICIENT,
     ElementProfile,
-    element_geometry,
     element_profile,
-    physics_force_curve,
 )
 from nsea_control.element.design_space import beta_max_study, n_study, r2_study
 from nsea_control.element.field3d import element_torque_3d, slice_vs_3d
@@ -101,17 +101,22 @@ def test_beta_max_study_is_eq_1():
     assert np.isnan(s.beta_max[1, -1])  # 18 - 20 < 0: no magnet fits
 
 
-def test_arc_coefficient_two_is_pinned_by_the_3d_model():
-    """Eq 5 with c = 2 (area fractions) agrees with the full 3-D model; c = 4 is 2x off."""
-    g = element_geometry(ElementParams(shape="arc", R1_mm=24, R2_mm=40))
-    force = physics_force_curve(g)
+def test_the_shipped_arc_coefficient_is_pinned_by_the_3d_model():
+    """The arc profile a config gets (no coefficient passed: the shipped ARC_COEFFICIENT) agrees
+    with the full 3-D model; the printed c = 4 would be 2x off. A wrong constant fails this."""
+    config = load_config("arc_r40")
+    shipped = profile_from_config(config)  # what nsea gains / step / report use
+    assert shipped.arc_coefficient == ARC_COEFFICIENT == 2.0
+    g = shipped.geometry
     a = np.radians([2.0, 5.0, 8.0])
-    tau3d = element_torque_3d(g, a)
-    for c, ok in ((2.0, True), (4.0, False)):
-        ratio = ElementProfile(g, force, arc_coefficient=c).tau(a) / tau3d
-        assert bool(np.all(np.abs(ratio - 1) < 0.10)) is ok
-    ratio4 = ElementProfile(g, force, arc_coefficient=4.0).tau(a) / tau3d
-    assert np.allclose(ratio4, 2.0, rtol=0.1)
+    tau3d = element_torque_3d(g, a) * shipped.force.scale
+    ratio = shipped.tau(a) / tau3d
+    assert np.all(np.abs(ratio - 1) < 0.10), ratio
+    default = element_profile(ElementParams(shape="arc", R1_mm=24, R2_mm=40))  # unscaled
+    ratio = default.tau(a) / element_torque_3d(default.geometry, a)
+    assert np.all(np.abs(ratio - 1) < 0.10), ratio
+    printed = ElementProfile(g, shipped.force, arc_coefficient=4.0).tau(a) / tau3d
+    assert np.allclose(printed, 2.0, rtol=0.1)  # the test tells 2 from 4
 
 
 def test_slice_and_3d_agree_within_10_percent_on_the_prototype():
@@ -124,11 +129,31 @@ def test_slice_and_3d_agree_within_10_percent_on_the_prototype():
 
 
 def test_element_config_gives_a_profile_usable_by_controller_and_simulator():
-    prof = profile_from_config(load_config("prototype_box"))
+    """The element profile of a config drives the scheduled and a fixed-gain controller on the
+    non-linear simulator (the public step study): the loop settles where the element says."""
+    config = load_config("prototype_box", overrides=["experiments.step.duration_s=0.4"])
+    prof = profile_from_config(config)
+    assert isinstance(prof, ElementProfile)
     tau = np.linspace(-10.0, 10.0, 21)
     alpha = prof.alpha_of_tau(tau)
     assert np.allclose(prof.tau(alpha), tau, atol=1e-9)
     assert np.all(prof.k_of_tau(tau) >= prof.k(0.0))
+    levels = [(0.0, 4.0), (4.0, 9.0)]
+    study = nsea_control.step_study(config, levels=levels, controllers=["gs", "low"])
+    assert study.controller == ("gs", "gs", "low", "low")
+    assert study.status == ("ok",) * 4, study.status
+    target = np.array([4.0, 9.0, 4.0, 9.0])
+    np.testing.assert_allclose(study.tau_to, target)
+    sim = study.simulation
+    # the simulated spring is the element: the final deflection is the element's, and the
+    # controller's torque estimate (its own element model) equals the physical torque
+    np.testing.assert_allclose(sim.alpha[:, -1], prof.alpha_of_tau(target), rtol=1e-4)
+    np.testing.assert_allclose(sim.tau[:, -1], target, atol=1e-4)
+    assert np.all(np.abs(study.metrics.steady_state_error) < 1e-4)
+    # scheduled on the element's stiffness (41 -> 190 Nm/rad over the steps): at 4 -> 9 Nm the
+    # GS loop is faster than the fixed low-k design (overdamped on the stiff spring)
+    rise = study.metrics.rise_time_s
+    assert rise[1] < 0.75 * rise[3], rise
     for name in ("arc_r40", "arc_r63"):
         p = profile_from_config(load_config(name))
         assert p.geometry.shape == "arc"

@@ -150,6 +150,21 @@ def test_a_failure_at_any_publish_step_keeps_the_earlier_run(tmp_path, monkeypat
     assert hidden(tmp_path) == []
 
 
+def test_a_file_added_to_the_folder_during_the_run_stops_the_publish(tmp_path):
+    out = tmp_path / "out"
+    publish(out, "old")
+
+    def run():
+        with OutputDir(out) as o:
+            o.write_text("a.txt", "new a.txt\n")
+            (out / "notes.txt").write_text("written by the user meanwhile")
+
+    with pytest.raises(OutputError, match=r"got files nsea did not write during the run"):
+        run()
+    assert (out / "notes.txt").read_text() == "written by the user meanwhile"
+    assert hidden(tmp_path) == []
+
+
 def test_a_failed_write_names_the_users_path_and_file(tmp_path, monkeypatch):
     out = tmp_path / "out"
     monkeypatch.setattr(_io, "_write_file", Fault(_io._write_file, 2))

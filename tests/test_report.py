@@ -11,6 +11,7 @@ import subprocess
 from html.parser import HTMLParser
 
 import pytest
+from _tools import missing_tool
 
 import nsea_control
 import nsea_control.report as report_mod
@@ -167,9 +168,13 @@ def test_element_study_runs_on_a_config_with_a_magnet_element(tmp_path):
     outcome = rep["element"]
     assert outcome.status == "ran", outcome.reason
     s = outcome.summary
-    # the prototype of SPEC section 2: about +-10 Nm, k0 >= 20 Nm/rad, 10 deg
-    assert 5 < s["peak_torque_Nm"] < 20
-    assert s["k0_Nm_per_rad"] > 20
+    # the prototype of SPEC section 2: about +-10 Nm, k0 >= 20 Nm/rad, 10 deg; at contact the
+    # closing pairs carry the quoted 90 N at every radius: N F0 (R1 + R2)/2 = 12.15 Nm, less what
+    # the opening side takes back (a factor 2 error fails)
+    closing = 3 * 90.0 * (0.030 + 0.060) / 2
+    assert 0.9 * closing < s["peak_torque_Nm"] < closing
+    assert s["peak_torque_Nm"] == pytest.approx(11.30, rel=0.005)
+    assert s["k0_Nm_per_rad"] == pytest.approx(32.09, rel=0.01)
     assert s["alpha_max_deg"] == pytest.approx(10.0)
     assert s["k_max_Nm_per_rad"] > s["k0_Nm_per_rad"]
     profile = next(t for t in outcome.tables if t.name == "element_profile")
@@ -308,7 +313,7 @@ def test_cli_lists_report():
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--only", "gains,bogus"], "unknown study 'bogus'"),
+        (["--only", "gains,bogus"], "error: --only: bogus: unknown study (allowed: "),
         (["--set", "lqr.R=-1"], "lqr.R"),
     ],
 )
@@ -333,7 +338,7 @@ def _chromium() -> str | None:
 def test_page_renders_in_headless_browser(tmp_path, quick_report, quick_page):
     browser = _chromium()
     if browser is None:
-        pytest.skip(
+        missing_tool(
             "no chromium on PATH: install it with `make browser` (Debian package chromium) "
             "to check the page in a headless browser"
         )

@@ -27,6 +27,8 @@ Simulate the stepped-sine torque reference of [experiments.tracking] (default of
 1 Nm amplitude, 30 log-spaced frequencies over 0.5-60 Hz) on the non-linear actuator with the
 gain-scheduled controller and on linear SEAs with k = k_low and k = k_high (own LQR each), read
 the fundamental of the steady-state torque, and write into DIR:
+  manifest.json  every file of the run with its size and SHA-256 (the folder is
+                 replaced as a whole: it holds one complete run)
   summary.json   results: one record per (plant, offset) with plant (nonlinear|linear_k30|
                  linear_k300), offset_Nm, bandwidth_hz (-3 dB below the lowest-frequency gain,
                  refined between grid points), linearised_bandwidth_hz (python-control

@@ -30,6 +30,8 @@ Reproduce the design-space study of SPEC section 2 (physics pair force, unscaled
   table_arc.csv, table_arc.png the same with arc magnets, R1 = 24 mm
                                (columns R2_mm,magnet_volume_mm3,tau_max_Nm,k0_Nm_per_rad,
                                tau_density_Nm_per_mm3,k_density_Nm_per_rad_mm3)
+  manifest.json                every file of the run with its size and SHA-256 (the folder is
+                               replaced as a whole: it holds one complete run)
   summary.json                 per-N peak torque, k0, k_max, alpha_max; R2 tables
 """
 

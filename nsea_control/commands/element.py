@@ -27,6 +27,8 @@ DESCRIPTION = """\
 Build the magnet element of the config's [element] section (geometry eqs 1-3, pair force from
 physics or a vendor table, optionally scaled to quoted_max_force_N), evaluate the slice model
 (eqs 4-6) and write into DIR:
+  manifest.json  every file of the run with its size and SHA-256 (the folder is
+                 replaced as a whole: it holds one complete run)
   summary.json   peak_torque_Nm, k0_Nm_per_rad, k_max_Nm_per_rad (at alpha_max - 0.5 deg: k is
                  unbounded at contact), stiffness_ratio (k_max/k0), alpha_max_deg, n_magnets,
                  magnet_volume_mm3 (one magnet), magnet_mass_kg (all), element_volume_mm3

@@ -29,6 +29,8 @@ DESCRIPTION = """\
 Sweep the LQR of the linear model (eq 8) over the config's stiffness grid, fit the N2(k) law
 ([schedule] fit), and write into DIR:
   gains.csv      k_Nm_per_rad,N1,N2,N2_fit per grid point
+  manifest.json  every file of the run with its size and SHA-256 (the folder is
+                 replaced as a whole: it holds one complete run)
   summary.json   N1, N_FF, k_min, k_max, n_points, engine, fit{form,params,max_rel_error},
                  profile_coverage (torque range where the profile reaches the grid),
                  fit_errors (worst relative error of every law)

@@ -19,6 +19,8 @@ study that cannot run on this config is skipped with the reason (page, summary a
 Write into DIR:
   report.html    one self-contained page: tables and figures of every study (figures embedded
                  as PNG, no network needed), the config, the toolbox version and the run time
+  manifest.json  every file of the run with its size and SHA-256 (the folder is
+                 replaced as a whole: it holds one complete run)
   summary.json   config, version, created_utc, runtime_s, success, studies{study: {status,
                  reason, runtime_s}}, skipped{study: reason}, and the studies' summaries under
                  element, gains, step, bode, transparency (null when not run)

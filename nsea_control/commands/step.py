@@ -24,6 +24,8 @@ DESCRIPTION = """\
 Simulate the torque steps of [experiments.step] (default 0->1, 4->5, 9->10 Nm at t = 0.05 s,
 0.6 s long, from equilibrium) for each controller on the non-linear actuator (eq 7) and write
 into DIR:
+  manifest.json  every file of the run with its size and SHA-256 (the folder is
+                 replaced as a whole: it holds one complete run)
   summary.json   results: one record per (controller, level) with controller (gs|low|high),
                  tau_from_Nm, tau_to_Nm, rise_time_s (10-90 %), settling_time_s (2 % band, from
                  the step), overshoot_pct, steady_state_error_Nm, hit_range_limit, stable,

@@ -27,6 +27,8 @@ Hold the constant torque references of [experiments.transparency] (default 0 and
 output is moved with a sinusoidal velocity (default 0.5 rad/s, 25 log-spaced frequencies over
 0.5-30 Hz), for the non-linear actuator with the gain-scheduled controller and linear SEAs with
 k = k_low and k = k_high, and write into DIR:
+  manifest.json      every file of the run with its size and SHA-256 (the folder is
+                     replaced as a whole: it holds one complete run)
   summary.json       results: one record per (plant, tau_ref) with plant, tau_ref_Nm, freq_hz
                      (list), error_amp_Nm (list: fundamental amplitude of tau - tau_ref),
                      linearised_error_amp_Nm (list), stable, hit_range_limit, nonfinite
