@@ -43,7 +43,7 @@ def _cli_once(out: Path) -> float:
 
 
 def main() -> int:
-    from nsea_control.analysis import certify_study
+    from nsea_control.studies import certify_study
 
     study_times, study = [], None
     for _ in range(REPEATS):

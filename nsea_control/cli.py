@@ -1,16 +1,21 @@
 """The ``nsea`` command line: ``nsea CMD [CONFIG] [--out DIR] [--set section.key=value ...]``.
 
-Every command reads a config, writes ``summary.json`` + CSV + PNG into its output folder and prints
-a short table; it exits 0 on success and 2 with a one-line ``error: ...`` for a user error
-(a bad config value, a malformed file, an infeasible design), writing nothing in that case.
+Every command reads a config, writes ``summary.json`` + CSV + PNG (and ``manifest.json``) into
+its output folder and prints a short table; it exits 0 on success and 2 with a one-line
+``error: <file or --set or --flag>: <key>: <problem> (allowed: ...)`` for a user error (a bad
+config value, a malformed file, an infeasible design), writing nothing in that case. The output
+folder is published all at once (:class:`nsea_control._io.OutputDir`): interrupted (Ctrl-C,
+exit 130) or terminated (SIGTERM, exit 143), a run leaves the earlier results as they were.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 
+from ._io import Terminated, signals_raise
 from ._version import __version__
 from .exceptions import NseaError
 
@@ -34,9 +39,35 @@ def _command_modules():
     return [importlib.import_module(f".commands.{name}", __package__) for name in COMMANDS]
 
 
+_CHOICE = re.compile(r"argument (\S+): invalid choice: (.+?) \(choose from (.+)\)$")
+_VALUE = re.compile(r"argument (\S+): invalid (\w+) value: (.+)$")
+_ARG = re.compile(r"argument (\S+): (.+)$")
+_KINDS = {"int": "an integer", "float": "a number"}
+
+
+def _one_line(prog: str, message: str) -> str:
+    """An argparse message in the form of every nsea error: ``--flag: value: problem (allowed)``."""
+    see = f"see {prog} --help"
+    if m := _CHOICE.match(message):
+        return f"{m[1]}: {m[2]}: invalid choice (allowed: {m[3]})"
+    if m := _VALUE.match(message):
+        return f"{m[1]}: {m[3]}: not {_KINDS.get(m[2], m[2])} (allowed: {_KINDS.get(m[2], see)})"
+    if m := _ARG.match(message):
+        return f"{m[1]}: {m[2]} (allowed: {see})"
+    return f"{prog}: {message} (allowed: {see})"
+
+
+class _Parser(argparse.ArgumentParser):
+    """Argument errors as one ``error: ...`` line and exit 2, like every other nsea error."""
+
+    def error(self, message: str):
+        print(f"error: {_one_line(self.prog, message)}", file=sys.stderr)
+        raise SystemExit(2)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``nsea`` argument parser with every subcommand."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="nsea",
         description="nsea-control: design and verify gain-scheduled torque control of progressive "
         "(magnet-based) series-elastic actuators.",
@@ -62,18 +93,23 @@ def main(argv: list[str] | None = None) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    args = build_parser().parse_args(argv)
-    try:
-        return int(args._run(args))
-    except NseaError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:
-        print(f"error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    with signals_raise():
+        try:
+            args = build_parser().parse_args(argv)
+            return int(args._run(args))
+        except NseaError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        except OSError as exc:
+            where = f"{exc.filename}: " if exc.filename else ""
+            print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            return 130
+        except Terminated:
+            print("terminated", file=sys.stderr)
+            return 143
 
 
 if __name__ == "__main__":  # pragma: no cover

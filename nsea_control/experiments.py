@@ -40,6 +40,7 @@ from .build import (
     controllers_from_config,
     fixed_gain_controller,
     linear_profile,
+    profile_from_config,
     scheduled_controller,
 )
 from .config import as_config
@@ -49,7 +50,7 @@ from .exceptions import ConfigError
 from .metrics import StepMetrics, bandwidth
 from .model import ActuatorModel, ImposedMotion
 from .params import Config
-from .profile import Profile, profile_from_config
+from .profile import Profile
 from .sim import (
     FundamentalSpec,
     SimulationResult,
@@ -187,7 +188,7 @@ def _simulate(config: Config, *args, **kwargs) -> SimulationResult:
             "simulation.dt_s",
             str(exc),
             f'dt_s <= {exc.allowed_dt:.3g} s, or [simulation] method = "solve_ivp"',
-            config.source,
+            config.source,  # the loop's poles depend on every field, not only on dt_s
         ) from None
 
 
@@ -334,7 +335,8 @@ class StepStudy:
 
 
 def _step_levels(config: Config, levels, profile: Profile) -> tuple[np.ndarray, str, str]:
-    key, source = "experiments.step.levels_Nm", config.source
+    key = "experiments.step.levels_Nm"
+    source = config.origin(key)
     if levels is None:
         levels = config.step.levels_Nm
     else:
@@ -690,8 +692,8 @@ def tracking_study(
     config = as_config(config)
     tp = config.tracking
     profile = profile if profile is not None else profile_from_config(config)
-    o_key, o_src = ("offsets", "argument") if offsets is not None else (
-        "experiments.tracking.offsets_Nm", config.source)  # fmt: skip
+    o_key = "offsets" if offsets is not None else "experiments.tracking.offsets_Nm"
+    o_src = "argument" if offsets is not None else config.origin(o_key)
     offsets = np.asarray(tp.offsets_Nm if offsets is None else offsets, dtype=float).ravel()
     if offsets.size == 0:
         raise ConfigError(o_key, "is empty", "list of torques [Nm]", o_src)
@@ -699,7 +701,7 @@ def tracking_study(
         _check_torques(profile, [o - tp.amplitude_Nm, o + tp.amplitude_Nm], o_key, o_src,
                        f"offset {o:g} Nm +- amplitude: torque")  # fmt: skip
     f_key, f_src = ("freqs_hz", "argument") if freqs_hz is not None else (
-        "experiments.tracking", config.source)  # fmt: skip
+        "experiments.tracking", config.origin("experiments.tracking"))  # fmt: skip
     freqs = _check_freqs(tp.freqs() if freqs_hz is None else freqs_hz, f_key, f_src)
     plants = comparison_plants(config, profile)
     sim, phasor, shape = _run_sines(
@@ -856,13 +858,14 @@ def transparency_study(
     tp = config.transparency
     profile = profile if profile is not None else profile_from_config(config)
     r_key, r_src = ("tau_refs", "argument") if tau_refs is not None else (
-        "experiments.transparency.tau_refs_Nm", config.source)  # fmt: skip
+        "experiments.transparency.tau_refs_Nm",
+        config.origin("experiments.transparency.tau_refs_Nm"))  # fmt: skip
     refs = np.asarray(tp.tau_refs_Nm if tau_refs is None else tau_refs, dtype=float).ravel()
     if refs.size == 0:
         raise ConfigError(r_key, "is empty", "list of torques [Nm]", r_src)
     _check_torques(profile, refs, r_key, r_src, "torque reference")
     f_key, f_src = ("freqs_hz", "argument") if freqs_hz is not None else (
-        "experiments.transparency", config.source)  # fmt: skip
+        "experiments.transparency", config.origin("experiments.transparency"))  # fmt: skip
     freqs = _check_freqs(tp.freqs() if freqs_hz is None else freqs_hz, f_key, f_src)
     plants = comparison_plants(config, profile)
     A = tp.velocity_amplitude_rad_s

@@ -12,9 +12,12 @@ is the only one the simulator and the analysis evaluate) at rest at a deflection
 
 from __future__ import annotations
 
+import math
+
 import control as ct
 import numpy as np
 
+from .exceptions import ConfigError
 from .params import ActuatorParams
 
 __all__ = ["linear_coefficients", "linear_plant"]
@@ -60,6 +63,11 @@ def linear_plant(actuator: ActuatorParams, k: float, *, input: str | None = None
     input : {"current", "torque"}, optional
         Control input; default ``actuator.input``.
 
+    Raises
+    ------
+    ConfigError
+        For ``k <= 0``, NaN or infinite (a spring with no stiffness has no torque dynamics).
+
     Returns
     -------
     control.StateSpace
@@ -72,6 +80,10 @@ def linear_plant(actuator: ActuatorParams, k: float, *, input: str | None = None
     >>> sys.input_labels, sys.output_labels
     (['i'], ['tau', 'tau_dot'])
     """
+    k = float(k)
+    if not k > 0 or math.isinf(k):
+        raise ConfigError("k", f"{k!r} is not positive and finite", "0 < k < inf [Nm/rad]",
+                          "argument")  # fmt: skip
     input = input or actuator.input
     a, c, b = linear_coefficients(actuator, k, input=input)
     A = np.array([[0.0, 1.0], [-float(a), -c]])

@@ -406,7 +406,7 @@ def _figures(obj: Any) -> list[Any]:
 
 
 def _study_gains(config: Config) -> dict[str, Any]:
-    from .design.schedule import schedule_design
+    from .build import schedule_design
 
     design = schedule_design(config)
     sweep, fits, fit, coverage = design.sweep, design.fits, design.fit, design.coverage
@@ -488,9 +488,9 @@ def _element_summary(result: Any, profile: Any) -> dict[str, Any]:
 def _study_element(config: Config) -> dict[str, Any]:
     if config.element is None:
         raise _NotApplicable("the config has no [element] section (no magnet element to design)")
-    from .element import element_profile
+    from .build import element_profile_from_config
 
-    profile = element_profile(config.element)
+    profile = element_profile_from_config(config)
     metrics = getattr(profile, "metrics", None)
     result = metrics() if callable(metrics) else profile
     summary = _element_summary(result, profile)
@@ -892,7 +892,7 @@ def write_report(report: Report, directory: str | Path) -> Path:
     Path
         Path of ``report.html``.
     """
-    from .export import OutputDir, csv_text, json_text
+    from ._io import OutputDir, csv_text, json_text
 
     figures = render_figures(report)
     with OutputDir(directory) as out:

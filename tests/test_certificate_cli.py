@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from nsea_control import ConfigError, SinhProfile
-from nsea_control.analysis import certify_study, default_speed_bounds, physical_rate
+from nsea_control.analysis import default_speed_bounds, physical_rate
 from nsea_control.cli import build_parser, main
+from nsea_control.studies import certify_study
 
 
 def test_physical_rate_of_the_sinh_profile_in_closed_form():

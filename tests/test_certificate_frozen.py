@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from nsea_control import lqr_sweep
-from nsea_control.analysis import LPVFamily, families_from_config, frozen_verdict
+from nsea_control.analysis import LPVFamily, frozen_verdict
+from nsea_control.studies import families_from_config
 
 
 @pytest.fixture(scope="module")

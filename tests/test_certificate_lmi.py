@@ -16,11 +16,11 @@ from nsea_control.analysis import (
     LPVFamily,
     _lmi,
     certify_at,
-    families_from_config,
     frozen_verdict,
     rate_certificate,
 )
 from nsea_control.build import scheduled_controller
+from nsea_control.studies import families_from_config
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +31,7 @@ def families(paper_config):
 @pytest.fixture(scope="module")
 def physical(paper_config):
     from nsea_control.analysis import default_speed_bounds, physical_rate
-    from nsea_control.profile import profile_from_config
+    from nsea_control.build import profile_from_config
 
     motor, output, _ = default_speed_bounds(paper_config)
     return physical_rate(profile_from_config(paper_config), 30.0, 300.0,

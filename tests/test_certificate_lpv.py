@@ -16,7 +16,6 @@ from nsea_control import ConfigError
 from nsea_control.analysis import (
     CONTROLLERS,
     LPVFamily,
-    families_from_config,
     loop_stable,
     n2_law,
     paper_family,
@@ -24,6 +23,7 @@ from nsea_control.analysis import (
 from nsea_control.analysis.lpv import _expm_batch
 from nsea_control.build import actuator_model, controllers_from_config, scheduled_controller
 from nsea_control.plant import linear_plant
+from nsea_control.studies import families_from_config
 
 K_TEST = np.array([30.0, 47.3, 101.0, 188.8, 250.0, 300.0])
 
@@ -35,7 +35,7 @@ def families(paper_config):
 
 @pytest.fixture(scope="module")
 def controllers(paper_config):
-    from nsea_control.analysis.lpv import _controllers
+    from nsea_control.studies.certify import _controllers
 
     return _controllers(paper_config, list(CONTROLLERS))
 

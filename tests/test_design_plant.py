@@ -6,7 +6,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from nsea_control import ActuatorParams, linear_plant
+from nsea_control import ActuatorParams, ConfigError, linear_plant
 
 ACT = ActuatorParams()
 
@@ -31,3 +31,9 @@ def test_linear_plant_dc_gain_is_g_m_n_torque_per_amp():
     # static balance of eq 7: tau/n = g_m i  =>  tau/i = g_m n
     sys = linear_plant(ACT, 80.0)
     assert ct.dcgain(sys)[0] == pytest.approx(ACT.g_m * ACT.n, rel=1e-12)
+
+
+@pytest.mark.parametrize("k", [0.0, -30.0, float("nan"), float("inf")])
+def test_linear_plant_refuses_a_stiffness_that_is_not_positive(k):
+    with pytest.raises(ConfigError, match=r"argument: k: .* \(allowed: 0 < k < inf"):
+        linear_plant(ActuatorParams(), k)

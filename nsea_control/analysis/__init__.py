@@ -6,7 +6,8 @@ The certificate engine (SPEC section 9) takes a closed-loop matrix family (:clas
 ``A(k)`` over ``[k_min, k_max]``, continuous or sampled) and gives a frozen-time verdict that
 covers the interval (:func:`frozen_verdict`) and a rate-bounded Lyapunov certificate
 (:func:`rate_certificate`); :func:`physical_rate` is how fast the actuator can change its own
-stiffness, :func:`certify_study` puts them together for a config (``nsea certify``).
+stiffness; :func:`nsea_control.studies.certify_study` puts them together for a config
+(``nsea certify``).
 :func:`paper_family` adapts the paper's plant (eq 7) and LQR laws; a new controller plugs in by
 building an :class:`LPVFamily`.
 """
@@ -28,16 +29,13 @@ from .loop import (
     operating_point,
     sampled_closed_loop,
 )
-from .lpv import CONTROLLERS, LPVFamily, N2Law, families_from_config, n2_law, paper_family
+from .lpv import CONTROLLERS, LPVFamily, N2Law, n2_law, paper_family
 from .rates import PhysicalRate, default_speed_bounds, physical_rate
-from .study import CertifyRecord, CertifyStudy, certify_study
 
 __all__ = [
     "CONTROLLERS",
     "SOLVERS",
     "UNIFORM",
-    "CertifyRecord",
-    "CertifyStudy",
     "FrozenVerdict",
     "LPVFamily",
     "N2Law",
@@ -46,10 +44,8 @@ __all__ = [
     "RateCertificate",
     "RateShape",
     "certify_at",
-    "certify_study",
     "closed_loop",
     "default_speed_bounds",
-    "families_from_config",
     "frozen_verdict",
     "loop_poles",
     "loop_stable",

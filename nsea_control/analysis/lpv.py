@@ -52,7 +52,7 @@ assumption, and a rate ``|k_dot| <= nu`` enters it as ``|k_{j+1} - k_j| <= nu Ts
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -64,13 +64,13 @@ __all__ = [
     "CONTROLLERS",
     "LPVFamily",
     "N2Law",
-    "families_from_config",
     "n2_law",
     "paper_family",
 ]
 
 CONTROLLERS = ("gs-exact", "gs-fit", "gs-lut", "low", "high")
-"""Controllers :func:`families_from_config` builds: the GS-LQR with each N2 law, fixed LQRs."""
+"""Controllers of the certificate study (:func:`nsea_control.studies.families_from_config`): the
+GS-LQR with each N2 law, fixed LQRs."""
 
 MatrixFunction = Callable[[np.ndarray], np.ndarray]
 
@@ -515,76 +515,3 @@ def _sampling(controller, rate_hz, derivative_filter_hz) -> tuple[float, float]:
             "argument",
         )
     return float(rate), float(f_c)
-
-
-def _controllers(config, names: Sequence[str]) -> dict[str, Any]:
-    from ..build import fixed_gain_controller, scheduled_controller
-    from ..design.lqr import lqr_sweep
-
-    bad = [c for c in names if c not in CONTROLLERS]
-    if bad or not names:
-        raise ConfigError(
-            "controllers",
-            f"unknown controller {bad[0]!r}" if bad else "is empty",
-            ", ".join(CONTROLLERS),
-            "argument",
-        )
-    sweep = lqr_sweep(config)
-    out = {}
-    for name in names:
-        if name.startswith("gs-"):
-            law = name.removeprefix("gs-")
-            out[name] = scheduled_controller(config, law=law, sweep=sweep, name=name,
-                                             sampled=False)  # fmt: skip
-        else:
-            k = config.controller.k_low if name == "low" else config.controller.k_high
-            out[name] = fixed_gain_controller(config, k, name=name, sampled=False)
-    return out
-
-
-def families_from_config(
-    config,
-    controllers: Sequence[str] = CONTROLLERS,
-    *,
-    continuous: bool = True,
-    sampled: bool = True,
-    delay_samples: int = 0,
-    k_range: tuple[float, float] | None = None,
-) -> list[LPVFamily]:
-    """The paper's loop under each named controller, continuous and/or sampled.
-
-    Parameters
-    ----------
-    config : Config
-        Actuator, LQR weights, schedule range ``[schedule] k_min, k_max`` (the interval),
-        ``[controller]`` rate and derivative filter.
-    controllers : sequence of str
-        Subset of :data:`CONTROLLERS`.
-    continuous, sampled : bool
-        Which families to build.
-    delay_samples : {0, 1}
-        Computation delay of the sampled law [samples].
-    k_range : (float, float), optional
-        Stiffness interval [Nm/rad]; default ``[schedule] k_min, k_max``.
-
-    Returns
-    -------
-    list of LPVFamily
-        Controller-major order, continuous first.
-    """
-    k_min, k_max = k_range or (config.schedule.k_min, config.schedule.k_max)
-    out = []
-    for ctrl in _controllers(config, list(controllers)).values():
-        for is_sampled in [m for m, on in ((False, continuous), (True, sampled)) if on]:
-            fam = paper_family(
-                config.actuator,
-                ctrl,
-                k_min=k_min,
-                k_max=k_max,
-                sampled=is_sampled,
-                delay_samples=delay_samples,
-                rate_hz=config.controller.rate_hz,
-                derivative_filter_hz=config.controller.derivative_filter_hz,
-            )
-            out.append(fam)
-    return out

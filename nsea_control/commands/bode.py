@@ -7,12 +7,13 @@ import time
 
 import numpy as np
 
+from .._io import csv_text
 from ..experiments import tracking_study
-from ..export import OutputDir, csv_text
 from ._common import (
     add_config_arguments,
     config_from_args,
     format_table,
+    output_dir,
     print_results_location,
     save_figure,
     summary_header,
@@ -26,6 +27,8 @@ Simulate the stepped-sine torque reference of [experiments.tracking] (default of
 1 Nm amplitude, 30 log-spaced frequencies over 0.5-60 Hz) on the non-linear actuator with the
 gain-scheduled controller and on linear SEAs with k = k_low and k = k_high (own LQR each), read
 the fundamental of the steady-state torque, and write into DIR:
+  manifest.json  every file of the run with its size and SHA-256 (the folder is
+                 replaced as a whole: it holds one complete run)
   summary.json   results: one record per (plant, offset) with plant (nonlinear|linear_k30|
                  linear_k300), offset_Nm, bandwidth_hz (-3 dB below the lowest-frequency gain,
                  refined between grid points), linearised_bandwidth_hz (python-control
@@ -57,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
         "linearised_gain_db": 20 * np.log10(np.abs(lin)).ravel(),
         "linearised_phase_deg": lin_phase.ravel(),
     }
-    with OutputDir(args.out) as out:
+    with output_dir(args) as out:
         out.write_text("bode.csv", csv_text(columns))
         save_figure(out, "bode.png", study.plot())
         summary = summary_header(config, NAME, started)

@@ -10,9 +10,9 @@ import numpy as np
 from ..analysis.certificate import SOLVERS
 from ..analysis.lpv import CONTROLLERS
 from ..analysis.rates import EXAMPLE_SUPPLY_V
-from ..analysis.study import certify_study
 from ..exceptions import ConfigError
 from ..export import OutputDir, csv_text
+from ..studies import certify_study
 from ._common import (
     add_config_arguments,
     config_from_args,

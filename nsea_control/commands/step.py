@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 import time
 
+from .._io import csv_text
 from ..experiments import step_study
-from ..export import OutputDir, csv_text
 from ._common import (
     add_config_arguments,
     config_from_args,
     format_table,
+    output_dir,
     print_results_location,
     save_figure,
     summary_header,
@@ -23,6 +24,8 @@ DESCRIPTION = """\
 Simulate the torque steps of [experiments.step] (default 0->1, 4->5, 9->10 Nm at t = 0.05 s,
 0.6 s long, from equilibrium) for each controller on the non-linear actuator (eq 7) and write
 into DIR:
+  manifest.json  every file of the run with its size and SHA-256 (the folder is
+                 replaced as a whole: it holds one complete run)
   summary.json   results: one record per (controller, level) with controller (gs|low|high),
                  tau_from_Nm, tau_to_Nm, rise_time_s (10-90 %), settling_time_s (2 % band, from
                  the step), overshoot_pct, steady_state_error_Nm, hit_range_limit, stable,
@@ -49,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     for j, name in enumerate(study.controller):
         key = f"tau_{name}_{study.tau_from[j]:g}_{study.tau_to[j]:g}_Nm"
         columns[key] = sim.tau[j]
-    with OutputDir(args.out) as out:
+    with output_dir(args) as out:
         out.write_text("step.csv", csv_text(columns))
         save_figure(out, "step.png", study.plot())
         summary = summary_header(config, NAME, started)

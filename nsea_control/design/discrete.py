@@ -68,7 +68,7 @@ import numpy as np
 
 from .._version import __version__
 from ..exceptions import ConfigError, DesignError
-from ..params import ActuatorParams, Config, LQRParams
+from ..params import ActuatorParams, Config, LQRParams, require_config
 from ..plant import linear_coefficients
 from ._dare import dare_closed_form, dare_sda, mm, schur_stable, tr
 from .lqr import _validated_grid
@@ -669,7 +669,7 @@ def discrete_lqr_sweep(
 
 
 def discrete_lqr_sweep_from(
-    config: Config | str,
+    config: Config,
     *,
     Ts: float,
     method: str = "lqrd",
@@ -682,7 +682,7 @@ def discrete_lqr_sweep_from(
 
     Parameters
     ----------
-    config : Config, or a config path or shipped name
+    config : Config
     Ts : float
         Controller period [s] (e.g. ``1 / config.controller.rate_hz``).
     method, delay, engine, max_iter
@@ -692,13 +692,12 @@ def discrete_lqr_sweep_from(
 
     Examples
     --------
-    >>> s = discrete_lqr_sweep_from("paper_sim", Ts=1 / 200, delay=True)
+    >>> from nsea_control import Config
+    >>> s = discrete_lqr_sweep_from(Config(), Ts=1 / 200, delay=True)
     >>> s.K.shape, bool(np.ptp(s.N1d) > 1.0)
     ((100, 1, 3), True)
     """
-    from ..config import as_config
-
-    config = as_config(config)
+    config = require_config(config)
     grid = config.schedule.grid() if k is None else k
     return discrete_lqr_sweep(
         config.actuator,
@@ -740,7 +739,8 @@ def fit_discrete_gain(
 
     Examples
     --------
-    >>> s = discrete_lqr_sweep_from("paper_sim", Ts=1 / 200)
+    >>> from nsea_control import Config
+    >>> s = discrete_lqr_sweep_from(Config(), Ts=1 / 200)
     >>> fit = fit_discrete_gain(s, "N1d", "rational2")
     >>> fit.checked, fit.max_rel_error < 1e-3
     ('dense', True)

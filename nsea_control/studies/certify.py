@@ -8,12 +8,16 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from .certificate import SOLVERS, UNIFORM, RateCertificate, rate_certificate
-from .frozen import FrozenVerdict, frozen_verdict
-from .lpv import CONTROLLERS, families_from_config
-from .rates import PhysicalRate, default_speed_bounds, physical_rate
+from ..analysis.certificate import SOLVERS, UNIFORM, RateCertificate, rate_certificate
+from ..analysis.frozen import FrozenVerdict, frozen_verdict
+from ..analysis.lpv import CONTROLLERS, LPVFamily, paper_family
+from ..analysis.rates import PhysicalRate, default_speed_bounds, physical_rate
+from ..build import fixed_gain_controller, profile_from_config, scheduled_controller
+from ..config import as_config
+from ..design.lqr import lqr_sweep
+from ..exceptions import ConfigError
 
-__all__ = ["CertifyRecord", "CertifyStudy", "certify_study"]
+__all__ = ["CertifyRecord", "CertifyStudy", "certify_study", "families_from_config"]
 
 EVERY_MOTION = "certified for every motion of this actuator"
 
@@ -196,9 +200,6 @@ def certify_study(
     -------
     CertifyStudy
     """
-    from ..config import as_config
-    from ..profile import profile_from_config
-
     started = time.perf_counter()
     config = as_config(config)
     motor, output, sources = default_speed_bounds(config)
@@ -224,3 +225,73 @@ def certify_study(
         records=records, assumptions=_assumptions(physical, delay_samples),
         runtime_s=time.perf_counter() - started,
     )  # fmt: skip
+
+
+def _controllers(config, names: Sequence[str]) -> dict[str, Any]:
+    bad = [c for c in names if c not in CONTROLLERS]
+    if bad or not names:
+        raise ConfigError(
+            "controllers",
+            f"unknown controller {bad[0]!r}" if bad else "is empty",
+            ", ".join(CONTROLLERS),
+            "argument",
+        )
+    sweep = lqr_sweep(config)
+    out = {}
+    for name in names:
+        if name.startswith("gs-"):
+            law = name.removeprefix("gs-")
+            out[name] = scheduled_controller(config, law=law, sweep=sweep, name=name,
+                                             sampled=False)  # fmt: skip
+        else:
+            k = config.controller.k_low if name == "low" else config.controller.k_high
+            out[name] = fixed_gain_controller(config, k, name=name, sampled=False)
+    return out
+
+
+def families_from_config(
+    config,
+    controllers: Sequence[str] = CONTROLLERS,
+    *,
+    continuous: bool = True,
+    sampled: bool = True,
+    delay_samples: int = 0,
+    k_range: tuple[float, float] | None = None,
+) -> list[LPVFamily]:
+    """The paper's loop under each named controller, continuous and/or sampled.
+
+    Parameters
+    ----------
+    config : Config
+        Actuator, LQR weights, schedule range ``[schedule] k_min, k_max`` (the interval),
+        ``[controller]`` rate and derivative filter.
+    controllers : sequence of str
+        Subset of :data:`CONTROLLERS`.
+    continuous, sampled : bool
+        Which families to build.
+    delay_samples : {0, 1}
+        Computation delay of the sampled law [samples].
+    k_range : (float, float), optional
+        Stiffness interval [Nm/rad]; default ``[schedule] k_min, k_max``.
+
+    Returns
+    -------
+    list of LPVFamily
+        Controller-major order, continuous first.
+    """
+    k_min, k_max = k_range or (config.schedule.k_min, config.schedule.k_max)
+    out = []
+    for ctrl in _controllers(config, list(controllers)).values():
+        for is_sampled in [m for m, on in ((False, continuous), (True, sampled)) if on]:
+            fam = paper_family(
+                config.actuator,
+                ctrl,
+                k_min=k_min,
+                k_max=k_max,
+                sampled=is_sampled,
+                delay_samples=delay_samples,
+                rate_hz=config.controller.rate_hz,
+                derivative_filter_hz=config.controller.derivative_filter_hz,
+            )
+            out.append(fam)
+    return out
