@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_CONFIG ?= paper_sim
 
-.PHONY: install demo browser test bench lint format clean
+.PHONY: install demo browser test bench lint format clean dist dist-check
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -39,6 +39,22 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
+
+# sdist + wheel into dist/; dist-check installs the wheel in a fresh venv (no editable install,
+# no source tree on the path) and runs the main job on the shipped default config from it.
+dist: $(STAMP)
+	rm -rf dist
+	$(BIN)/python -m build --outdir dist . >/dev/null
+	@ls dist
+
+dist-check: dist
+	rm -rf build/dist-check && $(PYTHON) -m venv build/dist-check
+	build/dist-check/bin/python -m pip install --quiet dist/*.whl
+	cd build && dist-check/bin/nsea report $(DEMO_CONFIG) --out dist-check/report --no-progress
+	cd build && dist-check/bin/python -c "import nsea_control, pathlib; \
+		assert 'site-packages' in nsea_control.__file__, nsea_control.__file__; \
+		assert (pathlib.Path(nsea_control.__file__).parent / 'py.typed').is_file()"
+	@echo "dist-check: the wheel installs and runs nsea report $(DEMO_CONFIG)"
 
 # ruff, and the import layers of DESIGN.md ([tool.importlinter] in pyproject.toml)
 lint: $(STAMP)

@@ -36,6 +36,7 @@ sys.path.insert(0, str(HERE))
 N_SCENARIOS = 10_002  # 3334 levels x 3 controllers
 N_STEPS = 6000
 DT = 1e-4
+ROUNDS = 5
 
 
 def _median(fn, repeats: int) -> tuple[float, object]:
@@ -45,6 +46,19 @@ def _median(fn, repeats: int) -> tuple[float, object]:
         out = fn()
         times.append(time.perf_counter() - t)
     return statistics.median(times), out
+
+
+def _interleaved(contenders: dict, rounds: int) -> dict[str, tuple[float, object]]:
+    """Median time and last output of each contender, run in turn ``rounds`` times, so that the
+    load of a shared machine hits every contender alike."""
+    times: dict[str, list[float]] = {name: [] for name in contenders}
+    outputs: dict[str, object] = {}
+    for _ in range(rounds):
+        for name, fn in contenders.items():
+            t = time.perf_counter()
+            outputs[name] = fn()
+            times[name].append(time.perf_counter() - t)
+    return {name: (statistics.median(times[name]), outputs[name]) for name in contenders}
 
 
 def _levels(n: int) -> np.ndarray:
@@ -140,16 +154,21 @@ def _steps_section(cfg) -> tuple[list[str], bool]:
     names = [n for n in ctrls for _ in range(lv.shape[0])]
     batch_ctrls = [ctrls[n] for n in names]
     levels = np.tile(lv, (3, 1))
-    study_t, study = _median(
-        lambda: step_study(cfg, levels=lv, record=False, progress=False), 3
-    )  # fmt: skip
     batch, x0 = _pack_steps(cfg, batch_ctrls, levels)
-    integ_t, _ = _median(lambda: _integrator_alone(batch), 3)
-    hand = {}
-    for name in ("step_batch_scalar", "step_batch_lanes"):
-        kern = getattr(hand_kernel, name)
+    kernels = {name: getattr(hand_kernel, name) for name in ("step_batch_scalar",
+                                                              "step_batch_lanes")}  # fmt: skip
+    for kern in kernels.values():
         _hand(cfg, batch_ctrls[:8], levels[:8], x0[:8], kern)  # compile
-        hand[name] = _median(lambda kern=kern: _hand(cfg, batch_ctrls, levels, x0, kern), 3)
+    contenders = {
+        "study": lambda: step_study(cfg, levels=lv, record=False, progress=False),
+        "integrator": lambda: _integrator_alone(batch),
+        **{name: (lambda kern=kern: _hand(cfg, batch_ctrls, levels, x0, kern))
+           for name, kern in kernels.items()},
+    }  # fmt: skip
+    timed = _interleaved(contenders, ROUNDS)
+    study_t, study = timed["study"]
+    integ_t, _ = timed["integrator"]
+    hand = {name: timed[name] for name in kernels}
     best = min(hand, key=lambda k: hand[k][0])
     hand_t, hand_tau = hand[best]
     final = study.simulation.step["steady_state_error"] + study.tau_to
@@ -170,6 +189,8 @@ def _steps_section(cfg) -> tuple[list[str], bool]:
     per_ct = ct_t / len(sample)
     mem = _peak_memory_mb()
     rows = [
+        f"Medians of {ROUNDS} interleaved rounds (study, integrator, both hand layouts in turn).",
+        "",
         "| case | time [s] | per scenario [ms] | ratio | target |",
         "|---|---:|---:|---:|---|",
         f"| hand-written kernel ({best.removeprefix('step_batch_')}) | {hand_t:.3f} | "
