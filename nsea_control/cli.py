@@ -29,6 +29,7 @@ COMMANDS = (
     "bode",
     "transparency",
     "certify",
+    "montecarlo",
     "report",
     "config_cmd",
 )

@@ -335,8 +335,7 @@ class StepStudy:
 
 
 def _step_levels(config: Config, levels, profile: Profile) -> tuple[np.ndarray, str, str]:
-    key = "experiments.step.levels_Nm"
-    source = config.origin(key)
+    key, source = "experiments.step.levels_Nm", config.source  # checked against the profile
     if levels is None:
         levels = config.step.levels_Nm
     else:
@@ -693,7 +692,7 @@ def tracking_study(
     tp = config.tracking
     profile = profile if profile is not None else profile_from_config(config)
     o_key = "offsets" if offsets is not None else "experiments.tracking.offsets_Nm"
-    o_src = "argument" if offsets is not None else config.origin(o_key)
+    o_src = "argument" if offsets is not None else config.source
     offsets = np.asarray(tp.offsets_Nm if offsets is None else offsets, dtype=float).ravel()
     if offsets.size == 0:
         raise ConfigError(o_key, "is empty", "list of torques [Nm]", o_src)
@@ -701,7 +700,7 @@ def tracking_study(
         _check_torques(profile, [o - tp.amplitude_Nm, o + tp.amplitude_Nm], o_key, o_src,
                        f"offset {o:g} Nm +- amplitude: torque")  # fmt: skip
     f_key, f_src = ("freqs_hz", "argument") if freqs_hz is not None else (
-        "experiments.tracking", config.origin("experiments.tracking"))  # fmt: skip
+        "experiments.tracking", config.source)  # fmt: skip
     freqs = _check_freqs(tp.freqs() if freqs_hz is None else freqs_hz, f_key, f_src)
     plants = comparison_plants(config, profile)
     sim, phasor, shape = _run_sines(
@@ -859,13 +858,13 @@ def transparency_study(
     profile = profile if profile is not None else profile_from_config(config)
     r_key, r_src = ("tau_refs", "argument") if tau_refs is not None else (
         "experiments.transparency.tau_refs_Nm",
-        config.origin("experiments.transparency.tau_refs_Nm"))  # fmt: skip
+        config.source)  # fmt: skip
     refs = np.asarray(tp.tau_refs_Nm if tau_refs is None else tau_refs, dtype=float).ravel()
     if refs.size == 0:
         raise ConfigError(r_key, "is empty", "list of torques [Nm]", r_src)
     _check_torques(profile, refs, r_key, r_src, "torque reference")
     f_key, f_src = ("freqs_hz", "argument") if freqs_hz is not None else (
-        "experiments.transparency", config.origin("experiments.transparency"))  # fmt: skip
+        "experiments.transparency", config.source)  # fmt: skip
     freqs = _check_freqs(tp.freqs() if freqs_hz is None else freqs_hz, f_key, f_src)
     plants = comparison_plants(config, profile)
     A = tp.velocity_amplitude_rad_s

@@ -35,6 +35,7 @@ __all__ = [
     "StepParams",
     "TrackingParams",
     "TransparencyParams",
+    "UncertaintyParams",
     "require_config",
 ]
 
@@ -701,6 +702,61 @@ class TransparencyParams(_SweepParams):
     """Number of log-spaced test frequencies [-]."""
 
 
+@dataclass(frozen=True)
+class UncertaintyParams(_Params):
+    """Parameter spread of the Monte Carlo study (``nsea montecarlo``): each factor multiplies the
+    nominal value of the plant; the controller stays the nominal design (what is flashed)."""
+
+    SECTION: ClassVar[str] = "uncertainty"
+
+    distribution: str = _param(
+        "uniform",
+        "str",
+        choices=("uniform", "normal"),
+        doc="uniform: factor 1 + rel U(-1, 1); normal: 1 + rel N(0, 1) truncated at 3 sd",
+    )
+    """Shape of every spread: ``uniform`` on ``1 +- rel``, or ``normal`` with relative standard
+    deviation ``rel`` truncated at 3 standard deviations."""
+    I_m_rel: float = _param(0.0, lo=0, hi=1, hi_open=True, doc="relative spread of I_m")
+    """Relative spread of the motor inertia ``I_m`` [-]."""
+    R_m_rel: float = _param(0.0, lo=0, hi=1, hi_open=True, doc="relative spread of R_m")
+    """Relative spread of the motor damping ``R_m`` [-]."""
+    g_m_rel: float = _param(0.0, lo=0, hi=1, hi_open=True, doc="relative spread of g_m")
+    """Relative spread of the torque constant ``g_m`` [-]."""
+    profile_scale_rel: float = _param(
+        0.0, lo=0, hi=1, hi_open=True, doc="relative spread of the plant's spring torque"
+    )
+    """Relative spread of a factor on the plant's spring torque (and stiffness) [-]: magnet
+    remanence and gap errors; the controller keeps the nominal profile (a model mismatch)."""
+    max_overshoot_pct: float = _param(20.0, lo=0, hi=1e3, unit="%", doc="yield: largest overshoot")
+    """Yield limit: largest overshoot of any step [%]."""
+    max_settling_time_s: float = _param(
+        0.2, lo=0, hi=1e3, lo_open=True, unit="s", doc="yield: longest 2 % settling time"
+    )
+    """Yield limit: longest 2 % settling time of any step [s]."""
+    max_steady_state_error_Nm: float = _param(
+        0.05, lo=0, hi=1e3, unit="Nm", doc="yield: largest steady-state error"
+    )
+    """Yield limit: largest steady-state error of any step [Nm]."""
+    chunk_samples: int = _param(
+        256, "int", lo=1, hi=1_000_000, doc="samples per chunk of work (one compiled batch each)"
+    )
+    """Samples per chunk: each chunk is one compiled batch of ``samples x levels x controllers``
+    scenarios, the unit a worker runs and the run stores (``--resume``)."""
+
+    def _check(self) -> None:
+        reach = 3.0 if self.distribution == "normal" else 1.0
+        for name in ("I_m_rel", "R_m_rel", "g_m_rel", "profile_scale_rel"):
+            rel = getattr(self, name)
+            if reach * rel >= 1.0:
+                self._fail(
+                    name,
+                    f"{rel:g} puts zero or negative values in the support of the "
+                    f"{self.distribution} distribution (factor 1 - {reach:g} x {rel:g})",
+                    f"0 <= {name} < {1 / reach:.4g} for {self.distribution}",
+                )
+
+
 SECTIONS: dict[str, tuple[str, type[_Params]]] = {
     "actuator": ("actuator", ActuatorParams),
     "lqr": ("lqr", LQRParams),
@@ -712,6 +768,7 @@ SECTIONS: dict[str, tuple[str, type[_Params]]] = {
     "experiments.step": ("step", StepParams),
     "experiments.tracking": ("tracking", TrackingParams),
     "experiments.transparency": ("transparency", TransparencyParams),
+    "uncertainty": ("uncertainty", UncertaintyParams),
 }
 """Config section name -> (attribute of :class:`Config`, parameter class)."""
 
@@ -744,6 +801,8 @@ class Config:
     """Tracking (Bode) experiment."""
     transparency: TransparencyParams = field(default_factory=TransparencyParams)
     """Transparency experiment."""
+    uncertainty: UncertaintyParams = field(default_factory=UncertaintyParams)
+    """Parameter spread of the Monte Carlo study."""
     source: str = "<defaults>"
     """File the config was read from, with the ``--set`` overrides applied to it if any."""
     name: str = "defaults"

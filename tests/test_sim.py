@@ -20,7 +20,7 @@ from nsea_control.build import (
     profile_from_config,
     scheduled_controller,
 )
-from nsea_control.model import ViscousFriction
+from nsea_control.model import ActuatorModel, ViscousFriction
 from nsea_control.profile import SinhProfile
 from nsea_control.sim import (
     SineSignal,
@@ -300,3 +300,21 @@ def test_a_second_process_loads_the_compiled_integrator_from_the_disk_cache(tmp_
                                       text=True, check=True).stdout.splitlines()[-1])
             for _ in range(2)]  # fmt: skip
     assert runs[1] == {"hits": 1, "misses": 0}
+
+
+@pytest.mark.parametrize("scale", [0.9, 0.95, 1.05, 1.1])
+def test_the_rest_state_of_a_plant_stiffer_or_softer_than_the_controllers_spring_is_found(scale):
+    """Model mismatch moves the rest state off the paper's guess; the batched Newton solve (and
+    its robust fallback) finds it for every controller and level: the loop then stays put."""
+    cfg = load_config("paper_sim")
+    p = profile_from_config(cfg)
+    model = ActuatorModel.paper(cfg.actuator, SinhProfile(p.k0 * scale, p.lam, p.alpha_max))
+    ctrls = list(controllers_from_config(cfg, ["gs", "low", "high"], profile=p).values())
+    levels = np.array([1.0, 5.0, 9.0, 10.0])
+    batch = [c for c in ctrls for _ in levels]
+    ref = StepSignal(np.tile(levels, 3), np.tile(levels, 3), 1.0)
+    res = simulate(model, batch, ref, n_steps=500, dt=1e-4, n_scenarios=len(batch),
+                   record=("tau",))  # fmt: skip
+    tau = res.records["tau"]
+    assert np.all(np.abs(tau - tau[:, :1]) <= 1e-9 * np.abs(tau[:, :1]))
+    assert np.any(np.abs(tau[:, 0] - np.tile(levels, 3)) > 1e-3)  # mismatch: tau != tau_ref

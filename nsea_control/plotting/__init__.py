@@ -18,6 +18,7 @@ from .element import (
     plot_slice_vs_3d,
 )
 from .gains import plot_discrete_gains, plot_gains
+from .montecarlo import plot_montecarlo, plot_sensitivity
 from .simulation import (
     plot_simulation,
     plot_step_study,
@@ -35,9 +36,11 @@ __all__ = [
     "plot_frozen",
     "plot_gains",
     "plot_measured_fit",
+    "plot_montecarlo",
     "plot_n_study",
     "plot_r2_study",
     "plot_rate_certificates",
+    "plot_sensitivity",
     "plot_simulation",
     "plot_slice_vs_3d",
     "plot_step_study",

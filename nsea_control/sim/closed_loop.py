@@ -73,6 +73,22 @@ def closed_loop_batch(pf, cf, blob, X, Z, signals, hold, template, DS, OUT):
         OUT[row, 0], OUT[row, 1], OUT[row, 2] = tau, i, u
 
 
+@njit
+def closed_loop_scenarios(pf, cf, blob, X, signals, template, DS):
+    """Plant derivatives ``DS`` (m, n_x) of ``m`` scenarios, each with its own rows ``pf[j]``,
+    ``cf[j]`` (continuous law, law state zero) at state ``X[j]`` and ``signals[j] = (tau_ref, q,
+    q_dot)``: the batch form the equilibrium solver iterates on."""
+    blob = tables_address(blob)
+    n = X.shape[1]
+    for row in range(X.shape[0]):
+        p, c = row_tuple(pf[row], ROW32), row_tuple(cf[row], ROW48)
+        s = padded_tuple(X[row], n, template)
+        ds, _, _, _, _ = closed_loop_derivative(p, c, blob, s, signals[row, 0], signals[row, 1],
+                                                signals[row, 2], (False, 0.0))  # fmt: skip
+        for j in range(n):
+            DS[row, j] = ds[j]
+
+
 def closed_loop_rows(model, controller, X, Z, signals, *, held=None):
     """Closed-loop derivatives ``(DS, OUT)`` at the rows ``X`` (see :func:`closed_loop_batch`);
     ``held``: the held command of a sampled controller (``None``: its continuous law runs)."""

@@ -13,12 +13,18 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import root
 
+from .._jit import state_template
 from ..controllers import Controller
+from ..controllers.layout import CF_LIMIT, CF_SAMPLED
 from ..exceptions import SimulationError
 from ..model import ActuatorModel
-from .closed_loop import closed_loop_rows
+from .closed_loop import closed_loop_rows, closed_loop_scenarios
 
-__all__ = ["equilibrium_state", "equilibrium_states"]
+__all__ = ["equilibrium_rows", "equilibrium_state", "equilibrium_states"]
+
+_TOL = 1e-9
+"""A state is at rest when every derivative is below ``_TOL`` times its scale (the derivative one
+newton-metre of spring torque away from the guess, plus one)."""
 
 
 def _unlimited(controller: Controller) -> Controller:
@@ -63,10 +69,13 @@ def equilibrium_state(
         return DS[0, :nx]
 
     scale = np.abs(residual(model.state_at_rest(tau_ref + 1.0, q, 0.0))) + 1.0
-    if np.all(np.abs(residual(x)) <= 1e-9 * scale):
+    if np.all(np.abs(residual(x)) <= _TOL * scale):
         return x
-    sol = root(residual, x, method="hybr", options={"xtol": 1e-14})
-    if not sol.success or not np.all(np.isfinite(sol.x)):
+    sol = root(residual, x, method="hybr", options={"xtol": 1e-13})
+    # hybr reports "not making good progress" once rounding dominates the residual: judge the
+    # point it found by the residual itself, on the same scale as the guess above
+    at_rest = np.all(np.isfinite(sol.x)) and np.all(np.abs(residual(sol.x)) <= _TOL * scale)
+    if not at_rest:
         raise SimulationError(
             f"no rest state of controller '{controller.name}' at tau_ref = {tau_ref:g} Nm: "
             f"{sol.message}"
@@ -92,7 +101,68 @@ def equilibrium_states(model: ActuatorModel, controller: Controller, tau_ref, q,
     X1[:, 0] = n * model.spring.alpha_of_tau(tau_ref + 1.0, extrapolate=True)
     ref = closed_loop_rows(model, controller, X1, np.zeros(len(X)), sig)[0][:, : X.shape[1]]
     moving = q_dot != 0.0
-    off = ~moving & np.any(np.abs(res) > 1e-9 * (np.abs(ref) + 1.0), axis=1)
+    off = ~moving & np.any(np.abs(res) > _TOL * (np.abs(ref) + 1.0), axis=1)
     for j in np.flatnonzero(off):
         X[j] = equilibrium_state(model, controller, float(tau_ref[j]), float(q[j]), 0.0)
     return X
+
+
+def equilibrium_rows(pf, cf, blob, X, X1, signals, n_x: int, *, max_iter: int = 25):
+    """Rest states of many scenarios at once, each with its own packed rows (Newton's method).
+
+    Parameters
+    ----------
+    pf, cf : ndarray, shape (m, N_PF), (m, N_CF)
+        The scenarios' model and controller rows; the controllers run as their continuous,
+        unlimited laws (the rest state the loop is designed for, as :func:`equilibrium_state`).
+    blob : ndarray
+        Their tables.
+    X, X1 : ndarray, shape (m, n_x)
+        The paper's guesses at the reference and at the reference + 1 Nm (the latter sets the
+        scale of "at rest").
+    signals : ndarray, shape (m, 3)
+        ``(tau_ref, q, q_dot)`` of each scenario; a moving output keeps its guess.
+    n_x : int
+        Plant states.
+
+    Returns
+    -------
+    X : ndarray, shape (m, n_x)
+        The states; rows not found at rest keep their last iterate.
+    at_rest : ndarray of bool, shape (m,)
+    """
+    cf = np.array(cf, dtype=float)
+    cf[:, CF_SAMPLED], cf[:, CF_LIMIT] = 0.0, np.inf
+    template = state_template(n_x)
+    X = np.array(X, dtype=float)
+    signals = np.ascontiguousarray(signals, dtype=float)
+
+    def F(states, idx):
+        DS = np.zeros((idx.size, n_x))
+        closed_loop_scenarios(pf[idx], cf[idx], blob, np.ascontiguousarray(states),
+                              signals[idx], template, DS)  # fmt: skip
+        return DS
+
+    every = np.arange(X.shape[0])
+    scale = _TOL * (np.abs(F(np.asarray(X1, dtype=float), every)) + 1.0)
+    moving = signals[:, 2] != 0.0
+    R = F(X, every)
+    idx = np.flatnonzero(~moving & np.any(np.abs(R) > scale, axis=1))
+    for _ in range(max_iter):
+        if idx.size == 0:
+            break
+        Xa, Ra = X[idx], R[idx]
+        J = np.empty((idx.size, n_x, n_x))
+        for k in range(n_x):
+            h = 1e-7 * np.maximum(1.0, np.abs(Xa[:, k]))
+            Xp = Xa.copy()
+            Xp[:, k] += h
+            J[:, :, k] = (F(Xp, idx) - Ra) / h[:, None]
+        with np.errstate(all="ignore"):
+            step = np.linalg.solve(J, Ra[..., None])[..., 0]
+        X[idx] = Xa - np.where(np.isfinite(step), step, 0.0)
+        R[idx] = F(X[idx], idx)
+        keep = np.any(np.abs(R[idx]) > scale[idx], axis=1) & np.all(np.isfinite(X[idx]), axis=1)
+        idx = idx[keep]
+    at_rest = moving | np.all(np.abs(R) <= scale, axis=1)
+    return X, at_rest

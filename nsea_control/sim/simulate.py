@@ -21,7 +21,7 @@ from ..exceptions import SimulationError
 from ..model import ActuatorModel, Blob, ExactSensing
 from ..model.layout import N_X_MAX
 from .channels import CHANNELS, channel_codes
-from .equilibrium import equilibrium_states
+from .equilibrium import equilibrium_rows, equilibrium_state
 from .guard import RK4_STABLE_STEP, StepSizeError, fastest_poles
 from .integrator import (
     FL_ALPHA_MAX,
@@ -123,7 +123,9 @@ def _sample_every(ctrls: list[Controller], dt: np.ndarray) -> np.ndarray:
     return every
 
 
-def _initial_states(models, ctrls, tau_ref: Signal, motion: Signal, x0) -> np.ndarray:
+def _initial_states(models, ctrls, tau_ref: Signal, motion: Signal, x0, rows) -> np.ndarray:
+    """Initial plant states: ``x0``, or the closed loop at rest at ``tau_ref(0)``, solved for all
+    scenarios at once on their packed ``rows = (pf, cf, blob)``."""
     B = len(models)
     out = np.zeros((B, N_X_MAX))
     if x0 is not None:
@@ -131,16 +133,37 @@ def _initial_states(models, ctrls, tau_ref: Signal, motion: Signal, x0) -> np.nd
         out[:, : x0.shape[-1]] = np.broadcast_to(x0, (B, x0.shape[-1]))
         return out
     t0 = np.zeros(B)
-    ref0 = np.broadcast_to(tau_ref(t0), (B,))
-    q0, qd0 = (np.broadcast_to(v, (B,)) for v in motion(t0))
-    groups: dict[tuple[int, int], list[int]] = {}
+    ref0 = np.broadcast_to(tau_ref(t0), (B,)).astype(float)
+    q0, qd0 = (np.broadcast_to(v, (B,)).astype(float) for v in motion(t0))
+    groups: dict[int, list[int]] = {}
     for j in range(B):
-        groups.setdefault((id(models[j]), id(ctrls[j])), []).append(j)
+        groups.setdefault(id(models[j]), []).append(j)
+    guess, guess1 = np.zeros((B, N_X_MAX)), np.zeros((B, N_X_MAX))
     for idx in groups.values():
         m = models[idx[0]]
-        out[idx, : m.n_states] = equilibrium_states(m, ctrls[idx[0]], ref0[idx], q0[idx],
-                                                    qd0[idx])  # fmt: skip
+        guess[idx, : m.n_states] = _guesses(m, ref0[idx], qd0[idx])
+        guess1[idx, : m.n_states] = _guesses(m, ref0[idx] + 1.0, qd0[idx])
+    pf, cf, blob = rows
+    signals = np.stack([ref0, q0, qd0], axis=1)
+    sizes = np.array([m.n_states for m in models])
+    for n_x in np.unique(sizes):
+        idx = np.flatnonzero(sizes == n_x)
+        X, at_rest = equilibrium_rows(pf[idx], cf[idx], blob, guess[idx, :n_x],
+                                      guess1[idx, :n_x], signals[idx], int(n_x))  # fmt: skip
+        for k in np.flatnonzero(~at_rest):  # Newton did not close: the robust solver
+            j = idx[k]
+            X[k] = equilibrium_state(models[j], ctrls[j], ref0[j], q0[j], qd0[j])
+        out[idx, :n_x] = X
     return out
+
+
+def _guesses(model: ActuatorModel, tau_ref: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
+    """The paper's rest states ``delta = n alpha(tau_ref)``, ``omega = n q_dot`` (m, n_x)."""
+    n = model.gearbox.n
+    X = np.zeros((tau_ref.size, model.n_states))
+    X[:, 0] = n * model.spring.alpha_of_tau(tau_ref, extrapolate=True)
+    X[:, 1] = n * q_dot
+    return X
 
 
 def _check_step(models, ctrls, dt: np.ndarray, tau_ref: Signal, n_steps: int) -> None:
@@ -333,8 +356,9 @@ def _pack_batch(models, ctrls, tau_ref: Signal, motion: Signal, dt: np.ndarray, 
     sf = np.zeros((B, N_SF))
     tau_ref.pack(sf, SLOT_REF, blob)
     motion.pack(sf, SLOT_MOTION, blob)
-    return Batch(pf=pf, cf=cf, sf=sf, blob=blob.array(), dt=dt,
-                 x0=_initial_states(models, ctrls, tau_ref, motion, x0),
+    tables = blob.array()
+    return Batch(pf=pf, cf=cf, sf=sf, blob=tables, dt=dt,
+                 x0=_initial_states(models, ctrls, tau_ref, motion, x0, (pf, cf, tables)),
                  sample_every=_sample_every(ctrls, dt))  # fmt: skip
 
 

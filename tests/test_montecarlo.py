@@ -1,0 +1,177 @@
+"""Monte Carlo of the step study (issue 13): nominal samples are the step study, a spread moves
+the metrics the physics says it moves, the same seed gives the same numbers bit for bit on any
+chunking and on a real two-worker Dask LocalCluster, an interrupted run resumes, bad spreads and
+schedulers are refused with one line."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from nsea_control import ConfigError, load_config, step_study
+from nsea_control.cli import main
+from nsea_control.studies.executor import parse_scheduler
+from nsea_control.studies.montecarlo import METRICS, draw_factors, montecarlo_study
+
+SHORT = ["experiments.step.duration_s=0.3", "experiments.step.levels_Nm=[[0, 1], [9, 10]]"]
+
+
+def _config(*overrides):
+    return load_config("paper_sim", overrides=[*SHORT, *overrides])
+
+
+def test_without_spread_every_sample_is_the_nominal_step_study():
+    cfg = _config()
+    st = montecarlo_study(cfg, 3, seed=1)
+    ref = step_study(cfg, record=False)
+    assert [(c, a, b) for c, a, b in st.labels] == list(
+        zip(ref.controller, ref.tau_from, ref.tau_to, strict=True)
+    )
+    m = ref.metrics
+    nominal = np.stack([m.rise_time_s, m.settling_time_s, m.overshoot_pct,
+                        m.steady_state_error], axis=-1)  # fmt: skip
+    for sample in st.metrics:
+        np.testing.assert_allclose(sample[:, :4], nominal, rtol=1e-12, atol=1e-12)
+        assert np.all(sample[:, METRICS.index("ok")] == 1.0)
+
+
+def test_factors_stay_inside_the_stated_support():
+    cfg = _config("uncertainty.I_m_rel=0.3", 'uncertainty.distribution="normal"',
+                  "uncertainty.g_m_rel=0.1")  # fmt: skip
+    f = draw_factors(cfg, 20_000, seed=4)
+    assert f[:, 0].min() >= 1 - 3 * 0.3 - 1e-12
+    assert f[:, 0].max() <= 1 + 3 * 0.3 + 1e-12
+    assert abs(np.std(f[:, 0]) - 0.3) < 0.01  # normal, sd 0.3 (truncation at 3 sd barely shows)
+    assert np.all(f[:, [1, 3]] == 1.0)
+    u = draw_factors(_config("uncertainty.R_m_rel=0.2"), 20_000, seed=4)[:, 1]
+    assert np.all(np.abs(u - 1.0) <= 0.2)
+    assert abs(np.std(u) - 0.2 / np.sqrt(3)) < 0.005
+
+
+def test_more_inertia_means_less_damping_more_overshoot_and_the_ranking_names_it():
+    """Fixed gains, damping from R_m and the N2 term: the damping ratio falls as 1/sqrt(I_m), so
+    the overshoot of an underdamped step rises monotonically with the inertia factor."""
+    cfg = _config("uncertainty.I_m_rel=0.3", "experiments.step.controllers=['low']")
+    st = montecarlo_study(cfg, 24, seed=2)
+    order = np.argsort(st.factors[:, 0])
+    overshoot = st.metrics[order, :, METRICS.index("overshoot_pct")]
+    assert st.labels[0] == ("low", 0.0, 1.0)  # at its design stiffness: underdamped
+    assert np.all(np.diff(overshoot[:, 0]) > 0)
+    assert np.all(np.diff(overshoot, axis=0) >= 0)  # stiffer (9 -> 10 Nm): overdamped, 0 %
+    sens = st.summary()["sensitivity"]
+    assert sens["overshoot_pct"]["I_m"] == pytest.approx(1.0)
+    assert st.summary()["most_sensitive"]["overshoot_pct"] == "I_m"
+
+
+def test_a_torque_constant_below_nominal_leaves_a_proportional_steady_state_error():
+    """N_FF is eq 9 for the nominal g_m: at rest a plant with f g_m gives
+    tau = f g_m n (N_FF r - N1 tau), i.e. tau = r f g_m n N_FF / (1 + f g_m n N1), above r for
+    f > 1 and below it for f < 1 (no integral action)."""
+    cfg = _config("uncertainty.g_m_rel=0.1", "experiments.step.controllers=['gs']")
+    st = montecarlo_study(cfg, 16, seed=5)
+    f = st.factors[:, 2]
+    sse = st.metrics[:, 1, METRICS.index("steady_state_error_Nm")]  # the 9 -> 10 Nm step
+    assert np.all(np.sign(sse[np.abs(f - 1) > 0.01]) == np.sign(f[np.abs(f - 1) > 0.01] - 1))
+
+
+def test_the_same_seed_gives_the_same_numbers_on_any_chunking_and_a_two_worker_cluster(tmp_path):
+    base = [
+        "uncertainty.I_m_rel=0.2",
+        "uncertainty.R_m_rel=0.3",
+        "uncertainty.profile_scale_rel=0.05",
+    ]
+    a = montecarlo_study(_config(*base, "uncertainty.chunk_samples=5"), 12, seed=9)
+    b = montecarlo_study(_config(*base, "uncertainty.chunk_samples=3"), 12, seed=9,
+                         scheduler="local:2", store=tmp_path / "chunks")  # fmt: skip
+    assert b.scheduler.startswith("dask LocalCluster of 2")
+    np.testing.assert_array_equal(a.factors, b.factors)
+    np.testing.assert_array_equal(a.metrics, b.metrics)  # bit for bit, NaN where not settled
+    c = montecarlo_study(_config(*base, "uncertainty.chunk_samples=5"), 12, seed=10)
+    assert not np.array_equal(a.factors, c.factors)
+
+
+def test_an_interrupted_run_resumes_without_redoing_finished_chunks(tmp_path):
+    cfg = _config("uncertainty.I_m_rel=0.2", "uncertainty.chunk_samples=2")
+    store = tmp_path / "chunks"
+
+    def stop_after_two(done, total):
+        if done == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        montecarlo_study(cfg, 7, seed=3, store=store, progress=stop_after_two)
+    assert len(list(store.glob("chunk_*.npy"))) == 2
+    resumed = montecarlo_study(cfg, 7, seed=3, store=store, resume=True)
+    assert (resumed.chunks, resumed.chunks_resumed) == (4, 2)
+    whole = montecarlo_study(cfg, 7, seed=3)
+    np.testing.assert_array_equal(resumed.metrics, whole.metrics)
+    assert not store.exists()  # removed once the run completed
+
+
+def test_chunks_of_another_run_are_not_resumed(tmp_path):
+    store = tmp_path / "chunks"
+    cfg = _config("uncertainty.I_m_rel=0.2", "uncertainty.chunk_samples=2")
+
+    def stop(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        montecarlo_study(cfg, 6, seed=3, store=store, progress=stop)
+    other = montecarlo_study(cfg, 6, seed=4, store=store, resume=True)  # another seed
+    assert other.chunks_resumed == 0
+
+
+@pytest.mark.parametrize(
+    ("overrides", "key"),
+    [
+        (["uncertainty.I_m_rel=1.0"], "uncertainty.I_m_rel"),
+        (['uncertainty.distribution="normal"', "uncertainty.g_m_rel=0.34"], "uncertainty.g_m_rel"),
+        (["uncertainty.R_m_rel=-0.1"], "uncertainty.R_m_rel"),
+    ],
+)
+def test_a_spread_that_reaches_zero_or_below_is_refused_naming_the_field(overrides, key):
+    with pytest.raises(ConfigError, match=rf"--set: {key}: .*\(allowed: "):
+        load_config("paper_sim", overrides=overrides)
+
+
+def test_a_spring_spread_on_a_table_profile_is_refused_before_running():
+    cfg = load_config("prototype_box", overrides=["uncertainty.profile_scale_rel=0.1"])
+    with pytest.raises(ConfigError, match=r"uncertainty\.profile_scale_rel: .*sinh or polynomial"):
+        montecarlo_study(cfg, 2)
+
+
+@pytest.mark.parametrize("text", ["cluster", "local:0", "local:x", "tcp://", "udp://h:1"])
+def test_a_bad_scheduler_is_refused(text):
+    with pytest.raises(ConfigError, match="scheduler"):
+        parse_scheduler(text)
+
+
+def test_nsea_montecarlo_writes_a_row_per_sample_and_its_summary(tmp_path, capsys):
+    out = tmp_path / "mc"
+    sets = [a for o in [*SHORT, "uncertainty.I_m_rel=0.2"] for a in ("--set", o)]
+    status = main(["montecarlo", "--samples", "5", "--seed", "2", "--out", str(out),
+                   "--no-progress", *sets])  # fmt: skip
+    assert status == 0
+    rows = list(csv.DictReader((out / "samples.csv").read_text().splitlines()))
+    assert len(rows) == 5
+    assert "gs_9to10Nm_settling_time_s" in rows[0]
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["n_samples"], summary["n_scenarios"]) == (5, 5 * 6)
+    assert (summary["varied"], summary["seed"]) == (["I_m"], 2)
+    assert 0.0 <= summary["yield_pct"] <= 100.0
+    assert (out / "montecarlo.png").stat().st_size > 10_000
+    assert not (tmp_path / ".mc.montecarlo-chunks").exists()
+    assert "yield" in capsys.readouterr().out
+
+
+def test_nsea_montecarlo_bad_input_is_one_line_exit_2(tmp_path, capsys):
+    status = main(["montecarlo", "--samples", "3", "--scheduler", "cluster", "--out",
+                   str(tmp_path / "x"), "--no-progress"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.startswith("error: --scheduler: scheduler: 'cluster' is not a scheduler")
+    assert err.count("\n") == 1
+    assert not (tmp_path / "x").exists()
