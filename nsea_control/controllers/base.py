@@ -86,12 +86,16 @@ class Controller(ABC):
         """The continuous law (itself, or the law a sampled controller samples)."""
         return self
 
-    def sampled_at(self, rate_hz: float, derivative_filter_hz: float = 50.0) -> Controller:
+    def sampled_at(
+        self, rate_hz: float, derivative_filter_hz: float = 50.0, *,
+        rate_estimate: str = "difference",
+    ) -> Controller:  # fmt: skip
         """This law run at ``rate_hz`` with zero-order hold (see :class:`Sampled`)."""
         from .sampled import Sampled
 
         return Sampled(law=self.continuous, rate_hz=rate_hz,
-                       derivative_filter_hz=derivative_filter_hz)  # fmt: skip
+                       derivative_filter_hz=derivative_filter_hz,
+                       rate_estimate=rate_estimate)  # fmt: skip
 
     def with_options(self, **changes: Any) -> Controller:
         """A copy with fields replaced (``current_limit_A=...``, ``profile=...``, ``name=...``)."""

@@ -7,7 +7,10 @@ estimate ``k_hat = k(alpha)``. The torque-rate estimate is
 - continuous: ``tau_hat_dot = k_hat alpha_dot`` from the sensed deflection rate;
 - sampled at period ``Ts``: a first-order filtered difference of the torque estimate,
   ``d_j = f d_(j-1) + (1 - f)(tau_hat_j - tau_hat_(j-1))/Ts`` with ``f = exp(-2 pi f_c Ts)``,
-  started at rest (``d_0 = k_hat alpha_dot``, ``tau_hat_(-1) = tau_hat_0 - d_0 Ts``).
+  started at rest (``d_0 = k_hat alpha_dot``, ``tau_hat_(-1) = tau_hat_0 - d_0 Ts``);
+  or, with the sensed rate (``CF_RATE_SENSED``), ``k_hat alpha_dot`` read at the sample from the
+  sensed deflection rate: the sampled state ``[tau, tau_dot]`` that a sampled-data (discrete
+  LQR) design feeds back.
 
 When the belief is the plant's spring and the sensing is exact (``CF_SAME_SPRING``), the
 continuous estimates are the plant's own torque and stiffness at that deflection, evaluated once.
@@ -20,6 +23,7 @@ from ..model.layout import Y_ALPHA, Y_ALPHA_DOT
 from ..model.spring import spring_eval
 from .layout import (
     CF_FILTER,
+    CF_RATE_SENSED,
     CF_SAME_SPRING,
     CF_SPRING,
     CF_SPRING_C0,
@@ -66,7 +70,10 @@ def start_sampled_estimate(c, blob, y, d):
 def sampled_estimate(c, blob, y, d):
     """``(tau_hat, k_hat, tau_hat_dot, d_next)`` at a sample; ``d`` the sampled states."""
     tau_hat, k_hat = belief(c, blob, y[Y_ALPHA])
-    f = c[CF_FILTER]
-    rate = f * d[D_RATE] + (1.0 - f) * (tau_hat - d[D_TAU_PREV]) / c[CF_TS]
+    if c[CF_RATE_SENSED] > 0.0:
+        rate = k_hat * y[Y_ALPHA_DOT]
+    else:
+        f = c[CF_FILTER]
+        rate = f * d[D_RATE] + (1.0 - f) * (tau_hat - d[D_TAU_PREV]) / c[CF_TS]
     d = tuple_setitem(d, D_RATE, rate)
     return tau_hat, k_hat, rate, tuple_setitem(d, D_TAU_PREV, tau_hat)

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from .._jit import njit, njit_inline, table_get
-from ..design.schedule import ScheduleFit
+from ..design.schedule import GainFit, ScheduleFit
 from ..model.blob import Blob
 
 __all__ = [
@@ -45,21 +45,25 @@ _PARAMS = {
 }
 
 
-def pack_gain(row, f0: int, blob: Blob, law: float | ScheduleFit, *, lut: bool = False) -> None:
+def pack_gain(
+    row, f0: int, blob: Blob, law: float | ScheduleFit | GainFit, *, lut: bool = False
+) -> None:
     """Write a gain law at ``row[f0:f0 + 6]``.
 
     Parameters
     ----------
-    law : float or ScheduleFit
-        A constant gain, or a schedule (its own form, or its lookup table when ``lut``).
+    law : float, ScheduleFit or GainFit
+        A constant gain, or a schedule (its own form, or its lookup table when ``lut``): the
+        continuous N2 law, or any scheduled gain (the discrete ``N1d``, ``N2d``).
     lut : bool
         Evaluate the schedule's uniform lookup table instead of its formula.
     """
-    if not isinstance(law, ScheduleFit):
+    if not isinstance(law, ScheduleFit | GainFit):
         row[f0], row[f0 + 1] = GAIN_CONST, float(law)
         return
     if lut or law.form == "lut":
-        table = np.asarray(law.lut_N2, dtype=float)
+        values = law.lut_N2 if isinstance(law, ScheduleFit) else law.lut_values
+        table = np.asarray(values, dtype=float)
         dk = float(law.lut_k[-1] - law.lut_k[0]) / (table.size - 1)
         row[f0 : f0 + 5] = (GAIN_LUT, float(law.lut_k[0]), dk, blob.add(table), table.size)
         return

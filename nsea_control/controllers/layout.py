@@ -17,6 +17,7 @@ __all__ = [
     "CF_LAW",
     "CF_LIMIT",
     "CF_N_LAW",
+    "CF_RATE_SENSED",
     "CF_SAME_SPRING",
     "CF_SAMPLED",
     "CF_SPRING",
@@ -49,6 +50,7 @@ CF_SPRING = 5  # the controller's spring encoding, 6 floats (5..10)
 CF_SPRING_C0, CF_SPRING_C1, CF_SPRING_C2, CF_SPRING_OFF, CF_SPRING_LEN = 6, 7, 8, 9, 10
 CF_SAME_SPRING = 11  # 1.0: the belief is the plant's spring under exact sensing (set per run)
 CF_N_LAW = 12  # states of the law itself (0 or 1)
+CF_RATE_SENSED = 13  # 1.0: a sampled law reads k_hat alpha_dot at the sample (no difference)
 CF_LAW = 14
 N_CF = 48
 

@@ -7,6 +7,14 @@ Both compute the motor current [A] from the torque front-end (:mod:`.estimator`)
 :class:`GainScheduledLQR` evaluates ``N2`` (and, for a sampled-data design, ``N1``) from a
 schedule law of :mod:`nsea_control.design.schedule` (``law``: its exact formula, its fit, or its
 lookup table); :class:`FixedGainLQR` uses the gains designed at one stiffness. ``N_FF`` is eq 9.
+
+A sampled-data design's ``N1d`` varies with ``k``, and so does its feed-forward
+``N_FFd = N1d + 1/(g_m n)`` (eq 9 with the discrete gain). With ``N_FF_offset`` set (the
+``1/(g_m n)`` of eq 9) the law schedules the feed-forward with ``N1``::
+
+    i = N_FF_offset tau_ref + N1(k_hat) (tau_ref - tau_hat) - N2(k_hat) tau_hat_dot
+
+which holds ``tau_hat = tau_ref`` at rest whatever the stiffness estimate and the fit error.
 """
 
 from __future__ import annotations
@@ -17,7 +25,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .._jit import njit_inline
-from ..design.schedule import ScheduleFit
+from ..design.schedule import GainFit, ScheduleFit
 from ..exceptions import ConfigError
 from ..model.blob import Blob
 from ..profile import Profile
@@ -33,22 +41,30 @@ LAWS = ("exact", "fit", "lut")
 _N_FF = CF_LAW
 _N1 = CF_LAW + 1
 _N2 = CF_LAW + 1 + GAIN_F
-LQR_END = CF_LAW + 1 + 2 * GAIN_F
+_FF_SCHEDULED = CF_LAW + 1 + 2 * GAIN_F  # 1.0: feed-forward N1(k) + N_FF_offset (eq 9)
+LQR_END = CF_LAW + 2 + 2 * GAIN_F
 """First slot after the LQR block (laws built on it continue there)."""
 
 
 @njit_inline
 def lqr_current(c, blob, r, tau_hat, k_hat, tau_hat_dot):
-    """``N_FF r - N1(k_hat) tau_hat - N2(k_hat) tau_hat_dot`` [A]."""
+    """``N_FF r - N1(k_hat) tau_hat - N2(k_hat) tau_hat_dot`` [A], or with the scheduled
+    feed-forward ``N_FF_offset r + N1(k_hat) (r - tau_hat) - N2(k_hat) tau_hat_dot``."""
     N1 = gain_eval(c[_N1], c[_N1 + 1], c[_N1 + 2], c[_N1 + 3], c[_N1 + 4], c[_N1 + 5], blob,
                    k_hat)  # fmt: skip
     N2 = gain_eval(c[_N2], c[_N2 + 1], c[_N2 + 2], c[_N2 + 3], c[_N2 + 4], c[_N2 + 5], blob,
                    k_hat)  # fmt: skip
+    if c[_FF_SCHEDULED] > 0.0:
+        return c[_N_FF] * r + N1 * (r - tau_hat) - N2 * tau_hat_dot
     return c[_N_FF] * r - N1 * tau_hat - N2 * tau_hat_dot
 
 
-def _pack_lqr(cf, blob: Blob, N_FF: float, N1, N2, *, lut: bool = False) -> None:
-    cf[_N_FF] = N_FF
+def _pack_lqr(cf, blob: Blob, N_FF: float, N1, N2, *, lut: bool = False,
+              N_FF_offset: float | None = None) -> None:  # fmt: skip
+    if N_FF_offset is None:
+        cf[_N_FF] = N_FF
+    else:
+        cf[_N_FF], cf[_FF_SCHEDULED] = N_FF_offset, 1.0
     pack_gain(cf, _N1, blob, N1, lut=lut)
     pack_gain(cf, _N2, blob, N2, lut=lut)
 
@@ -71,15 +87,20 @@ class GainScheduledLQR(Controller):
     """Label."""
     profile: Profile
     """The controller's model of the spring."""
-    N1: float | ScheduleFit
-    """Gain on the torque estimate [A/Nm]: a constant (continuous design) or a schedule."""
+    N1: float | ScheduleFit | GainFit
+    """Gain on the torque estimate [A/Nm]: a constant (continuous design) or a schedule
+    (the ``N1d(k)`` law of a sampled-data design)."""
     N_FF: float
-    """Feed-forward gain on the reference, eq 9 [A/Nm]."""
-    schedule: ScheduleFit
+    """Feed-forward gain on the reference, eq 9 [A/Nm] (with ``N_FF_offset``: its value at
+    the lowest design stiffness, for reference; the law uses :meth:`N_FF_at`)."""
+    schedule: ScheduleFit | GainFit
     """The N2(k) law [A s/Nm]."""
     law: str = "exact"
-    """How N2 is evaluated: ``"exact"`` or ``"fit"`` (the schedule's formula), ``"lut"`` (its
-    lookup table)."""
+    """How N2 (and a scheduled N1) is evaluated: ``"exact"`` or ``"fit"`` (the schedule's
+    formula), ``"lut"`` (its lookup table)."""
+    N_FF_offset: float | None = None
+    """``1/(g_m n)`` of eq 9 [A/Nm] when the feed-forward is scheduled with N1,
+    ``N_FF(k) = N1(k) + N_FF_offset`` (a sampled-data design); ``None``: the constant N_FF."""
     current_limit_A: float = np.inf
     """Saturation of the current command [A]."""
 
@@ -92,12 +113,29 @@ class GainScheduledLQR(Controller):
         """Torque-rate gain [A s/Nm] at the stiffness estimate ``k`` [Nm/rad]."""
         return self.schedule.lut(k) if self.law == "lut" else self.schedule(k)
 
+    def N1_at(self, k) -> np.ndarray:
+        """Torque gain [A/Nm] at the stiffness estimate ``k`` [Nm/rad], as the law evaluates
+        it (a constant, or the N1 schedule's formula or table), shape of ``k``."""
+        if not isinstance(self.N1, ScheduleFit | GainFit):
+            return np.full_like(np.asarray(k, dtype=float), self.N1)
+        return self.N1.lut(k) if self.law == "lut" else self.N1(k)
+
+    def N_FF_at(self, k) -> np.ndarray:
+        """Feed-forward gain [A/Nm] at the stiffness estimate ``k`` [Nm/rad], shape of ``k``."""
+        if self.N_FF_offset is None:
+            return np.full_like(np.asarray(k, dtype=float), self.N_FF)
+        return self.N1_at(k) + self.N_FF_offset
+
     def _pack_law(self, cf, blob: Blob) -> None:
-        _pack_lqr(cf, blob, self.N_FF, self.N1, self.schedule, lut=self.law == "lut")
+        _pack_lqr(cf, blob, self.N_FF, self.N1, self.schedule, lut=self.law == "lut",
+                  N_FF_offset=self.N_FF_offset)  # fmt: skip
 
     def _describe_law(self) -> dict[str, Any]:
-        N1 = self.N1.to_dict() if isinstance(self.N1, ScheduleFit) else self.N1
-        return {"N1": N1, "N_FF": self.N_FF, "law": self.law, "schedule_form": self.schedule.form}
+        N1 = self.N1.to_dict() if isinstance(self.N1, ScheduleFit | GainFit) else self.N1
+        out = {"N1": N1, "N_FF": self.N_FF, "law": self.law, "schedule_form": self.schedule.form}
+        if self.N_FF_offset is not None:
+            out["N_FF_offset"] = self.N_FF_offset
+        return out
 
 
 @dataclass(frozen=True, kw_only=True)

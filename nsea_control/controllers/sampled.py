@@ -1,8 +1,11 @@
-"""A law run at a controller rate: sample, filtered torque-rate difference, zero-order hold.
+"""A law run at a controller rate: sample, torque-rate estimate, zero-order hold.
 
 At every sample (period ``Ts = 1/rate_hz``) the controller reads the sensed deflection, forms the
-torque and stiffness estimates and the filtered torque-rate difference (:mod:`.estimator`,
-cut-off ``derivative_filter_hz``), evaluates its law and holds the command until the next sample.
+torque and stiffness estimates and the torque-rate estimate (:mod:`.estimator`): the filtered
+torque difference (``rate_estimate="difference"``, cut-off ``derivative_filter_hz``, the default)
+or ``k_hat alpha_dot`` from the sensed deflection rate at the sample (``"sensed"``: the sampled
+state a discrete LQR design assumes), evaluates its law and holds the command until the next
+sample.
 """
 
 from __future__ import annotations
@@ -17,9 +20,13 @@ from ..exceptions import ConfigError
 from ..model.blob import Blob
 from ..profile import Profile
 from .base import Controller
-from .layout import CF_FILTER, CF_SAMPLED, CF_TS, N_D
+from .layout import CF_FILTER, CF_RATE_SENSED, CF_SAMPLED, CF_TS, N_D
 
-__all__ = ["Sampled"]
+__all__ = ["RATE_ESTIMATES", "Sampled"]
+
+RATE_ESTIMATES = ("difference", "sensed")
+"""Torque-rate estimates of a sampled controller: the filtered difference of the torque
+estimate, or ``k_hat alpha_dot`` from the sensed deflection rate at the sample."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -40,11 +47,17 @@ class Sampled(Controller):
     rate_hz: float = 200.0  # type: ignore[assignment]
     """Controller rate [Hz]."""
     derivative_filter_hz: float = 50.0
-    """Cut-off of the first-order filter of the torque-rate difference [Hz]."""
+    """Cut-off of the first-order filter of the torque-rate difference [Hz] (unused with the
+    sensed rate)."""
+    rate_estimate: str = "difference"
+    """Torque-rate estimate, one of :data:`RATE_ESTIMATES`."""
 
     def __post_init__(self) -> None:
         if isinstance(self.law, Sampled):
             object.__setattr__(self, "law", self.law.law)
+        if self.rate_estimate not in RATE_ESTIMATES:
+            raise ConfigError("rate_estimate", f"unknown rate estimate {self.rate_estimate!r}",
+                              ", ".join(RATE_ESTIMATES), "argument")  # fmt: skip
         for key in ("rate_hz", "derivative_filter_hz"):
             value = getattr(self, key)
             if not value > 0 or math.isnan(value) or math.isinf(value):
@@ -90,11 +103,10 @@ class Sampled(Controller):
 
     def with_options(self, **changes: Any) -> Controller:
         """A copy with fields of the sampling (``rate_hz``, ...) or of the law replaced."""
-        own = {k: changes.pop(k) for k in ("rate_hz", "derivative_filter_hz") if k in changes}
+        keys = ("rate_hz", "derivative_filter_hz", "rate_estimate")
+        own = {k: changes.pop(k) for k in keys if k in changes}
         law = self.law.with_options(**changes) if changes else self.law
-        return Sampled(law=law, rate_hz=own.get("rate_hz", self.rate_hz),
-                       derivative_filter_hz=own.get("derivative_filter_hz",
-                                                    self.derivative_filter_hz))  # fmt: skip
+        return Sampled(law=law, **{k: own.get(k, getattr(self, k)) for k in keys})
 
     def __getattr__(self, name: str) -> Any:
         if name.startswith("_") or name == "law":
@@ -106,9 +118,11 @@ class Sampled(Controller):
         cf[CF_SAMPLED] = 1.0
         cf[CF_TS] = self.Ts
         cf[CF_FILTER] = math.exp(-2.0 * math.pi * self.derivative_filter_hz * self.Ts)
+        cf[CF_RATE_SENSED] = 1.0 if self.rate_estimate == "sensed" else 0.0
 
     def _describe_law(self) -> dict[str, Any]:
-        return {**self.law._describe_law(), "derivative_filter_hz": self.derivative_filter_hz}
+        return {**self.law._describe_law(), "derivative_filter_hz": self.derivative_filter_hz,
+                "rate_estimate": self.rate_estimate}  # fmt: skip
 
     def output(self, y, tau_ref: float, z=None):
         """Not defined for a sampled controller: use :meth:`sample`."""
