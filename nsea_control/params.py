@@ -557,6 +557,27 @@ class ControllerParams(_Params):
         _INF, lo=0, hi=_INF, lo_open=True, unit="A", doc="motor current limit (inf: none)"
     )
     """Motor current saturation [A]."""
+    design: str = _param(
+        "continuous",
+        "str",
+        choices=("continuous", "lqrd", "dlqr"),
+        doc="gain design: continuous LQR of eq 8, or sampled-data LQR of eq 8 held by ZOH at "
+        "rate_hz ('lqrd': the continuous cost over each sample, as MATLAB's lqrd; 'dlqr': Q, R "
+        "per sample); nsea gains --discrete exports it ('lqrd' when 'continuous')",
+    )
+    """Gain design: the continuous LQR, or the discrete (sampled-data) LQR at ``rate_hz`` by
+    ``"lqrd"`` (exact discrete equivalent of the continuous cost) or ``"dlqr"`` (the
+    continuous weights per sample); see :mod:`nsea_control.design.discrete`."""
+    delay_samples: int = _param(
+        0,
+        "int",
+        lo=0,
+        hi=1,
+        unit="samples",
+        doc="computation delay the discrete design accounts for (1: the command of a sample "
+        "is applied at the next one)",
+    )
+    """Samples of computation delay in the discrete design, 0 or 1 [samples]."""
 
 
 @dataclass(frozen=True)
