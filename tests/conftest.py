@@ -19,6 +19,15 @@ def gcc() -> str:
     return path
 
 
+@pytest.fixture
+def cc() -> str:
+    """Path of the system C compiler ``cc`` (skip locally without one; fail under CI=true)."""
+    path = shutil.which("cc")
+    if path is None:
+        missing_tool("cc not installed: the exported discrete C header cannot be compiled")
+    return path
+
+
 @pytest.fixture(scope="session")
 def paper_config() -> Config:
     return load_config("paper_sim")

@@ -495,3 +495,59 @@ def test_gains_equal_python_control_dlqr_for_random_actuators_and_weights(
         K, _, _ = ct.dlqr(zoh.A, zoh.B, W_ref[:2, :2], W_ref[2:, 2:], W_ref[:2, 2:])
     np.testing.assert_allclose(s.K[0], K, rtol=1e-9, atol=1e-10 * np.abs(K).max())
     assert s.riccati_residual[0] < 1e-12
+
+
+# --- the exported schedule (DiscreteScheduleDesign) ------------------------------------------
+
+
+@pytest.mark.parametrize("delay", [False, True])
+def test_schedule_design_fits_every_gain_with_every_law_and_reports_them(paper_config, delay):
+    from nsea_control.design import GAIN_FORMS, discrete_schedule_design
+
+    d = discrete_schedule_design(paper_config, Ts=1 / 200, delay=delay, form="rational2")
+    gains = ("N1d", "N2d", "N_ud") if delay else ("N1d", "N2d")
+    assert d.gains == gains
+    assert d.form == "rational2"
+    assert set(d.laws) == set(gains)
+    for g in gains:
+        assert set(d.laws[g]) == set(GAIN_FORMS)
+        assert d.fits[g] is d.laws[g]["rational2"]
+        assert d.fits[g].checked == "dense"
+        assert d.fits[g].max_rel_error < 1e-3
+    # eq 9 with the discrete gains, formed from the laws
+    s = d.sweep
+    np.testing.assert_allclose(s.N_FFd, s.N1d + (1 + (s.N_ud if delay else 0)) * d.N_FF_offset,
+                               rtol=1e-13)  # fmt: skip
+    assert d.N_FF_offset == pytest.approx(1 / (5.25e-2 * 43), rel=1e-15)
+    np.testing.assert_allclose(d.N_FFd_fit(s.k), s.N_FFd, rtol=2e-3)
+    summary = json.loads(json.dumps(d.to_dict()))
+    assert summary["rate_hz"] == 200.0
+    assert summary["Ts_s"] == 0.005
+    assert (summary["method"], summary["delay"]) == ("lqrd", delay)
+    assert summary["delay_samples"] == int(delay)
+    assert summary["gains"] == list(gains)
+    assert set(summary["fit"]) == set(gains)
+    assert set(summary["fit_errors"]["N1d"]) == set(GAIN_FORMS)
+    assert summary["fit"]["N2d"]["max_rel_error"] == d.fits["N2d"].max_rel_error
+    assert 0 < summary["max_pole_radius"] < 1
+    assert summary["profile_coverage"] is None
+    fig = d.plot(continuous=lqr_sweep(paper_config))
+    assert len(fig.axes) == len(gains) + 1  # one panel per gain and the laws' errors
+    assert all(ax.get_ylabel() for ax in fig.axes)
+
+
+def test_schedule_design_refuses_the_exact_form_and_takes_the_config_form(paper_config):
+    from nsea_control import Config
+    from nsea_control.design import discrete_schedule_design
+
+    with pytest.raises(ConfigError, match=r"argument: form: 'exact' has no discrete counterpart"):
+        discrete_schedule_design(paper_config, Ts=1 / 200, form="exact")
+    assert discrete_schedule_design(Config(), Ts=1 / 200).form == "power"  # [schedule] fit
+
+
+def test_a_riccati_failure_names_Ts_as_a_field_error(paper_config):
+    from nsea_control.exceptions import DesignFieldError
+
+    with pytest.raises(DesignFieldError) as info:
+        discrete_lqr_sweep_from(paper_config, Ts=0.005, engine="sda", max_iter=2)
+    assert (info.value.key, info.value.source) == ("Ts", "argument")

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nsea_control import fit_schedule
+from nsea_control import Config, fit_schedule
 from nsea_control._io import OutputDir, atomic_write_text, csv_text, json_text
 from nsea_control.design.export import schedule_header
 
@@ -144,3 +144,119 @@ def test_a_missing_compiler_skips_locally_and_fails_under_ci(tmp_path):
         assert result.returncode == status, result.stdout[-2000:]
         assert f"1 {word}" in result.stdout
         assert "gcc not installed" in result.stdout
+
+
+# --- the discrete (sampled-data) schedule header ---------------------------------------------
+
+DISCRETE_MAIN_C = """
+#include <stdio.h>
+#include <string.h>
+#include "discrete_schedule.h"
+int main(void)
+{
+    const double ks[] = {%s};
+    unsigned j;
+    printf("%%.17g %%.17g %%d %%d %%.17g\\n", NSEA_D_RATE_HZ, NSEA_D_TS, NSEA_D_DELAY_SAMPLES,
+           strcmp(NSEA_D_METHOD, "%s") == 0, NSEA_D_N_FF_OFFSET);
+    for (j = 0; j < sizeof ks / sizeof ks[0]; ++j) {
+        printf("%%.17g %%.17g %%.17g %%.17g %%.17g %%.17g %%.17g %%.17g\\n",
+               nsea_N1d(ks[j]), nsea_N1d_lut(ks[j]), nsea_N2d(ks[j]), nsea_N2d_lut(ks[j]),
+               %s, %s, nsea_N_FFd(ks[j]), nsea_N_FFd_lut(ks[j]));
+    }
+    return 0;
+}
+"""
+
+
+def _compile(cc, tmp_path, main: str, *extra: str) -> Path:
+    (tmp_path / "main.c").write_text(main)
+    exe = tmp_path / "probe"
+    build = subprocess.run(
+        [cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", *extra, "-o", str(exe),
+         str(tmp_path / "main.c"), "-lm"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert build.returncode == 0, build.stderr
+    return exe
+
+
+@pytest.fixture(scope="module")
+def discrete_designs():
+    from nsea_control.design import discrete_schedule_design
+
+    cfg = Config()
+    return {
+        (form, delay, method): discrete_schedule_design(
+            cfg, Ts=1 / 200, method=method, delay=delay, form=form
+        )
+        for form in ("power", "rational", "rational2", "lut")
+        for delay in (False, True)
+        for method in ("lqrd", "dlqr")
+        if method == "lqrd" or form == "rational2"
+    }
+
+
+@pytest.mark.parametrize("delay", [False, True])
+@pytest.mark.parametrize(
+    ("form", "method"),
+    [("power", "lqrd"), ("rational", "lqrd"), ("rational2", "lqrd"), ("lut", "lqrd"),
+     ("rational2", "dlqr")],
+)  # fmt: skip
+def test_discrete_c_header_compiles_with_cc_pedantic_and_equals_python(
+    cc, tmp_path, discrete_designs, form, delay, method
+):
+    from nsea_control.design.export import discrete_schedule_header
+
+    design = discrete_designs[form, delay, method]
+    header = discrete_schedule_header(design, config_name="paper_sim")
+    (tmp_path / "discrete_schedule.h").write_text(header)
+    ud = ("nsea_N_ud(ks[j])", "nsea_N_ud_lut(ks[j])") if delay else ("0.0", "0.0")
+    ks = ", ".join(repr(k) for k in K_PROBE)
+    exe = _compile(cc, tmp_path, DISCRETE_MAIN_C % (ks, method, *ud))
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
+    head, *rows = out.splitlines()
+    rate, Ts, delay_samples, same_method, offset = (float(v) for v in head.split())
+    assert (rate, Ts, delay_samples, same_method) == (200.0, 0.005, int(delay), 1)
+    assert offset == pytest.approx(design.N_FF_offset, rel=1e-15)
+    got = np.array([[float(v) for v in row.split()] for row in rows])
+    k = np.array(K_PROBE)
+    fits = design.fits
+    for col, gain in ((0, "N1d"), (2, "N2d"), (4, "N_ud")):
+        if gain not in fits:
+            continue
+        np.testing.assert_allclose(got[:, col], fits[gain](k), rtol=1e-12)
+        np.testing.assert_allclose(got[:, col + 1], fits[gain].lut(k), rtol=1e-12)
+    np.testing.assert_allclose(got[:, 6], design.N_FFd_fit(k), rtol=1e-12)
+    # the feed-forward is eq 9 of the laws, and equals the design's N_FFd to the laws' error
+    inside = (k >= 30.0) & (k <= 300.0)
+    s = discrete_designs[form, delay, method].sweep
+    want = np.interp(k[inside], s.k, s.N_FFd)
+    err = max(f.max_rel_error for f in fits.values())
+    np.testing.assert_allclose(got[inside, 6], want, rtol=2 * err + 2e-3)
+    # what the embedded engineer reads: rate, method, delay, units in the comment
+    comment = " ".join(header[: header.index("*/")].replace("\n *", " ").split())
+    assert "200 Hz (Ts = 0.005 s)" in comment
+    assert f"'{method}'" in comment
+    assert ("one sample of computation delay" in comment) == delay
+    assert "[A/Nm]" in comment
+    assert "[A s/Nm]" in comment
+
+
+def test_both_headers_compile_into_one_translation_unit(cc, tmp_path, paper_sweep,
+                                                        discrete_designs):  # fmt: skip
+    from nsea_control.design.export import discrete_schedule_header
+
+    (tmp_path / "schedule.h").write_text(schedule_header(fit_schedule(paper_sweep)))
+    (tmp_path / "discrete_schedule.h").write_text(
+        discrete_schedule_header(discrete_designs["power", True, "lqrd"])
+    )
+    main = (
+        '#include <stdio.h>\n#include "schedule.h"\n#include "discrete_schedule.h"\n'
+        "int main(void)\n{\n"
+        '    printf("%.17g %.17g\\n", nsea_N2(100.0), nsea_N2d(100.0));\n'
+        "    return 0;\n}\n"
+    )
+    exe = _compile(cc, tmp_path, main)
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
+    a, b = (float(v) for v in out.split())
+    assert b != a  # two schedules, no clash of names

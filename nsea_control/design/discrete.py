@@ -67,7 +67,7 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
-from ..exceptions import ConfigError, DesignError
+from ..exceptions import ConfigError, DesignFieldError
 from ..params import ActuatorParams, Config, LQRParams, require_config
 from ..plant import linear_coefficients
 from ._dare import dare_closed_form, dare_sda, mm, schur_stable, tr
@@ -80,8 +80,10 @@ __all__ = [
     "GAINS",
     "METHODS",
     "DiscreteLQRSweep",
+    "DiscreteScheduleDesign",
     "discrete_lqr_sweep",
     "discrete_lqr_sweep_from",
+    "discrete_schedule_design",
     "fit_discrete_gain",
     "pathological_period",
 ]
@@ -227,7 +229,7 @@ class DiscreteLQRSweep:
         return np.abs(res).max(axis=(1, 2)) / size
 
     def plot(self, ax=None, *, continuous=None):
-        """Plot the discrete gains over k, the continuous design dashed if given
+        """Plot the discrete gains over k, the continuous design dotted if given
         (see :func:`nsea_control.plotting.plot_discrete_gains`)."""
         from ..plotting import plot_discrete_gains
 
@@ -560,7 +562,8 @@ def _validated_options(actuator, lqr, method, delay, engine, max_iter) -> None:
 def _check_solution(
     out: dict[str, np.ndarray], k: np.ndarray, Ts: float, T_path: float, max_iter: int
 ) -> None:
-    """Raise :class:`DesignError` at the first grid point the Riccati solver failed on."""
+    """Raise :class:`~nsea_control.exceptions.DesignFieldError` (a :class:`DesignError` that
+    names ``Ts``) at the first grid point the Riccati solver failed on."""
     bad = ~(out["converged"] & out["stable"])
     if not bad.any():
         return
@@ -570,10 +573,12 @@ def _check_solution(
         if not out["converged"][j]
         else "no stabilising solution of the Riccati equation"
     )
-    raise DesignError(
-        f"Ts: discrete LQR at Ts = {Ts:g} s failed at k = {k[j]:g} Nm/rad: {what} "
-        f"(allowed: 0 < Ts < {T_path:.4g} s, below the first pathological sampling period of "
-        "the grid, with weights Q, R that make the design well posed)"
+    raise DesignFieldError(
+        "Ts",
+        f"discrete LQR at Ts = {Ts:g} s failed at k = {k[j]:g} Nm/rad: {what}",
+        f"0 < Ts < {T_path:.4g} s, below the first pathological sampling period of the grid, "
+        "with weights Q, R that make the design well posed",
+        "argument",
     )
 
 
@@ -763,4 +768,180 @@ def fit_discrete_gain(
 
     return fit_gain(
         sweep.k, getattr(sweep, gain), form, lut_points=lut_points, reference=reference, name=gain
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# the exported discrete schedule: N1d(k), N2d(k) (N_ud(k) with delay) with the same fits and
+# error reports as the continuous N2(k)
+
+
+@dataclass(frozen=True)
+class DiscreteScheduleDesign:
+    """A config's sampled-data gain schedule: the sweep, the exported law of every gain, every
+    law's error.
+
+    The law ``u_j = N_FFd tau_ref - N1d tau_j - N2d tau_dot_j (- N_ud u_(j-1))`` with every gain
+    a law of ``k_hat``. The feed-forward is not fitted: ``N_FFd = N1d + (1 + N_ud) a/b`` holds
+    exactly (eq 9 with the discrete gains; ``a/b`` = :attr:`N_FF_offset`), so that an
+    implementation that forms it from the fitted ``N1d`` keeps zero steady-state error.
+    """
+
+    sweep: DiscreteLQRSweep
+    """Discrete LQR gains over the stiffness grid."""
+    fits: dict[str, GainFit]
+    """The exported law of each scheduled gain (``N1d``, ``N2d``, with delay ``N_ud``)."""
+    laws: dict[str, dict[str, GainFit]]
+    """Every law of :data:`~nsea_control.design.schedule.GAIN_FORMS` per gain, for comparison."""
+    coverage: dict[str, Any] | None
+    """:func:`~nsea_control.design.schedule.profile_coverage` of the element profile, or
+    ``None`` without one."""
+
+    @property
+    def gains(self) -> tuple[str, ...]:
+        """The scheduled gains: ``("N1d", "N2d")``, and ``"N_ud"`` with delay."""
+        return tuple(self.fits)
+
+    @property
+    def form(self) -> str:
+        """Form of the exported laws (the same for every gain)."""
+        return next(iter(self.fits.values())).form
+
+    @property
+    def input_unit(self) -> str:
+        """Unit of the control input: ``"A"`` (current) or ``"Nm"`` (motor torque)."""
+        return "A" if self.sweep.input == "current" else "Nm"
+
+    @property
+    def N_FF_offset(self) -> float:
+        """``a/b`` of eq 8 [unit/Nm]: ``1/(g_m n)`` for current input, ``1/n`` for torque;
+        ``N_FFd = N1d + (1 + N_ud) N_FF_offset``."""
+        act = self.sweep.actuator
+        return 1.0 / (act.input_gain * act.n)
+
+    def N_FFd_fit(self, k) -> np.ndarray:
+        """The feed-forward formed from the exported laws [unit/Nm], shape of ``k``."""
+        ud = self.fits["N_ud"](k) if "N_ud" in self.fits else 0.0
+        return self.fits["N1d"](k) + (1.0 + ud) * self.N_FF_offset
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``summary.json`` keys of ``nsea gains --discrete``: ``design`` = ``"discrete"``,
+        ``rate_hz``, ``Ts_s``, ``method``, ``delay``, ``delay_samples``, ``engine``, ``input``,
+        ``k_min``, ``k_max``, ``n_points``, ``gains``, ``N_FF_offset``, per gain its range
+        (``ranges``), exported law (``fit``: {gain: {form, params, max_rel_error, k_worst}})
+        and every law's error (``fit_errors``: {gain: {form: error}}), the largest closed-loop
+        pole radius (``max_pole_radius``) and ``profile_coverage``."""
+        s = self.sweep
+        return {
+            "design": "discrete",
+            "rate_hz": s.rate_hz,
+            "Ts_s": s.Ts,
+            "method": s.method,
+            "delay": s.delay,
+            "delay_samples": int(s.delay),
+            "engine": s.engine,
+            "input": s.input,
+            "k_min": float(s.k[0]),
+            "k_max": float(s.k[-1]),
+            "n_points": int(s.k.size),
+            "gains": list(self.gains),
+            "N_FF_offset": self.N_FF_offset,
+            "ranges": {
+                g: [float(getattr(s, g).min()), float(getattr(s, g).max())]
+                for g in (*self.gains, "N_FFd")
+            },
+            "fit": {
+                g: {
+                    "form": f.form,
+                    "params": f.params,
+                    "max_rel_error": f.max_rel_error,
+                    "k_worst": f.k_worst,
+                }
+                for g, f in self.fits.items()
+            },
+            "fit_errors": {
+                g: {form: fit.max_rel_error for form, fit in laws.items()}
+                for g, laws in self.laws.items()
+            },
+            "max_pole_radius": float(np.abs(s.poles).max()),
+            "profile_coverage": self.coverage,
+        }
+
+    def plot(self, ax=None, *, continuous=None):
+        """The discrete gains over k with their exported laws and errors
+        (:func:`nsea_control.plotting.plot_discrete_gains`)."""
+        from ..plotting import plot_discrete_gains
+
+        return plot_discrete_gains(self.sweep, continuous=continuous, fits=self.fits, ax=ax)
+
+
+def discrete_schedule_design(
+    config: Config,
+    *,
+    Ts: float,
+    method: str = "lqrd",
+    delay: bool = False,
+    form: str | None = None,
+    profile=None,
+) -> DiscreteScheduleDesign:
+    """Design a config's sampled-data gain schedule: sweep, every law of every gain, coverage.
+
+    The Config-level entry point, which takes the rate, method and delay from ``[controller]``
+    and names the config field of a refusal, is
+    :func:`nsea_control.build.discrete_schedule_design`.
+
+    Parameters
+    ----------
+    config : Config
+    Ts : float
+        Controller period [s].
+    method : {"lqrd", "dlqr"}
+    delay : bool
+        Design for one sample of computation delay (adds the ``N_ud`` schedule).
+    form : {"power", "rational", "rational2", "lut"}, optional
+        Exported law of every gain; default ``[schedule] fit``.
+    profile : Profile, optional
+        Element profile whose coverage to report.
+
+    Returns
+    -------
+    DiscreteScheduleDesign
+
+    Raises
+    ------
+    ConfigError
+        For a bad period (see :func:`discrete_lqr_sweep`), the ``"exact"`` form (the
+        continuous N2 law only) or a gain that changes sign over the grid (its relative error
+        is undefined).
+
+    Examples
+    --------
+    >>> from nsea_control import Config
+    >>> d = discrete_schedule_design(Config(), Ts=1 / 200, form="rational2")
+    >>> d.gains, d.fits["N1d"].max_rel_error < 1e-3
+    (('N1d', 'N2d'), True)
+    """
+    from .schedule import GAIN_FORMS, _check_grid_budget, profile_coverage
+
+    config = require_config(config)
+    chosen = form or config.schedule.fit
+    if chosen not in GAIN_FORMS:
+        raise ConfigError(
+            "form",
+            f"{chosen!r} has no discrete counterpart (the exact law is the continuous N2's)",
+            ", ".join(GAIN_FORMS),
+            "argument",
+        )
+    _check_grid_budget(config, "closed-form")
+    sweep = discrete_lqr_sweep_from(config, Ts=Ts, method=method, delay=delay)
+    gains = ("N1d", "N2d", "N_ud") if sweep.delay else ("N1d", "N2d")
+    lut_points = config.schedule.lut_points
+    laws = {
+        g: {f: fit_discrete_gain(sweep, g, f, lut_points=lut_points) for f in GAIN_FORMS}
+        for g in gains
+    }
+    k_lo, k_hi = float(sweep.k[0]), float(sweep.k[-1])
+    coverage = None if profile is None else profile_coverage(profile, k_lo, k_hi)
+    return DiscreteScheduleDesign(
+        sweep=sweep, fits={g: laws[g][chosen] for g in gains}, laws=laws, coverage=coverage
     )

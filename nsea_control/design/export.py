@@ -1,20 +1,38 @@
 """Schedule exports for an embedded controller: C99 header, schedule JSON, gains table.
 
+The continuous schedule (``N1``, ``N_FF`` constants, the ``N2(k)`` law: ``schedule.h``) and the
+discrete (sampled-data) one (every gain a law of ``k`` at the controller rate:
+``discrete_schedule.h``, its names prefixed ``nsea_..d`` / ``NSEA_D_`` so that both headers can be
+included in one translation unit).
+
 The generic writers (atomic output folder, CSV, JSON, MAT) are in :mod:`nsea_control._io`; this
 module only knows what a gain schedule is.
 """
 
 from __future__ import annotations
 
-from typing import Any
+import textwrap
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .._version import __version__
 from .lqr import LQRSweep
-from .schedule import ScheduleFit
+from .schedule import GainFit, ScheduleFit
 
-__all__ = ["gains_table", "gains_variables", "schedule_header", "schedule_json"]
+if TYPE_CHECKING:  # pragma: no cover
+    from .discrete import DiscreteScheduleDesign
+
+__all__ = [
+    "discrete_gains_table",
+    "discrete_gains_variables",
+    "discrete_schedule_header",
+    "discrete_schedule_json",
+    "gains_table",
+    "gains_variables",
+    "schedule_header",
+    "schedule_json",
+]
 
 
 def gains_table(sweep: LQRSweep, fit: ScheduleFit) -> dict[str, np.ndarray]:
@@ -48,8 +66,9 @@ def _c(x: float) -> str:
     return f"{x:.17g}" if "e" in f"{x:.17g}" or "." in f"{x:.17g}" else f"{x:.17g}.0"
 
 
-def _c_expression(fit: ScheduleFit) -> tuple[str, bool]:
-    """C expression of the fitted law in ``k`` and whether it needs <math.h>."""
+def _c_expression(fit: ScheduleFit | GainFit, lut_call: str = "nsea_N2_lut(k)") -> tuple[str, bool]:
+    """C expression of the fitted law in ``k`` and whether it needs <math.h>; the ``lut`` form
+    calls ``lut_call``."""
     p = {name: _c(v) for name, v in fit.params.items()}
     if fit.form == "power":
         return f"{p['c0']} + {p['c1']} * pow(k, {p['p']})", True
@@ -68,7 +87,7 @@ def _c_expression(fit: ScheduleFit) -> tuple[str, bool]:
         return (
             f"({body}) / (sqrt({p['c']} * {p['c']} + {body}) + {p['c']}) / ({p['beta']} * k)"
         ), True
-    return "nsea_N2_lut(k)", False
+    return lut_call, False
 
 
 def schedule_header(fit: ScheduleFit, *, config_name: str = "", input_unit: str = "A") -> str:
@@ -151,4 +170,241 @@ def schedule_json(
         "k_max": fit.k_max,
         "fit": fit.to_dict(),
         "lut": {"k": fit.lut_k.tolist(), "N2": fit.lut_N2.tolist(), "clamped": True},
+    }
+
+
+# --- the discrete (sampled-data) schedule ----------------------------------------------------
+
+_METHOD_TEXT = {
+    "lqrd": "'lqrd': the continuous cost integrated over each sample (as MATLAB's lqrd)",
+    "dlqr": "'dlqr': the continuous weights Q, R applied per sample",
+}
+_GAIN_UNITS = {"N1d": "{u}/Nm", "N2d": "{u} s/Nm", "N_ud": "-", "N_FFd": "{u}/Nm"}
+_GAIN_MEANING = {
+    "N1d": "on the sampled torque tau_j",
+    "N2d": "on the sampled torque rate tau_dot_j",
+    "N_ud": "on the previous command u_(j-1)",
+    "N_FFd": "feed-forward on tau_ref",
+}
+
+
+def discrete_gains_table(design: DiscreteScheduleDesign) -> dict[str, np.ndarray]:
+    """Columns of ``discrete_gains.csv``: ``k_Nm_per_rad``, the designed gains (``N1d``,
+    ``N2d``, with delay ``N_ud``, and ``N_FFd``), then their exported laws (``N1d_fit``, ...,
+    ``N_FFd_fit`` formed from them by eq 9) per grid point.
+
+    Examples
+    --------
+    >>> from nsea_control import Config
+    >>> from nsea_control.design import discrete_schedule_design
+    >>> d = discrete_schedule_design(Config(), Ts=1 / 200)
+    >>> list(discrete_gains_table(d))
+    ['k_Nm_per_rad', 'N1d', 'N2d', 'N_FFd', 'N1d_fit', 'N2d_fit', 'N_FFd_fit']
+    """
+    s = design.sweep
+    cols: dict[str, np.ndarray] = {"k_Nm_per_rad": s.k}
+    cols.update({g: getattr(s, g) for g in (*design.gains, "N_FFd")})
+    cols.update({f"{g}_fit": fit(s.k) for g, fit in design.fits.items()})
+    cols["N_FFd_fit"] = design.N_FFd_fit(s.k)
+    return cols
+
+
+def discrete_gains_variables(design: DiscreteScheduleDesign) -> dict[str, Any]:
+    """Variables of ``discrete_gains.mat``: the columns of :func:`discrete_gains_table` (``k``
+    for the stiffness), ``lut_k`` and ``lut_<gain>`` (the exported tables), ``N_FF_offset``,
+    ``rate_hz``, ``Ts``, ``method`` and ``delay_samples``."""
+    s = design.sweep
+    table = discrete_gains_table(design)
+    out: dict[str, Any] = {"k": table.pop("k_Nm_per_rad"), **table}
+    first = next(iter(design.fits.values()))
+    out["lut_k"] = first.lut_k
+    out.update({f"lut_{g}": fit.lut_values for g, fit in design.fits.items()})
+    out.update(N_FF_offset=design.N_FF_offset, rate_hz=s.rate_hz, Ts=s.Ts, method=s.method,
+               delay_samples=int(s.delay))  # fmt: skip
+    return out
+
+
+def _c_table_function(name: str, fit: GainFit) -> str:
+    n = fit.lut_k.size
+    rows = [", ".join(_c(v) for v in fit.lut_values[j : j + 4]) for j in range(0, n, 4)]
+    table = ",\n        ".join(rows)
+    return f"""\
+static inline double {name}_lut(double k)
+{{
+    static const double table[NSEA_D_LUT_SIZE] = {{
+        {table}
+    }};
+    return nsea_d_interpolate(table, k);
+}}
+"""
+
+
+def discrete_schedule_header(
+    design: DiscreteScheduleDesign, *, config_name: str = "", input_unit: str = "A"
+) -> str:
+    """A self-contained C99 header with the discrete (sampled-data) gain schedule.
+
+    Defines ``NSEA_D_RATE_HZ``, ``NSEA_D_TS``, ``NSEA_D_METHOD``, ``NSEA_D_DELAY_SAMPLES``,
+    ``NSEA_D_K_MIN``, ``NSEA_D_K_MAX``, ``NSEA_D_LUT_SIZE``, ``NSEA_D_N_FF_OFFSET`` and, per
+    gain (``N1d``, ``N2d``, with delay ``N_ud``), ``static inline double nsea_<gain>(double k)``
+    (the exported law) and ``nsea_<gain>_lut(double k)`` (uniform table, linear interpolation,
+    clamped at the range ends), and ``nsea_N_FFd(k)``, ``nsea_N_FFd_lut(k)`` formed from them by
+    eq 9. Compiles warning-free with ``cc -std=c99 -Wall -Wextra -Werror -pedantic``; the power
+    form needs ``-lm``.
+    """
+    s = design.sweep
+    unit = input_unit
+    laws, needs_math = [], False
+    for g, fit in design.fits.items():
+        expr, math_h = _c_expression(fit, lut_call=f"nsea_{g}_lut(k)")
+        needs_math |= math_h
+        laws.append((g, fit, expr))
+    first = next(iter(design.fits.values()))
+    n = first.lut_k.size
+    dk = (first.k_max - first.k_min) / (n - 1)
+    delay = s.delay
+    law_text = "u_j = nsea_N_FFd(k) * tau_ref - nsea_N1d(k) * tau_j - nsea_N2d(k) * tau_dot_j" + (
+        " - nsea_N_ud(k) * u_prev" if delay else ""
+    )
+    hold = (
+        "compute u_j from the samples at j and apply it at sample j+1 (one sample of "
+        "computation delay; u_prev is the command applied during the current sample)."
+        if delay
+        else "apply u_j at once and hold it until the next sample (zero-order hold)."
+    )
+    ud = "(1 + nsea_N_ud)" if delay else "1"
+    paragraphs = [
+        [
+            f"Discrete (sampled-data) gain schedule of a progressive series-elastic actuator, "
+            f"generated by nsea-control {__version__} from config '{config_name}'.",
+            "Do not edit: regenerate with `nsea gains --discrete`.",
+        ],
+        f"Designed for a controller at {s.rate_hz:g} Hz (Ts = {s.Ts:g} s): eq 8 held by a "
+        f"zero-order hold, discrete LQR by {_METHOD_TEXT[s.method]}"
+        + (", with one sample of computation delay." if delay else ".")
+        + " At another rate the gains are wrong: regenerate instead.",
+        f"Control law at sample j (units: command {unit}, torque Nm, torque rate Nm/s, "
+        "stiffness Nm/rad):",
+    ]
+    after = [
+        f"with k = k_hat(alpha_j) the stiffness estimate and tau_j, tau_dot_j the sampled "
+        f"torque and torque rate; {hold}",
+        [
+            *(
+                f"nsea_{g}: gain {_GAIN_MEANING[g]} [{_GAIN_UNITS[g].format(u=unit)}], "
+                f"'{f.form}' law, worst relative error {f.max_rel_error:.3e}."
+                for g, f in design.fits.items()
+            ),
+            f"nsea_N_FFd: feed-forward on tau_ref [{unit}/Nm] = nsea_N1d + {ud} * "
+            "NSEA_D_N_FF_OFFSET (eq 9: zero steady-state error whatever the law error).",
+        ],
+        f"The laws' errors are checked densely over [{first.k_min:g}, {first.k_max:g}] Nm/rad; "
+        f"formulas extrapolate outside it. nsea_*_lut: {n}-entry tables, linear "
+        "interpolation, clamped at the range ends.",
+    ]
+
+    def wrap(text: str) -> str:
+        return textwrap.fill(text, 96, initial_indent=" * ", subsequent_indent=" *   ",
+                             break_on_hyphens=False)  # fmt: skip
+
+    def block(texts: list) -> str:  # paragraphs; a list is one paragraph of items
+        return "\n *\n".join(
+            "\n".join(map(wrap, t)) if isinstance(t, list) else
+            textwrap.fill(t, 96, initial_indent=" * ", subsequent_indent=" * ",
+                          break_on_hyphens=False)
+            for t in texts
+        )  # fmt: skip
+
+    comment = "/*" + block(paragraphs)[2:] + "\n *   " + law_text + "\n" + block(after) + "\n */"
+    ff = "(1.0 + nsea_N_ud(k))" if delay else "1.0"
+    ff_lut = "(1.0 + nsea_N_ud_lut(k))" if delay else "1.0"
+    functions = "\n".join(
+        _c_table_function(f"nsea_{g}", fit)
+        + f"""
+static inline double nsea_{g}(double k)
+{{
+    return {expr};
+}}
+"""
+        for g, fit, expr in laws
+    )
+    includes = "#include <math.h>\n" if needs_math else ""
+    return f"""\
+{comment}
+#ifndef NSEA_DISCRETE_SCHEDULE_H
+#define NSEA_DISCRETE_SCHEDULE_H
+
+{includes}
+#define NSEA_D_RATE_HZ ({_c(s.rate_hz)})
+#define NSEA_D_TS ({_c(s.Ts)})
+#define NSEA_D_METHOD "{s.method}"
+#define NSEA_D_DELAY_SAMPLES {int(delay)}
+#define NSEA_D_K_MIN ({_c(first.k_min)})
+#define NSEA_D_K_MAX ({_c(first.k_max)})
+#define NSEA_D_LUT_SIZE {n}
+#define NSEA_D_N_FF_OFFSET ({_c(design.N_FF_offset)})
+
+static inline double nsea_d_interpolate(const double table[NSEA_D_LUT_SIZE], double k)
+{{
+    const double dk = {_c(dk)};
+    double x;
+    int i;
+    if (!(k > NSEA_D_K_MIN)) {{
+        return table[0];
+    }}
+    if (k >= NSEA_D_K_MAX) {{
+        return table[NSEA_D_LUT_SIZE - 1];
+    }}
+    x = (k - NSEA_D_K_MIN) / dk;
+    i = (int)x;
+    if (i > NSEA_D_LUT_SIZE - 2) {{
+        i = NSEA_D_LUT_SIZE - 2;
+    }}
+    return table[i] + (x - (double)i) * (table[i + 1] - table[i]);
+}}
+
+{functions}
+static inline double nsea_N_FFd(double k)
+{{
+    return nsea_N1d(k) + {ff} * NSEA_D_N_FF_OFFSET;
+}}
+
+static inline double nsea_N_FFd_lut(double k)
+{{
+    return nsea_N1d_lut(k) + {ff_lut} * NSEA_D_N_FF_OFFSET;
+}}
+
+#endif /* NSEA_DISCRETE_SCHEDULE_H */
+"""
+
+
+def discrete_schedule_json(
+    design: DiscreteScheduleDesign, *, config_name: str = "", input_unit: str = "A"
+) -> dict[str, Any]:
+    """The discrete schedule as a JSON-ready dict: rate, method, delay, every gain's law and
+    table, and the eq 9 offset of the feed-forward."""
+    s = design.sweep
+    first = next(iter(design.fits.values()))
+    return {
+        "generator": f"nsea-control {__version__}",
+        "config": config_name,
+        "input_unit": input_unit,
+        "design": "discrete",
+        "rate_hz": s.rate_hz,
+        "Ts_s": s.Ts,
+        "method": s.method,
+        "delay_samples": int(s.delay),
+        "control_law": "u_j = N_FFd(k) tau_ref - N1d(k) tau_j - N2d(k) tau_dot_j"
+        + (" - N_ud(k) u_(j-1), applied at j+1" if s.delay else ", held over the sample"),
+        "N_FF_offset": design.N_FF_offset,
+        "N_FFd": "N1d(k) + " + ("(1 + N_ud(k))" if s.delay else "1") + " * N_FF_offset",
+        "k_min": first.k_min,
+        "k_max": first.k_max,
+        "units": {g: _GAIN_UNITS[g].format(u=input_unit) for g in (*design.gains, "N_FFd")},
+        "fits": {g: fit.to_dict() for g, fit in design.fits.items()},
+        "lut": {
+            "k": first.lut_k.tolist(),
+            **{g: fit.lut_values.tolist() for g, fit in design.fits.items()},
+            "clamped": True,
+        },
     }

@@ -67,7 +67,7 @@ def plot_gains(sweep, *, fit=None, ax: Axes | Sequence[Axes] | None = None) -> F
 
 
 def plot_discrete_gains(
-    sweep, *, continuous=None, ax: Axes | Sequence[Axes] | None = None
+    sweep, *, continuous=None, fits=None, ax: Axes | Sequence[Axes] | None = None
 ) -> Figure:
     """N1d, N2d (and N_ud with delay) of a discrete LQR sweep over stiffness.
 
@@ -75,15 +75,20 @@ def plot_discrete_gains(
     ----------
     sweep : DiscreteLQRSweep
     continuous : LQRSweep, optional
-        The continuous design, drawn dashed for comparison.
-    ax : sequence of 2 (3 with delay) Axes, optional
-        New figure when omitted.
+        The continuous design, drawn dotted for comparison.
+    fits : dict of str to GainFit, optional
+        Laws of the gains (``{"N1d": fit, ...}``), drawn dashed, with a last panel of their
+        relative errors on the grid.
+    ax : sequence of Axes, optional
+        One per gain (2, 3 with delay), and one more for the errors with ``fits``; new figure
+        when omitted.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    n_panels = 3 if sweep.delay else 2
+    n_gains = 3 if sweep.delay else 2
+    n_panels = n_gains + (1 if fits else 0)
     if ax is None:
         fig = Figure(figsize=(7.0, 2.6 * n_panels + 1.0), layout="constrained")
         axes = list(fig.subplots(n_panels, 1, sharex=True))
@@ -98,15 +103,29 @@ def plot_discrete_gains(
     ]
     if sweep.delay:
         panels.append(("N_ud", sweep.N_ud, "N_ud [-]", None))
+    k_dense = np.linspace(sweep.k[0], sweep.k[-1], 400)
     for axis, (label, values, ylabel, cont) in zip(axes, panels, strict=False):
         axis.plot(sweep.k, values, lw=2, label=f"{label} ({sweep.method}, {sweep.rate_hz:g} Hz)")
+        if fits and label in fits:
+            fit = fits[label]
+            text = f"{fit.form} law (max rel. error {100 * fit.max_rel_error:.2g} %)"
+            axis.plot(k_dense, fit(k_dense), "k--", lw=1.3, label=text)
         if continuous is not None and cont is not None:
-            axis.plot(
-                continuous.k, getattr(continuous, cont), "k--", lw=1.2, label=f"{cont} (continuous)"
-            )
+            axis.plot(continuous.k, getattr(continuous, cont), ":", color="0.45", lw=1.2,
+                      label=f"{cont} (continuous)")  # fmt: skip
         axis.set_ylabel(ylabel)
         axis.grid(True, alpha=0.3)
         axis.legend(loc="best")
+    if fits:
+        err_ax = axes[n_gains]
+        for label, values, _, _ in panels:
+            if label in fits:
+                err_ax.plot(sweep.k, 100 * (fits[label](sweep.k) / values - 1), ".-", ms=3,
+                            lw=0.8, label=label)  # fmt: skip
+        err_ax.axhline(0, color="0.5", lw=0.8)
+        err_ax.set_ylabel("law error [%]")
+        err_ax.grid(True, alpha=0.3)
+        err_ax.legend(loc="best")
     axes[0].set_title(f"Discrete gain schedule ({sweep.k.size} points{delay})")
-    axes[len(panels) - 1].set_xlabel("stiffness k [Nm/rad]")
+    axes[n_panels - 1].set_xlabel("stiffness k [Nm/rad]")
     return fig
