@@ -21,6 +21,8 @@ _EXPORTS: dict[str, str] = {
     # build
     "actuator_model": "build",
     "controllers_from_config": "build",
+    "discrete_schedule_design": "build",
+    "discrete_scheduled_controller": "build",
     "dob_controller": "build",
     "fixed_gain_controller": "build",
     "pid_controller": "build",
@@ -165,6 +167,8 @@ __all__ = [
     "bandwidth",
     "build_report",
     "controllers_from_config",
+    "discrete_schedule_design",
+    "discrete_scheduled_controller",
     "dob_controller",
     "dump_config",
     "element_geometry",
@@ -233,6 +237,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from .build import (
         actuator_model,
         controllers_from_config,
+        discrete_schedule_design,
+        discrete_scheduled_controller,
         dob_controller,
         fixed_gain_controller,
         pid_controller,

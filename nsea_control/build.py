@@ -13,6 +13,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from .config import as_config
 from .controllers import (
     CONTROLLER_NAMES,
@@ -24,19 +26,24 @@ from .controllers import (
 )
 from .design.lqr import LQRSweep, lqr_sweep
 from .design.schedule import fit_schedule
-from .exceptions import ConfigError
+from .exceptions import ConfigError, DesignError, DesignFieldError
 from .model import ActuatorModel
 from .params import Config
 from .profile import PolynomialProfile, Profile, SinhProfile, TableProfile
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .design.discrete import DiscreteScheduleDesign
     from .design.schedule import ScheduleDesign
     from .element import ElementProfile
 
 __all__ = [
+    "EXACT_TABLE_POINTS",
     "actuator_model",
     "controller_from_name",
     "controllers_from_config",
+    "discrete_method",
+    "discrete_schedule_design",
+    "discrete_scheduled_controller",
     "dob_controller",
     "element_profile_from_config",
     "fixed_gain_controller",
@@ -166,6 +173,161 @@ def schedule_design(
     return design(config, engine=engine, form=form, profile=profile)
 
 
+def discrete_method(config: Config | str | Path) -> str:
+    """The sampled-data method of a config: ``[controller] design``, ``"lqrd"`` when that is
+    ``"continuous"``.
+
+    Examples
+    --------
+    >>> from nsea_control import load_config
+    >>> discrete_method("paper_sim"), discrete_method(
+    ...     load_config("paper_sim", overrides=["controller.design=dlqr"]))
+    ('lqrd', 'dlqr')
+    """
+    config = as_config(config)
+    return "lqrd" if config.controller.design == "continuous" else config.controller.design
+
+
+_RATE = "controller.rate_hz"
+_SIGN_SEARCH_HZ = 1e6  # where the search for the lowest rate with one-signed gains gives up
+
+
+def _check_rate(config: Config, rate_hz: float) -> None:
+    """Refuse a rate at or below the first pathological rate of the stiffest grid point,
+    naming ``controller.rate_hz`` (the design engine would name its argument ``Ts``)."""
+    from .design.discrete import pathological_period
+
+    k_max = float(config.schedule.grid()[-1])
+    T_path = pathological_period(config.actuator, k_max)
+    if 1.0 / rate_hz >= T_path:
+        raise DesignFieldError(
+            _RATE,
+            f"{rate_hz:g} Hz samples the stiffest grid point (k = {k_max:g} Nm/rad) at or beyond "
+            f"its first pathological period pi/omega_d = {T_path:.4g} s, where zero-order hold "
+            "loses controllability",
+            f"rate_hz > {1.0 / T_path:.4g} Hz, or a lower schedule.k_max",
+            config.origin(_RATE),
+        )
+
+
+def _sign_changes(config: Config, rate_hz: float, method: str, delay: bool) -> str | None:
+    """The first scheduled discrete gain that changes sign over the grid at ``rate_hz``
+    (a law fitted to the relative error cannot represent it), described, or ``None``."""
+    from .design.discrete import discrete_lqr_sweep_from
+
+    s = discrete_lqr_sweep_from(config, Ts=1.0 / rate_hz, method=method, delay=delay)
+    for gain in ("N1d", "N2d", "N_ud") if delay else ("N1d", "N2d"):
+        g = getattr(s, gain)
+        if not (np.all(g > 0) or np.all(g < 0)):
+            return f"{gain} ({g.min():.3g} to {g.max():.3g})"
+    return None
+
+
+def _lowest_one_signed_rate(config: Config, rate_hz: float, method: str, delay: bool) -> float:
+    """The lowest rate above ``rate_hz`` at which every scheduled gain keeps one sign over the
+    grid, to 0.1 % (bisection; ``inf`` when none below :data:`_SIGN_SEARCH_HZ`)."""
+    lo, hi = rate_hz, 2.0 * rate_hz
+    while _sign_changes(config, hi, method, delay):
+        lo, hi = hi, 2.0 * hi
+        if hi > _SIGN_SEARCH_HZ:
+            return float("inf")
+    while hi - lo > 1e-3 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _sign_changes(config, mid, method, delay) else (lo, mid)
+    return hi
+
+
+def discrete_schedule_design(
+    config: Config | str | Path,
+    *,
+    rate_hz: float | None = None,
+    method: str | None = None,
+    delay: bool | None = None,
+    form: str | None = None,
+    profile: Profile | None = None,
+) -> DiscreteScheduleDesign:
+    """A config's sampled-data gain schedule (what ``nsea gains --discrete`` exports).
+
+    :func:`nsea_control.design.discrete.discrete_schedule_design` with the rate, method and
+    delay of ``[controller]`` and the coverage of the config's profile. A rate the design
+    refuses is a :class:`~nsea_control.exceptions.DesignFieldError` naming
+    ``controller.rate_hz`` and the rates allowed: at or below the first pathological rate of
+    the stiffest grid point (zero-order hold loses controllability), a Riccati equation without
+    a stabilising solution, or gains that change sign over the grid (too slow a rate for the
+    fitted laws).
+
+    Parameters
+    ----------
+    config : Config, or a config path or shipped name
+    rate_hz : float, optional
+        Controller rate [Hz]; default ``[controller] rate_hz``.
+    method : {"lqrd", "dlqr"}, optional
+        Default :func:`discrete_method`.
+    delay : bool, optional
+        One sample of computation delay; default ``[controller] delay_samples == 1``.
+    form : {"power", "rational", "rational2", "lut"}, optional
+        Exported law of every gain; default ``[schedule] fit`` (which must not be ``"exact"``).
+    profile : Profile, optional
+        Element profile whose coverage is reported; default the config's.
+
+    Returns
+    -------
+    DiscreteScheduleDesign
+
+    Examples
+    --------
+    >>> d = discrete_schedule_design("paper_sim", form="rational2")
+    >>> d.sweep.rate_hz, d.sweep.method, d.sweep.delay, d.gains
+    (200.0, 'lqrd', False, ('N1d', 'N2d'))
+    """
+    from .design.discrete import discrete_schedule_design as design
+    from .design.schedule import GAIN_FORMS
+
+    config = as_config(config)
+    rate = float(config.controller.rate_hz if rate_hz is None else rate_hz)
+    method = method or discrete_method(config)
+    delay = bool(config.controller.delay_samples) if delay is None else bool(delay)
+    if form is None and config.schedule.fit not in GAIN_FORMS:
+        raise ConfigError(
+            "schedule.fit",
+            f"{config.schedule.fit!r} is the continuous N2 law only; the discrete gains have no "
+            "closed form",
+            ", ".join(GAIN_FORMS) + " with a discrete design",
+            config.origin("schedule.fit"),
+        )
+    _check_rate(config, rate)
+    profile = profile if profile is not None else profile_from_config(config)
+    try:
+        changed = _sign_changes(config, rate, method, delay)
+        if changed:
+            lowest = _lowest_one_signed_rate(config, rate, method, delay)
+            raise DesignFieldError(
+                _RATE,
+                f"at {rate:g} Hz the discrete gain {changed} changes sign over the grid: a law "
+                "fitted to its relative error cannot represent it (the rate is too slow for "
+                "this actuator)",
+                f"rate_hz >= {lowest:.4g} Hz, where every gain keeps one sign over "
+                f"[{config.schedule.grid()[0]:g}, {config.schedule.grid()[-1]:g}] Nm/rad",
+                config.origin(_RATE),
+            )
+        return design(config, Ts=1.0 / rate, method=method, delay=delay, form=form,
+                      profile=profile)  # fmt: skip
+    except DesignError as exc:  # a refusal of the engine: the rate is the config's field
+        if isinstance(exc, ConfigError) and exc.key == _RATE:
+            raise
+        problem = exc.problem if isinstance(exc, ConfigError) else str(exc)
+        raise DesignFieldError(_RATE, f"{rate:g} Hz: {problem}",
+                               f"a rate_hz whose discrete design is well posed "
+                               f"(> {1.0 / _period_bound(config):.4g} Hz)",
+                               config.origin(_RATE)) from None  # fmt: skip
+
+
+def _period_bound(config: Config) -> float:
+    from .design.discrete import pathological_period
+
+    return pathological_period(config.actuator, float(config.schedule.grid()[-1]))
+
+
 def _origin(config: Config) -> str:
     """What an error about a config as a whole names as its source: the file with its --set."""
     return config.source
@@ -285,6 +447,102 @@ def scheduled_controller(
         law=law,
     )
     return _finish(config, ctrl, sampled)
+
+
+EXACT_TABLE_POINTS = 4097
+"""Entries of the table that stands for the ``"exact"`` law of a discrete design (its gains
+have no closed form): linear interpolation of the exact gains, worst error about 1e-7."""
+
+
+def discrete_scheduled_controller(
+    config: Config | str | Path,
+    *,
+    law: str | None = None,
+    design: DiscreteScheduleDesign | None = None,
+    profile: Profile | None = None,
+    rate_estimate: str = "sensed",
+    name: str = "gs_d",
+) -> Controller:
+    """The gain-scheduled LQR of a config's sampled-data design, sampled at its rate.
+
+    A :class:`~nsea_control.controllers.GainScheduledLQR` whose ``N1`` and ``N2`` laws are the
+    fitted ``N1d(k)``, ``N2d(k)`` and whose feed-forward is scheduled with ``N1`` by eq 9
+    (``N_FF_offset``), wrapped in :class:`~nsea_control.controllers.Sampled` at the design's
+    rate (zero-order hold). The design feeds back the sampled state ``[tau, tau_dot]``, so the
+    torque rate is read at each sample (``rate_estimate="sensed"``: ``k_hat alpha_dot``);
+    ``"difference"`` uses the filtered torque difference of ``[controller]
+    derivative_filter_hz`` instead, which the design does not account for.
+
+    The design with one sample of computation delay (``[controller] delay_samples = 1``) is not
+    simulated: its law needs the held command as a state (``- N_ud u_(j-1)``) and the command
+    applied one sample late, which the simulator core does not have; it is refused, not
+    approximated.
+
+    Parameters
+    ----------
+    config : Config, or a config path or shipped name
+        Actuator, weights, grid, ``[controller]`` rate, design, schedule law and current limit.
+    law : {"exact", "fit", "lut"}, optional
+        How the gains are evaluated; default ``[controller] schedule``. ``"fit"``: the
+        ``[schedule] fit`` law of every gain; ``"lut"``: its ``lut_points`` table; ``"exact"``:
+        a table of :data:`EXACT_TABLE_POINTS` exact gains (no closed form exists).
+    design : DiscreteScheduleDesign, optional
+        Default :func:`discrete_schedule_design` of the config (its law ``[schedule] fit``).
+    profile : Profile, optional
+        The controller's model of the spring; default ``profile_from_config(config)``.
+    rate_estimate : {"sensed", "difference"}
+        Torque-rate estimate at the samples (see above).
+    name : str
+        Label.
+
+    Returns
+    -------
+    Sampled
+
+    Examples
+    --------
+    >>> ctrl = discrete_scheduled_controller("paper_sim", law="fit")
+    >>> ctrl.rate_hz, ctrl.law.law, round(float(ctrl.N1_at(30.0)), 2)
+    (200.0, 'fit', 3.43)
+    """
+    from .design.discrete import fit_discrete_gain
+
+    config = as_config(config)
+    law = law or config.controller.schedule
+    if law not in ("exact", "fit", "lut"):
+        raise ConfigError("law", f"unknown schedule law {law!r}", "exact, fit, lut", "argument")
+    if design is None and config.controller.delay_samples:
+        raise ConfigError(
+            "controller.delay_samples",
+            "1: the delayed discrete design is exported (nsea gains --discrete) but not "
+            "simulated: its law needs the held command as a state and the command applied one "
+            "sample late, which the simulator core does not have",
+            "0 for a simulated discrete controller",
+            config.origin("controller.delay_samples"),
+        )
+    if design is None:
+        design = discrete_schedule_design(config, form=None if law == "fit" else "lut")
+    if design.sweep.delay:
+        raise ConfigError("design", "has one sample of delay, which the simulator cannot run",
+                          "a design without delay", "argument")  # fmt: skip
+    fits = design.fits
+    if law == "exact":
+        fits = {g: fit_discrete_gain(design.sweep, g, "lut", lut_points=EXACT_TABLE_POINTS)
+                for g in ("N1d", "N2d")}  # fmt: skip
+    elif law == "lut" and fits["N1d"].form != "lut":
+        fits = {g: design.laws[g]["lut"] for g in ("N1d", "N2d")}
+    ctrl = GainScheduledLQR(
+        name=name,
+        profile=profile if profile is not None else profile_from_config(config),
+        N1=fits["N1d"],
+        N_FF=float(design.sweep.N_FFd[0]),
+        schedule=fits["N2d"],
+        law=law,
+        N_FF_offset=design.N_FF_offset,
+        current_limit_A=config.controller.current_limit_A,
+    )
+    return ctrl.sampled_at(design.sweep.rate_hz, config.controller.derivative_filter_hz,
+                           rate_estimate=rate_estimate)  # fmt: skip
 
 
 def fixed_gain_controller(
