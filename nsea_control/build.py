@@ -9,6 +9,7 @@ Every factory also takes the path or the shipped name of a config (resolved by
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -216,11 +217,21 @@ def _sign_changes(config: Config, rate_hz: float, method: str, delay: bool) -> s
     from .design.discrete import discrete_lqr_sweep_from
 
     s = discrete_lqr_sweep_from(config, Ts=1.0 / rate_hz, method=method, delay=delay)
+    u = "A" if config.actuator.input == "current" else "Nm"
+    units = {"N1d": f" {u}/Nm", "N2d": f" {u} s/Nm", "N_ud": ""}
     for gain in ("N1d", "N2d", "N_ud") if delay else ("N1d", "N2d"):
         g = getattr(s, gain)
         if not (np.all(g > 0) or np.all(g < 0)):
-            return f"{gain} ({g.min():.3g} to {g.max():.3g})"
+            return f"{gain} ({g.min():.3g} to {g.max():.3g}{units[gain]})"
     return None
+
+
+def _ceil4(x: float) -> str:
+    """``x`` rounded up to 4 significant digits, so that the bound printed is still allowed."""
+    if not math.isfinite(x):
+        return f"{x:g}"
+    scale = 10.0 ** (math.floor(math.log10(x)) - 3)
+    return f"{math.ceil(x / scale) * scale:.4g}"
 
 
 def _lowest_one_signed_rate(config: Config, rate_hz: float, method: str, delay: bool) -> float:
@@ -306,7 +317,7 @@ def discrete_schedule_design(
                 f"at {rate:g} Hz the discrete gain {changed} changes sign over the grid: a law "
                 "fitted to its relative error cannot represent it (the rate is too slow for "
                 "this actuator)",
-                f"rate_hz >= {lowest:.4g} Hz, where every gain keeps one sign over "
+                f"rate_hz >= {_ceil4(lowest)} Hz, where every gain keeps one sign over "
                 f"[{config.schedule.grid()[0]:g}, {config.schedule.grid()[-1]:g}] Nm/rad",
                 config.origin(_RATE),
             )

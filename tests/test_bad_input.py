@@ -52,6 +52,25 @@ invalid TOML               ``c.toml: invalid TOML: ...``                       C
 ``--only ,``               ``--only: ',': names no study``                     CLI only-empty
 ``--engine slycot``        ``--engine: 'slycot': invalid choice``              CLI engine-choice
 unknown command            ``COMMAND: 'nosuch': invalid choice``               CLI unknown-command
+``--discrete``, rate 10    ``--set: controller.rate_hz: 10 Hz samples the      CLI discrete-rate-pathological
+Hz by ``--set``            stiffest grid point ... pathological period``
+``--discrete``, rate 12    ``c.toml: controller.rate_hz: 12 Hz samples ...``   CLI discrete-rate-file
+Hz in a file
+``--discrete``, 200 Hz,    ``<file>: controller.rate_hz: 200 Hz samples the    CLI discrete-stiff-grid
+``schedule.k_max = 1e5``   stiffest grid point (k = 100000 Nm/rad) ...
+                           (allowed: rate_hz > 256.6 Hz, or a lower
+                           schedule.k_max)``
+``--discrete``, 20 Hz      ``--set: controller.rate_hz: at 20 Hz the discrete  CLI discrete-gain-sign
+(a design exists, N1d      gain N1d (-0.205 to 0.7 A/Nm) changes sign ...
+changes sign)              (allowed: rate_hz >= 35.1 Hz, ...)``
+``controller.design =      ``--set: controller.design: unknown value 'lqdr'    CLI discrete-design-typo
+lqdr``                     (allowed: one of 'continuous', 'lqrd', 'dlqr')``
+``delay_samples = 2``      ``--set: controller.delay_samples: 2 is out of      CLI discrete-delay-samples
+                           range (allowed: 0 <= value <= 1 samples)``
+``--discrete --fit exact`` ``--fit: 'exact': is the continuous N2 law only``   CLI discrete-fit-exact
+``--discrete``, fit exact  ``--set: schedule.fit: 'exact' is the continuous    CLI discrete-config-fit-exact
+in the config              N2 law only``
+``--delay`` alone          ``--delay: needs --discrete``                       CLI delay-without-discrete
 ``--out`` is a file        ``--out: f.txt: is not a directory``                tests/test_output_dir.py
 ``--out ''``               ``--out: '': is empty``                             tests/test_output_dir.py
 ``--out`` holds own files  ``--out: d: holds files nsea did not write``        tests/test_output_dir.py
@@ -116,6 +135,7 @@ FILES = {
     "table_bad.toml": '[profile]\nkind = "table"\ncsv = "deg_as_rad.csv"\n',
     "overlap.toml": "[element]\na_mm = 20\nb_mm = 30\nquoted_max_force_N = 90\n",
     "broken.toml": "[lqr\nR = 1\n",
+    "slow.toml": "[controller]\nrate_hz = 12\n",
 }
 
 # id: (argv, regex the one error line must match after "error: "); {d} is the data folder
@@ -223,6 +243,51 @@ CLI = {
         r"--engine: 'slycot': invalid choice \(allowed: 'closed-form', 'python-control'\)",
     ),
     "unknown-command": (["nosuch"], r"COMMAND: 'nosuch': invalid choice \(allowed: 'gains'"),
+    "discrete-rate-pathological": (
+        ["gains", "--discrete", "--set", "controller.rate_hz=10"],
+        r"--set: controller\.rate_hz: 10 Hz samples the stiffest grid point \(k = 300 Nm/rad\) "
+        r"at or beyond its first pathological period pi/omega_d = 0\.07116 s, where zero-order "
+        r"hold loses controllability \(allowed: rate_hz > 14\.05 Hz, or a lower schedule\.k_max\)$",
+    ),
+    "discrete-rate-file": (
+        ["gains", "{d}/slow.toml", "--discrete"],
+        r"{d}/slow\.toml: controller\.rate_hz: 12 Hz samples the stiffest grid point .*"
+        r"\(allowed: rate_hz > 14\.05 Hz",
+    ),
+    "discrete-stiff-grid": (
+        ["gains", "--discrete", "--set", "schedule.k_max=1e5"],
+        r".*paper_sim\.toml: controller\.rate_hz: 200 Hz samples the stiffest grid point "
+        r"\(k = 100000 Nm/rad\) .* \(allowed: rate_hz > 256\.6 Hz, or a lower schedule\.k_max\)$",
+    ),
+    "discrete-gain-sign": (
+        ["gains", "--discrete", "--set", "controller.rate_hz=20"],
+        r"--set: controller\.rate_hz: at 20 Hz the discrete gain N1d \(-0\.205 to 0\.7 A/Nm\) "
+        r"changes sign over the grid: .* \(allowed: rate_hz >= 35\.1 Hz, where every gain keeps "
+        r"one sign over \[30, 300\] Nm/rad\)$",
+    ),
+    "discrete-design-typo": (
+        ["gains", "--discrete", "--set", "controller.design=lqdr"],
+        r"--set: controller\.design: unknown value 'lqdr' \(allowed: one of 'continuous', "
+        r"'lqrd', 'dlqr'\)$",
+    ),
+    "discrete-delay-samples": (
+        ["gains", "--discrete", "--set", "controller.delay_samples=2"],
+        r"--set: controller\.delay_samples: 2 is out of range \(allowed: 0 <= value <= 1 "
+        r"samples\)$",
+    ),
+    "discrete-fit-exact": (
+        ["gains", "--discrete", "--fit", "exact"],
+        r"--fit: 'exact': is the continuous N2 law only; the discrete gains have no closed form "
+        r"\(allowed: power, rational, rational2, lut with --discrete\)$",
+    ),
+    "discrete-config-fit-exact": (
+        ["gains", "--discrete", "--set", "schedule.fit=exact"],
+        r"--set: schedule\.fit: 'exact' is the continuous N2 law only; .*\(allowed: power, ",
+    ),
+    "delay-without-discrete": (
+        ["gains", "--delay"],
+        r"--delay: needs --discrete \(the continuous design has no delay\) \(allowed: ",
+    ),
 }
 
 

@@ -185,3 +185,115 @@ def test_console_script_runs_and_exits_2_on_user_error(tmp_path):
     assert bad.returncode == 2
     assert bad.stderr.strip().splitlines() == [bad.stderr.strip()]
     assert "Traceback" not in bad.stderr
+
+
+# --- nsea gains --discrete -------------------------------------------------------------------
+
+DISCRETE_FILES = {
+    "discrete_gains.csv",
+    "discrete_schedule.h",
+    "discrete_schedule.json",
+    "discrete_gains.mat",
+    "discrete_gains.png",
+    "summary.json",
+    "manifest.json",
+}
+
+
+def test_gains_discrete_writes_every_promised_file_with_its_keys(tmp_path, capsys):
+    from nsea_control import Config
+    from nsea_control.design import discrete_lqr_sweep_from
+
+    status, out, _ = run(capsys, "gains", "--discrete", "--out", str(tmp_path / "d"))
+    assert status == 0
+    d = tmp_path / "d"
+    assert {p.name for p in d.iterdir()} == DISCRETE_FILES
+    summary = json.loads((d / "summary.json").read_text())
+    assert (summary["design"], summary["rate_hz"], summary["Ts_s"]) == ("discrete", 200.0, 0.005)
+    assert (summary["method"], summary["delay"], summary["delay_samples"]) == ("lqrd", False, 0)
+    assert summary["gains"] == ["N1d", "N2d"]
+    assert set(summary["fit"]) == {"N1d", "N2d"}
+    assert summary["fit"]["N1d"]["form"] == "power"  # [schedule] fit of paper_sim
+    assert set(summary["fit_errors"]["N2d"]) == {"power", "rational", "rational2", "lut"}
+    assert summary["continuous"]["N1"] == pytest.approx(4.05105, rel=1e-5)
+    assert summary["files"] == sorted(DISCRETE_FILES - {"manifest.json"}, key=[
+        "discrete_gains.csv", "discrete_schedule.h", "discrete_schedule.json",
+        "discrete_gains.mat", "discrete_gains.png", "summary.json"].index)  # fmt: skip
+    with open(d / "discrete_gains.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["k_Nm_per_rad", "N1d", "N2d", "N_FFd", "N1d_fit", "N2d_fit", "N_FFd_fit"]
+    table = np.array(rows[1:], dtype=float)
+    s = discrete_lqr_sweep_from(Config(), Ts=0.005)
+    np.testing.assert_array_equal(table[:, 1], s.N1d)  # full precision
+    np.testing.assert_array_equal(table[:, 3], s.N_FFd)
+    np.testing.assert_allclose(
+        table[:, 4], table[:, 1], rtol=1.001 * summary["fit"]["N1d"]["max_rel_error"]
+    )
+    mat = scipy.io.loadmat(d / "discrete_gains.mat")
+    np.testing.assert_array_equal(mat["N2d"].ravel(), s.N2d)
+    assert float(mat["rate_hz"].squeeze()) == 200.0
+    assert str(mat["method"].squeeze()) == "lqrd"
+    assert mat["lut_N1d"].size == 64
+    sched = json.loads((d / "discrete_schedule.json").read_text())
+    assert (sched["rate_hz"], sched["method"], sched["delay_samples"]) == (200.0, "lqrd", 0)
+    assert sched["fits"]["N1d"]["max_rel_error"] == summary["fit"]["N1d"]["max_rel_error"]
+    header = (d / "discrete_schedule.h").read_text()
+    assert "static inline double nsea_N1d(double k)" in header
+    assert "nsea_N_ud" not in header
+    assert (d / "discrete_gains.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "N1d: power law worst relative error 3.5 %" in out  # the worst-error report
+    assert "discrete design 'lqrd' at 200 Hz" in out
+    assert "N1d_fit" in out  # the table
+
+
+@pytest.mark.parametrize("how", ["flag", "config"])
+def test_gains_discrete_with_delay_from_the_flag_or_the_config(tmp_path, capsys, how):
+    extra = ["--delay"] if how == "flag" else ["--set", "controller.delay_samples=1"]
+    status, out, _ = run(capsys, "gains", "--discrete", *extra, "--set", "schedule.fit=rational2",
+                         "--out", str(tmp_path / "d"))  # fmt: skip
+    assert status == 0
+    summary = json.loads((tmp_path / "d" / "summary.json").read_text())
+    assert (summary["delay"], summary["delay_samples"], summary["gains"]) == (
+        True, 1, ["N1d", "N2d", "N_ud"])  # fmt: skip
+    header = (tmp_path / "d" / "discrete_schedule.h").read_text()
+    assert "#define NSEA_D_DELAY_SAMPLES 1" in header
+    assert "nsea_N_ud(double k)" in header
+    cols = (tmp_path / "d" / "discrete_gains.csv").read_text().splitlines()[0].split(",")
+    assert cols == ["k_Nm_per_rad", "N1d", "N2d", "N_ud", "N_FFd", "N1d_fit", "N2d_fit",
+                    "N_ud_fit", "N_FFd_fit"]  # fmt: skip
+    assert "N_ud: rational2 law" in out
+
+
+def test_gains_discrete_takes_method_and_rate_from_the_config(tmp_path, capsys):
+    status, _, _ = run(capsys, "gains", "--discrete", "--set", "controller.design=dlqr", "--set",
+                       "controller.rate_hz=1000", "--out", str(tmp_path / "d"))  # fmt: skip
+    assert status == 0
+    summary = json.loads((tmp_path / "d" / "summary.json").read_text())
+    assert (summary["method"], summary["rate_hz"], summary["Ts_s"]) == ("dlqr", 1000.0, 0.001)
+    assert '#define NSEA_D_METHOD "dlqr"' in (tmp_path / "d" / "discrete_schedule.h").read_text()
+
+
+def test_gains_without_discrete_is_unchanged_by_the_discrete_fields(tmp_path, capsys):
+    assert run(capsys, "gains", "--out", str(tmp_path / "a"))[0] == 0
+    assert run(capsys, "gains", "--set", "controller.design=lqrd", "--set",
+               "controller.delay_samples=1", "--out", str(tmp_path / "b"))[0] == 0  # fmt: skip
+    for name in ("gains.csv", "schedule.h"):
+        assert (tmp_path / "a" / name).read_text() == (tmp_path / "b" / name).read_text()
+
+
+def test_gains_discrete_default_folder_is_its_own(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert run(capsys, "gains", "--discrete")[0] == 0
+    assert (tmp_path / "results" / "gains_discrete" / "discrete_schedule.h").is_file()
+    assert not (tmp_path / "results" / "gains").exists()
+
+
+def test_gains_help_documents_the_discrete_flags(capsys):
+    with pytest.raises(SystemExit):
+        main(["gains", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--discrete" in text
+    assert "--delay" in text
+    assert "[controller] rate_hz" in text
+    assert "discrete_schedule.h" in text
+    assert "'lqrd' when" in text
