@@ -512,9 +512,9 @@ def discrete_scheduled_controller(
 
     Examples
     --------
-    >>> ctrl = discrete_scheduled_controller("paper_sim", law="fit")
-    >>> ctrl.rate_hz, ctrl.law.law, round(float(ctrl.N1_at(30.0)), 2)
-    (200.0, 'fit', 3.43)
+    >>> ctrl = discrete_scheduled_controller("paper_sim", law="lut")
+    >>> ctrl.rate_hz, ctrl.law.law, round(float(ctrl.N1_at(30.0)), 2)  # N1d, not N1 = 4.05
+    (200.0, 'lut', 3.43)
     """
     from .design.discrete import fit_discrete_gain
 
