@@ -25,7 +25,7 @@ from .controllers import (
 from .design.lqr import LQRSweep, lqr_sweep
 from .design.schedule import fit_schedule
 from .exceptions import ConfigError
-from .model import ActuatorModel
+from .model import ActuatorModel, Load, StribeckFriction
 from .params import Config
 from .profile import PolynomialProfile, Profile, SinhProfile, TableProfile
 
@@ -207,21 +207,52 @@ def linear_profile(k: float, alpha_max: float) -> PolynomialProfile:
 
 
 def actuator_model(
-    config: Config | str | Path, *, spring: Profile | None = None, output: str = "fixed"
+    config: Config | str | Path, *, spring: Profile | None = None, output: str | None = None
 ) -> ActuatorModel:
-    """The actuator model of a config: the paper's composition with the config's spring.
+    """The actuator model of a config: the paper's composition with the config's spring and the
+    components its sections turn on.
+
+    ``[friction]`` with ``tau_s_Nm > 0`` adds Coulomb and Stribeck friction to the viscous
+    ``actuator.R_m``; ``[load]`` with a finite ``J_L`` puts a load on the output.
 
     Parameters
     ----------
     config : Config
     spring : Profile, optional
         The plant's spring; default ``profile_from_config(config)``.
-    output : {"fixed", "imposed"}
-        Output side.
+    output : {"fixed", "imposed", "load"}, optional
+        Output side; default the config's (a load when ``[load]`` is on, else fixed).
+
+    Examples
+    --------
+    >>> from nsea_control import load_config
+    >>> cfg = load_config("paper_sim", ["friction.tau_s_Nm=0.03", "load.J_L=0.01"])
+    >>> m = actuator_model(cfg)
+    >>> type(m.friction).__name__, m.state_names
+    ('StribeckFriction', ('delta', 'omega', 'q', 'q_dot'))
     """
     config = as_config(config)
     spring = spring if spring is not None else profile_from_config(config)
-    return ActuatorModel.paper(config.actuator, spring, output=output)
+    load = config.load
+    if output is None:
+        output = "load" if load.on else "fixed"
+    if output not in ("fixed", "imposed", "load"):
+        raise ConfigError("output", f"unknown output side {output!r}", "fixed, imposed, load",
+                          "argument")  # fmt: skip
+    if output == "load" and not load.on:
+        raise ConfigError("load.J_L", "a load needs a finite inertia, got inf",
+                          "0 < J_L < inf kg m^2", config.origin("load.J_L"))  # fmt: skip
+    model = ActuatorModel.paper(config.actuator, spring,
+                                output="imposed" if output == "imposed" else "fixed")  # fmt: skip
+    f = config.friction
+    if f.on:
+        model = model.replace(friction=StribeckFriction(
+            R_m=config.actuator.R_m, tau_c=f.tau_c_Nm, tau_s=f.tau_s_Nm, w_s=f.w_s_rad_s,
+            w_eps=f.w_eps_rad_s))  # fmt: skip
+    if output == "load":
+        model = model.replace(output=Load(J_L=load.J_L, b_L=load.b_L, k_env=load.k_env,
+                                          tau_d=load.tau_d_Nm))  # fmt: skip
+    return model
 
 
 def _finish(config: Config, law: Controller, sampled: bool | None) -> Controller:

@@ -28,7 +28,9 @@ __all__ = [
     "Config",
     "ControllerParams",
     "ElementParams",
+    "FrictionParams",
     "LQRParams",
+    "LoadParams",
     "ProfileParams",
     "ScheduleParams",
     "SimulationParams",
@@ -231,6 +233,84 @@ class ActuatorParams(_Params):
     def input_gain(self) -> float:
         """Motor torque per unit of control input: ``g_m`` for current, 1 for torque [Nm/unit]."""
         return self.g_m if self.input == "current" else 1.0
+
+
+@dataclass(frozen=True)
+class FrictionParams(_Params):
+    """Motor-side Coulomb and Stribeck friction beside the viscous ``actuator.R_m`` (SPEC
+    section 7), sign-regularised: ``tau_f = (tau_c + (tau_s - tau_c) exp(-(w/w_s)^2))
+    tanh(w/w_eps) + R_m w``. Off (viscous only, the paper's eq 7) while ``tau_s_Nm = 0``."""
+
+    SECTION: ClassVar[str] = "friction"
+
+    tau_c_Nm: float = _param(0.0, lo=0, hi=100, unit="Nm", doc="Coulomb friction torque")
+    """Coulomb friction torque at the motor shaft [Nm]."""
+    tau_s_Nm: float = _param(
+        0.0, lo=0, hi=100, unit="Nm", doc="static (breakaway) friction torque, >= tau_c_Nm"
+    )
+    """Static friction torque at the motor shaft [Nm]; 0 turns the component off."""
+    w_s_rad_s: float = _param(
+        1.0, lo=0, hi=1e4, lo_open=True, unit="rad/s", doc="Stribeck speed (motor side)"
+    )
+    """Speed over which the static excess fades to Coulomb friction [rad/s]."""
+    w_eps_rad_s: float = _param(
+        0.02, lo=0, hi=1e3, lo_open=True, unit="rad/s",
+        doc="velocity scale of the sign regularisation (breakaway within 1 % of tau_s when "
+        "w_eps << w_s)",
+    )  # fmt: skip
+    """Velocity scale of the ``tanh`` that regularises the sign of the speed [rad/s]."""
+
+    @property
+    def on(self) -> bool:
+        """Whether the Coulomb/Stribeck terms are on."""
+        return self.tau_s_Nm > 0.0
+
+    def _check(self) -> None:
+        if self.tau_s_Nm < self.tau_c_Nm:
+            self._fail("tau_s_Nm", f"{self.tau_s_Nm:g} is below tau_c_Nm = {self.tau_c_Nm:g}",
+                       f"tau_s_Nm >= tau_c_Nm = {self.tau_c_Nm:g} Nm")  # fmt: skip
+        if self.w_eps_rad_s >= self.w_s_rad_s and self.tau_s_Nm > self.tau_c_Nm:
+            self._fail("w_eps_rad_s", f"{self.w_eps_rad_s:g} is not below w_s_rad_s = "
+                       f"{self.w_s_rad_s:g} (the regularisation would hide the Stribeck peak)",
+                       f"w_eps_rad_s < w_s_rad_s = {self.w_s_rad_s:g} rad/s")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class LoadParams(_Params):
+    """A load on the output instead of the fixed output (SPEC section 7): ``J_L q'' = tau -
+    b_L q' - k_env q + tau_d``. Off (the paper's fixed output, the limit ``J_L -> inf``) while
+    ``J_L = inf``."""
+
+    SECTION: ClassVar[str] = "load"
+
+    J_L: float = _param(
+        _INF, lo=0, hi=_INF, lo_open=True, unit="kg m^2",
+        doc="load inertia at the output (inf: the output is fixed)",
+    )  # fmt: skip
+    """Load inertia [kg m^2]; ``inf`` keeps the output fixed."""
+    b_L: float = _param(0.0, lo=0, hi=1e6, unit="Nms/rad", doc="viscous damping of the load")
+    """Viscous damping of the load [Nms/rad]."""
+    k_env: float = _param(
+        0.0, lo=0, hi=1e9, unit="Nm/rad", doc="environment stiffness about q = 0 (0: free load)"
+    )
+    """Stiffness of an environment (contact) holding the load about ``q = 0`` [Nm/rad]."""
+    tau_d_Nm: float = _param(
+        0.0, lo=-1e6, hi=1e6, unit="Nm", doc="constant disturbance torque on the load"
+    )
+    """Constant disturbance torque on the load [Nm]."""
+
+    @property
+    def on(self) -> bool:
+        """Whether the output drives a load."""
+        return math.isfinite(self.J_L)
+
+    def _check(self) -> None:
+        if self.on:
+            return
+        for name in ("b_L", "k_env", "tau_d_Nm"):
+            if getattr(self, name) != 0.0:
+                self._fail(name, f"{getattr(self, name):g} acts on a load, but J_L = inf "
+                           "(the output is fixed)", "0 unless load.J_L is finite")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -703,6 +783,8 @@ class TransparencyParams(_SweepParams):
 
 SECTIONS: dict[str, tuple[str, type[_Params]]] = {
     "actuator": ("actuator", ActuatorParams),
+    "friction": ("friction", FrictionParams),
+    "load": ("load", LoadParams),
     "lqr": ("lqr", LQRParams),
     "schedule": ("schedule", ScheduleParams),
     "profile": ("profile", ProfileParams),
@@ -726,6 +808,10 @@ class Config:
 
     actuator: ActuatorParams = field(default_factory=ActuatorParams)
     """Motor and gearbox."""
+    friction: FrictionParams = field(default_factory=FrictionParams)
+    """Motor-side Coulomb and Stribeck friction (off by default)."""
+    load: LoadParams = field(default_factory=LoadParams)
+    """Load on the output (off by default: the output is fixed)."""
     lqr: LQRParams = field(default_factory=LQRParams)
     """LQR weights and engine."""
     schedule: ScheduleParams = field(default_factory=ScheduleParams)

@@ -3,10 +3,10 @@ sensors) composed into one state layout and one compiled right-hand side."""
 
 from .actuator import INPUT_NAMES, OUTPUT_NAMES, SENSED_NAMES, ActuatorModel, plant_rhs
 from .blob import Blob
-from .friction import ViscousFriction
+from .friction import StribeckFriction, ViscousFriction
 from .gearbox import Gearbox
 from .motor import IdealCurrentSource, Motor
-from .output import FixedOutput, ImposedMotion
+from .output import FixedOutput, ImposedMotion, Load
 from .sensors import ExactSensing
 from .spring import SpringData, spring_data
 
@@ -21,8 +21,10 @@ __all__ = [
     "Gearbox",
     "IdealCurrentSource",
     "ImposedMotion",
+    "Load",
     "Motor",
     "SpringData",
+    "StribeckFriction",
     "ViscousFriction",
     "plant_rhs",
     "spring_data",

@@ -10,6 +10,10 @@ friction, a rigid gearbox, fixed or imposed output and exact sensing::
     delta' = omega - n q'                      (delta = theta - n q, alpha = delta / n)
     I_m omega' = g_m i - tau(alpha)/n - R_m omega
 
+Components beyond the paper, each off by default: Coulomb and Stribeck friction
+(:class:`~nsea_control.model.friction.StribeckFriction`), a load on the output
+(:class:`~nsea_control.model.output.Load`, which adds the states ``q``, ``q_dot``).
+
 State layout, exogenous inputs and sensed signals: :mod:`nsea_control.model.layout`.
 """
 
@@ -38,7 +42,7 @@ from ..params import ActuatorParams
 from ..profile import Profile
 from . import friction, gearbox, motor, output, sensors
 from .blob import Blob
-from .friction import ViscousFriction
+from .friction import StribeckFriction, ViscousFriction
 from .gearbox import Gearbox
 from .jacobian import jacobian
 from .layout import (
@@ -60,7 +64,7 @@ from .layout import (
     X_OMEGA,
 )
 from .motor import IdealCurrentSource, Motor
-from .output import FixedOutput, ImposedMotion
+from .output import FixedOutput, ImposedMotion, Load
 from .sensors import ExactSensing
 from .spring import pack_spring, spring_data, spring_eval
 
@@ -101,7 +105,8 @@ def plant_spring(p, blob, s):
 @njit_inline
 def plant_dynamics(p, s, u, q_dot, spring):
     """``(ds, i)`` for the command ``u`` [A] given the spring's ``(tau, k)`` at ``s`` (the second
-    half of :func:`plant_rhs`)."""
+    half of :func:`plant_rhs`); ``q_dot`` is the output's rate
+    (:func:`~nsea_control.model.output.output_motion`)."""
     tau = spring[0]
     i = motor.drive_current(p, u)
     omega = s[X_OMEGA]
@@ -110,18 +115,20 @@ def plant_dynamics(p, s, u, q_dot, spring):
     ds = tuple_setitem(ds, X_DELTA, output.relative_rate(p, omega, q_dot))
     ds = tuple_setitem(ds, X_OMEGA, motor.rotor_acceleration(p, i, gearbox.reflected_torque(p, tau),
                                                              tau_f))  # fmt: skip
-    return ds, i
+    return output.output_rates(p, s, ds, tau), i
 
 
 @njit_inline
 def plant_rhs(p, blob, s, u, q, q_dot):
     """Derivative of the stacked state ``s`` (plant entries; the controller's are zero) for the
-    current command ``u`` [A] with the output at ``q``, ``q_dot``.
+    current command ``u`` [A] with the output at ``q``, ``q_dot`` (the motion signal; a load's
+    own states replace it).
 
     ``p`` is the plant's parameter row as a tuple (:meth:`ActuatorModel.pack`). Returns
     ``(ds, tau [Nm], k [Nm/rad], i [A])``: the spring torque and stiffness and the delivered
     current.
     """
+    q, q_dot = output.output_motion(p, s, q, q_dot)
     spring = plant_spring(p, blob, s)
     ds, i = plant_dynamics(p, s, u, q_dot, spring)
     return ds, spring[0], spring[1], i
@@ -138,6 +145,7 @@ def plant_eval(pf, blob, x, u, q, q_dot, template, dx, out):
     ds, tau, _, _ = plant_rhs(p, blob, s, u, q, q_dot)
     for j in range(n):
         dx[j] = ds[j]
+    q, q_dot = output.output_motion(p, s, q, q_dot)
     y = sensors.sense(p, s, q, q_dot)
     out[0] = tau
     for j in range(len(y)):
@@ -156,13 +164,13 @@ class ActuatorModel:
     """Rotor inertia and torque constant."""
     drive: IdealCurrentSource
     """The motor drive."""
-    friction: ViscousFriction
+    friction: ViscousFriction | StribeckFriction
     """Motor-side friction."""
     gearbox: Gearbox
     """Gear ratio between motor and spring."""
     spring: Profile
     """The elastic element's torque profile (the plant's true spring)."""
-    output: FixedOutput | ImposedMotion = field(default_factory=FixedOutput)
+    output: FixedOutput | ImposedMotion | Load = field(default_factory=FixedOutput)
     """Output side."""
     sensors: ExactSensing = field(default_factory=ExactSensing)
     """What the controller reads."""
@@ -202,17 +210,17 @@ class ActuatorModel:
     @property
     def n_states(self) -> int:
         """Number of states."""
-        return len(STATE_NAMES)
+        return len(self.state_names)
 
     @property
     def state_names(self) -> tuple[str, ...]:
-        """State names, in layout order."""
-        return STATE_NAMES
+        """State names, in layout order (the motor side's, then a load's ``q``, ``q_dot``)."""
+        return STATE_NAMES + self.output.states
 
     @property
     def state_units(self) -> tuple[str, ...]:
         """State units, in layout order."""
-        return STATE_UNITS
+        return STATE_UNITS + self.output.units
 
     def components(self) -> dict[str, Any]:
         """The components by role."""
@@ -278,13 +286,26 @@ class ActuatorModel:
         """State at which the spring carries ``tau`` [Nm], moving with the output.
 
         ``delta = n alpha(tau)``, ``omega = n q_dot``: the equilibrium of the paper's plant
-        under a controller whose estimate of the torque is exact.
+        under a controller whose estimate of the torque is exact. A load rests where its
+        environment spring holds the torque (:meth:`~nsea_control.model.output.Load.rest`;
+        a free load carrying a torque has no rest state: ``q`` is kept, ``q_dot = 0``).
         """
-        alpha = float(self.spring.alpha_of_tau(float(tau), extrapolate=True))
-        x = np.zeros(self.n_states)
-        x[X_DELTA] = self.gearbox.n * alpha
-        x[X_OMEGA] = self.gearbox.n * q_dot
-        return x
+        return self.states_at_rest(np.array([float(tau)]), np.array([float(q)]),
+                                   np.array([float(q_dot)]))[0]  # fmt: skip
+
+    def states_at_rest(self, tau, q, q_dot) -> np.ndarray:
+        """:meth:`state_at_rest` of arrays (broadcast together), shape (m, n_states)."""
+        tau, q, q_dot = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float))
+                                              for v in (tau, q, q_dot)))  # fmt: skip
+        alpha = self.spring.alpha_of_tau(tau, extrapolate=True)
+        X = np.zeros((tau.size, self.n_states))
+        X[:, X_DELTA] = self.gearbox.n * (alpha + 0.0)
+        if self.output.states:
+            for j in range(tau.size):
+                X[j, X_OMEGA + 1 :] = self.output.rest(float(tau[j]), float(q[j]))
+        else:
+            X[:, X_OMEGA] = self.gearbox.n * q_dot
+        return X
 
     def iosystem(self) -> ct.NonlinearIOSystem:
         """The model as a python-control ``NonlinearIOSystem`` on the compiled right-hand side.
@@ -328,7 +349,8 @@ class ActuatorModel:
             dx, out = self._eval(v[:nx], v[nx], v[nx + 1 :])
             return np.concatenate([dx, out])
 
-        scale = np.concatenate([[self.gearbox.n * 1e-2, 1.0], [1.0, 1e-2, 1.0]])
+        scale = np.concatenate([[self.gearbox.n * 1e-2, 1.0], [1e-2, 1.0][: nx - 2],
+                                [1.0, 1e-2, 1.0]])  # fmt: skip
         J = jacobian(f, v0, scale)
         A, B = J[:nx, :nx], J[:nx, nx:]
         C, D = J[nx:, :nx], J[nx:, nx:]

@@ -20,6 +20,14 @@ slot  name         meaning
 1     ``omega``    motor speed ``theta'`` [rad/s]
 ====  ===========  ==========================================================================
 
+With a load on the output (:class:`~nsea_control.model.output.Load`) the output's motion is
+state, appended after the motor side's:
+
+====  ===========  ==========================================================================
+2     ``q``        output (load) angle [rad]
+3     ``q_dot``    output (load) speed [rad/s]
+====  ===========  ==========================================================================
+
 Exogenous inputs ``w``: ``W_Q`` imposed output angle [rad], ``W_QD`` its rate [rad/s].
 
 Sensed signals ``y`` (what a controller may read; exact sensing passes the physical values):
@@ -31,6 +39,8 @@ Sensed signals ``y`` (what a controller may read; exact sensing passes the physi
 from __future__ import annotations
 
 __all__ = [
+    "LOAD_STATE_NAMES",
+    "LOAD_STATE_UNITS",
     "N_PF",
     "N_W",
     "N_X_MAX",
@@ -38,10 +48,16 @@ __all__ = [
     "N_Z",
     "PF_ALPHA_MAX",
     "PF_ALPHA_MIN",
+    "PF_B_L",
     "PF_DRIVE_LIMIT",
+    "PF_FRICTION",
     "PF_G_M",
     "PF_INV_I_M",
+    "PF_INV_J_L",
     "PF_INV_N",
+    "PF_INV_W_EPS",
+    "PF_INV_W_S",
+    "PF_K_ENV",
     "PF_N",
     "PF_N_X",
     "PF_OUTPUT",
@@ -52,6 +68,9 @@ __all__ = [
     "PF_SPRING_C2",
     "PF_SPRING_LEN",
     "PF_SPRING_OFF",
+    "PF_TAU_C",
+    "PF_TAU_D",
+    "PF_TAU_SC",
     "SPRING_SLOTS",
     "STATE_NAMES",
     "STATE_UNITS",
@@ -59,6 +78,8 @@ __all__ = [
     "W_QD",
     "X_DELTA",
     "X_OMEGA",
+    "X_Q",
+    "X_QD",
     "Y_ALPHA",
     "Y_ALPHA_DOT",
     "Y_OMEGA",
@@ -72,6 +93,10 @@ X_OMEGA = 1
 N_X_MAX = 14
 STATE_NAMES = ("delta", "omega")
 STATE_UNITS = ("rad", "rad/s")
+X_Q = 2
+X_QD = 3
+LOAD_STATE_NAMES = ("q", "q_dot")
+LOAD_STATE_UNITS = ("rad", "rad/s")
 
 W_Q = 0
 W_QD = 1
@@ -96,8 +121,17 @@ PF_SPRING_C0, PF_SPRING_C1, PF_SPRING_C2, PF_SPRING_OFF, PF_SPRING_LEN = 6, 7, 8
 PF_ALPHA_MIN = 11  # start of the spring's range [rad]
 PF_ALPHA_MAX = 12  # end of the spring's range [rad]
 PF_DRIVE_LIMIT = 13  # current the drive can deliver [A] (inf: none)
-PF_OUTPUT = 14  # output side: 0 fixed, 1 imposed motion
+PF_OUTPUT = 14  # output side: 0 fixed, 1 imposed motion, 2 load
 PF_N_X = 15  # number of plant states
+PF_FRICTION = 16  # friction law: 0 viscous (eq 7), 1 viscous + Coulomb + Stribeck
+PF_TAU_C = 17  # Coulomb torque [Nm]
+PF_TAU_SC = 18  # Stribeck excess tau_s - tau_c [Nm]
+PF_INV_W_S = 19  # 1 / Stribeck speed [s/rad]
+PF_INV_W_EPS = 20  # 1 / sign-regularisation speed [s/rad]
+PF_INV_J_L = 21  # 1 / load inertia [1/(kg m^2)]
+PF_B_L = 22  # load damping [Nms/rad]
+PF_K_ENV = 23  # environment stiffness on the load [Nm/rad]
+PF_TAU_D = 24  # disturbance torque on the load [Nm]
 N_PF = 32
 
 SPRING_SLOTS = 6

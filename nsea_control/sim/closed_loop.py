@@ -26,6 +26,7 @@ from .._jit import (
 )
 from ..controllers.kernels import control_output
 from ..model.actuator import plant_dynamics, plant_spring
+from ..model.output import output_motion
 from ..model.sensors import sense
 
 __all__ = ["closed_loop_batch", "closed_loop_derivative", "closed_loop_rows"]
@@ -33,12 +34,15 @@ __all__ = ["closed_loop_batch", "closed_loop_derivative", "closed_loop_rows"]
 
 @njit_inline
 def closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold):
-    """``(ds, tau, i, u, y)`` at state ``s`` for reference ``r`` [Nm], output at ``q``,
-    ``q_dot``; ``hold = (sampled, held command)``: a sampled controller's command is held.
+    """``(ds, tau, i, u, y, q, q_dot)`` at state ``s`` for reference ``r`` [Nm], the motion
+    signal at ``q``, ``q_dot``; ``hold = (sampled, held command)``: a sampled controller's
+    command is held.
 
     ``tau`` is the spring torque [Nm], ``i`` the current delivered [A], ``u`` the command [A],
-    ``y`` the sensed signals.
+    ``y`` the sensed signals, ``q``, ``q_dot`` the output's angle and rate (a load's states, else
+    the signal's).
     """
+    q, q_dot = output_motion(p, s, q, q_dot)
     y = sense(p, s, q, q_dot)
     zi = len(s) - 2
     spring = plant_spring(p, blob, s)  # shared with a controller that believes this spring
@@ -47,7 +51,7 @@ def closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold):
     else:
         u, dz = control_output(c, blob, y, r, s[zi], spring)
     ds, i = plant_dynamics(p, s, u, q_dot, spring)
-    return tuple_setitem(ds, zi, dz), spring[0], i, u, y
+    return tuple_setitem(ds, zi, dz), spring[0], i, u, y, q, q_dot
 
 
 @njit
@@ -56,8 +60,8 @@ def closed_loop_batch(pf, cf, blob, X, Z, signals, hold, template, DS, OUT):
 
     Parameters: the rows ``pf``, ``cf``, the blob, plant states ``X`` (m, n_x), law states ``Z``
     (m,), ``signals`` (m, 3) = ``(tau_ref, q, q_dot)``, ``hold = (sampled, held command)``, the
-    state template; fills ``DS`` (m, n_x + 1) with ``[dx, dz]`` and ``OUT`` (m, 3) with
-    ``(tau, i, u)``.
+    state template; fills ``DS`` (m, n_x + 1) with ``[dx, dz]`` and ``OUT`` (m, 5) with
+    ``(tau, i, u, q, q_dot)``.
     """
     blob = tables_address(blob)
     p, c = row_tuple(pf, ROW32), row_tuple(cf, ROW48)
@@ -66,11 +70,12 @@ def closed_loop_batch(pf, cf, blob, X, Z, signals, hold, template, DS, OUT):
     for row in range(X.shape[0]):
         s = tuple_setitem(padded_tuple(X[row], n, template), zi, Z[row])
         r, q, q_dot = signals[row, 0], signals[row, 1], signals[row, 2]
-        ds, tau, i, u, _ = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
+        ds, tau, i, u, _, q, q_dot = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
         for j in range(n):
             DS[row, j] = ds[j]
         DS[row, n] = ds[zi]
         OUT[row, 0], OUT[row, 1], OUT[row, 2] = tau, i, u
+        OUT[row, 3], OUT[row, 4] = q, q_dot
 
 
 def closed_loop_rows(model, controller, X, Z, signals, *, held=None):
@@ -83,7 +88,7 @@ def closed_loop_rows(model, controller, X, Z, signals, *, held=None):
     cf = (controller if held is not None else controller.continuous).pack(blob)
     X = np.ascontiguousarray(X, dtype=float)
     m = X.shape[0]
-    DS, OUT = np.zeros((m, X.shape[1] + 1)), np.zeros((m, 3))
+    DS, OUT = np.zeros((m, X.shape[1] + 1)), np.zeros((m, 5))
     hold = (held is not None, 0.0 if held is None else float(held))
     closed_loop_batch(pf, cf, blob.array(), X, np.ascontiguousarray(Z, dtype=float),
                       np.ascontiguousarray(signals, dtype=float), hold,

@@ -80,16 +80,12 @@ def equilibrium_states(model: ActuatorModel, controller: Controller, tau_ref, q,
     tau_ref, q, q_dot = np.broadcast_arrays(
         *(np.asarray(v, dtype=float) for v in (tau_ref, q, q_dot))
     )
-    n = model.gearbox.n
-    alpha = model.spring.alpha_of_tau(tau_ref, extrapolate=True)
-    X = np.zeros((tau_ref.size, model.n_states))
-    X[:, 0] = n * (alpha + 0.0)
-    X[:, 1] = n * q_dot
+    X = model.states_at_rest(tau_ref.ravel(), q.ravel(), q_dot.ravel())
     controller = _unlimited(controller)
     sig = np.stack([tau_ref, q, np.zeros_like(q)], axis=1)
     res = closed_loop_rows(model, controller, X, np.zeros(len(X)), sig)[0][:, : X.shape[1]]
     X1 = X.copy()
-    X1[:, 0] = n * model.spring.alpha_of_tau(tau_ref + 1.0, extrapolate=True)
+    X1[:, 0] = model.states_at_rest(tau_ref.ravel() + 1.0, q.ravel(), q_dot.ravel())[:, 0]
     ref = closed_loop_rows(model, controller, X1, np.zeros(len(X)), sig)[0][:, : X.shape[1]]
     moving = q_dot != 0.0
     off = ~moving & np.any(np.abs(res) > 1e-9 * (np.abs(ref) + 1.0), axis=1)

@@ -42,6 +42,7 @@ from .._jit import (
 from ..controllers.kernels import control_sample, control_start
 from ..controllers.layout import CF_LIMIT
 from ..model.layout import PF_ALPHA_MAX, PF_ALPHA_MIN, PF_N_X, X_OMEGA, Y_ALPHA
+from ..model.output import output_motion
 from ..model.sensors import sense
 from .channels import (
     CH_ALPHA,
@@ -121,7 +122,7 @@ def _stage(p, c, blob, sig, s, t, hold):
     """``(ds, channels)`` of the closed loop at time ``t``."""
     r = reference_value(sig, blob, t)
     q, q_dot = motion_value(sig, t)
-    ds, tau, i, u, y = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
+    ds, tau, i, u, y, q, q_dot = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
     return ds, _channels(tau, r, i, u, y, q, q_dot, s[X_OMEGA])
 
 
@@ -200,6 +201,7 @@ def _start(bt, b, state):
     p, c, sig = row_tuple(bt.pf[b], ROW32), row_tuple(bt.cf[b], ROW48), row_tuple(bt.sf[b], ROW16)
     s = padded_tuple(bt.x0[b], int(p[PF_N_X]), state)
     q0, qd0 = motion_value(sig, 0.0)
+    q0, qd0 = output_motion(p, s, q0, qd0)
     y = sense(p, s, q0, qd0)
     tables = tables_address(bt.blob)
     z, d = control_start(c, tables, y, reference_value(sig, tables, 0.0))
@@ -210,6 +212,7 @@ def _start(bt, b, state):
 def _sample(p, c, blob, sig, s, t, d):
     """A sampled controller's sample at ``t``: ``(held command, next sampled states)``."""
     q, q_dot = motion_value(sig, t)
+    q, q_dot = output_motion(p, s, q, q_dot)
     y = sense(p, s, q, q_dot)
     return control_sample(c, blob, y, reference_value(sig, blob, t), d)
 

@@ -62,10 +62,10 @@ class _Scenario:
         r, q, qd = self.signals(t)
         x = np.ascontiguousarray(v[: self.nx])
         z = np.array([float(v[self.nx]) if self.nz else 0.0])
-        ds, res = np.zeros((1, self.nx + 1)), np.zeros((1, 3))
+        ds, res = np.zeros((1, self.nx + 1)), np.zeros((1, 5))
         closed_loop_batch(self.pf, self.cf, self.blob, x[None], z, np.array([[r, q, qd]]),
                           (self.ctrl.sampled, self.held), self.template, ds, res)  # fmt: skip
-        tau, i, u = res[0]
+        tau, i, u, q, qd = res[0]
         ds = ds[0]
         out = np.zeros(1 + N_Y)
         plant_eval(self.pf, self.blob, x, 0.0, q, qd, self.template, np.zeros(self.nx), out)

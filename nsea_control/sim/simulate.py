@@ -18,7 +18,7 @@ from .._jit import state_template
 from ..controllers import Controller
 from ..controllers.layout import CF_SAME_SPRING
 from ..exceptions import SimulationError
-from ..model import ActuatorModel, Blob, ExactSensing
+from ..model import ActuatorModel, Blob, ExactSensing, Load
 from ..model.layout import N_X_MAX
 from .channels import CHANNELS, channel_codes
 from .equilibrium import equilibrium_states
@@ -308,6 +308,11 @@ def simulate(
     if len(labels) != B:
         raise SimulationError(f"labels: got {len(labels)} for {B} scenarios")
     motion = motion if motion is not None else FixedMotion()
+    if not isinstance(motion, FixedMotion) and any(isinstance(m.output, Load) for m in models):
+        raise SimulationError(
+            "motion: a model with a load on its output moves under the spring "
+            "torque; an imposed motion needs the output side ImposedMotion"
+        )
     record = tuple(record)
     if method == "solve_ivp":
         from .reference import simulate_reference
