@@ -114,7 +114,15 @@ def friction_torque(p, omega):
         return viscous
     v = omega * p[PF_INV_W_S]
     static = p[PF_TAU_C] + p[PF_TAU_SC] * math.exp(-v * v)
-    return static * math.tanh(omega * p[PF_INV_W_EPS]) + viscous
+    return static * _tanh(omega * p[PF_INV_W_EPS]) + viscous
+
+
+@njit_inline
+def _tanh(x):
+    """``tanh(x)`` as ``1 - 2/(exp(2x) + 1)``: one exponential, about a third of the cost of
+    ``math.tanh`` in compiled code; exact at 0 and +-1 in the tails (``exp`` overflows to inf,
+    harmless), within 1e-16 absolute elsewhere."""
+    return 1.0 - 2.0 / (math.exp(2.0 * x) + 1.0)
 
 
 @njit
