@@ -71,7 +71,7 @@ def main() -> int:
     lv = _levels()
     configs = {name: load_config("paper_sim", over) for name, over in CASES.items()}
     packed = {name: _prepare(cfg, lv) for name, cfg in configs.items()}
-    for name, cfg in configs.items():  # warm: compile every state size, fill the caches
+    for cfg in configs.values():  # warm: compile every state size, fill the caches
         step_study(cfg, levels=lv[:4], record=False, progress=False)
     study_t: dict[str, list[float]] = {n: [] for n in CASES}
     integ_t: dict[str, list[float]] = {n: [] for n in CASES}
@@ -103,6 +103,12 @@ def main() -> int:
         st = ", ".join(f"{k} {v}" for k, v in statuses[name].items())
         print(f"| {name} | {n_x} | {med_s[name]:.3f} | {med_s[name] / med_s[base]:.2f}x | "
               f"{med_i[name]:.3f} | {med_i[name] / med_i[base]:.2f}x | {st} |")  # fmt: skip
-    print(json.dumps({"study_ratio": {n: round(med_s[n] / med_s[base], 3) for n in CASES},
-                      "integrator_ratio": {n: round(med_i[n] / med_i[base], 3) for n in CASES}}))
+    print(
+        json.dumps(
+            {
+                "study_ratio": {n: round(med_s[n] / med_s[base], 3) for n in CASES},
+                "integrator_ratio": {n: round(med_i[n] / med_i[base], 3) for n in CASES},
+            }
+        )
+    )
     return 0

@@ -179,15 +179,18 @@ def _check_budget(config: Config, n_scenarios: int, n_steps: int, n_recorded: in
         )
 
 
-def _simulate(config: Config, *args, **kwargs) -> SimulationResult:
-    """:func:`simulate` with the step guard's refusal as a config error on ``simulation.dt_s``."""
+def _simulate(config: Config, *args, dt_key: str = "simulation.dt_s", **kwargs) -> SimulationResult:
+    """:func:`simulate` with the step guard's refusal as a config error on ``dt_key`` (the
+    field that sets the longest step: ``simulation.dt_s`` of a step study,
+    ``simulation.sine_max_dt_s`` of the sine studies)."""
     try:
         return simulate(*args, method=config.simulation.method, **kwargs)
     except StepSizeError as exc:
+        field = dt_key.rpartition(".")[2]
         raise ConfigError(
-            "simulation.dt_s",
+            dt_key,
             str(exc),
-            f'dt_s <= {exc.allowed_dt:.3g} s, or [simulation] method = "solve_ivp"',
+            f'{field} <= {exc.allowed_dt:.3g} s, or [simulation] method = "solve_ivp"',
             config.source,  # the loop's poles depend on every field, not only on dt_s
         ) from None
 
@@ -499,7 +502,7 @@ def _run_sines(config, plants, levels, freqs, *, tracking: bool, amplitude: floa
     sim = _simulate(
         config, models, ctrls, ref, motion=motion, x0=x0, n_steps=n_steps, dt=dt, record=(),
         fundamentals=FundamentalSpec((channel,), f, t_start),
-        labels=[plants[p].name for p in P], progress=progress,
+        labels=[plants[p].name for p in P], progress=progress, dt_key="simulation.sine_max_dt_s",
     )  # fmt: skip
     _, phasor = sim.fundamentals[channel]
     shape = (n_p, n_l, n_f)
@@ -520,13 +523,16 @@ def _periodic_start(config, plants, levels, freqs, index, tracking, amplitude):
         sel = (P == p) & (L == lv)
         G[sel] = frequency_response(sys, w)[F[sel]]
     tau0 = np.asarray(levels, dtype=float)[L] + amplitude * G.imag
-    x0 = np.zeros((P.size, 2))
+    n_x = max(pl.model.n_states for pl in plants) if tracking else 2
+    x0 = np.zeros((P.size, n_x))
     for p in np.unique(P):
         sel = P == p
         prof = plants[p].profile
         alpha0 = prof.alpha_of_tau(tau0[sel], extrapolate=True)
         x0[sel, 0] = n * alpha0
         x0[sel, 1] = n * amplitude * w[F[sel]] * G[sel].real / prof.k(alpha0, extrapolate=True)
+        if n_x > 2:  # a load starts where its environment holds the torque (quasi-static)
+            x0[sel, 2:] = plants[p].model.states_at_rest(tau0[sel])[:, 2:]
     return x0
 
 

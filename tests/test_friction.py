@@ -197,3 +197,14 @@ def test_the_friction_section_is_validated_with_one_line_naming_the_field():
     with pytest.raises(ConfigError, match=r"friction\.w_eps_rad_s: .*not below w_s_rad_s"):
         load_config("paper_sim", ["friction.tau_s_Nm=0.03", "friction.w_eps_rad_s=2"])
     assert not load_config("paper_sim").friction.on
+
+
+def test_a_sine_study_too_coarse_for_the_friction_names_the_sine_step_field():
+    """The sine studies' longest step is set by ``simulation.sine_max_dt_s``: the guard's refusal
+    names that field (the step study's ``simulation.dt_s`` is not what makes it long)."""
+    from nsea_control import tracking_study
+
+    cfg = load_config("paper_sim", OVERRIDES)
+    with pytest.raises(ConfigError, match=r"simulation\.sine_max_dt_s: 0\.004 s is too large") as e:
+        tracking_study(cfg, offsets=[0.0], freqs_hz=[0.5, 5.0])
+    assert "(allowed: sine_max_dt_s <= " in str(e.value)

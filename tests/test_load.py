@@ -175,3 +175,14 @@ def test_the_load_section_is_validated_with_one_line_naming_the_field():
         load_config("paper_sim", ["load.J=1"])
     with pytest.raises(ConfigError, match=r"load\.J_L: a load needs a finite inertia"):
         actuator_model("paper_sim", output="load")
+
+
+def test_the_tracking_study_runs_on_a_load_started_where_its_environment_holds_the_torque():
+    """The sine studies start a load at the quasi-static position of the periodic start; the
+    non-linear loop's bandwidth then matches the linearised 4-state loop's."""
+    from nsea_control import tracking_study
+
+    cfg = load_config("paper_sim", OVERRIDES)
+    study = tracking_study(cfg, offsets=[0.0, 6.0], freqs_hz=np.geomspace(1.0, 60.0, 12))
+    assert set(np.ravel(study.status)) == {"ok"}
+    np.testing.assert_allclose(study.bandwidth_hz, study.linearised_bandwidth_hz, rtol=0.05)

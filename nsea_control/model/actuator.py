@@ -293,7 +293,7 @@ class ActuatorModel:
         return self.states_at_rest(np.array([float(tau)]), np.array([float(q)]),
                                    np.array([float(q_dot)]))[0]  # fmt: skip
 
-    def states_at_rest(self, tau, q, q_dot) -> np.ndarray:
+    def states_at_rest(self, tau, q=0.0, q_dot=0.0) -> np.ndarray:
         """:meth:`state_at_rest` of arrays (broadcast together), shape (m, n_states)."""
         tau, q, q_dot = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float))
                                               for v in (tau, q, q_dot)))  # fmt: skip

@@ -120,9 +120,10 @@ def friction_torque(p, omega):
 @njit_inline
 def _tanh(x):
     """``tanh(x)`` as ``1 - 2/(exp(2x) + 1)``: one exponential, about a third of the cost of
-    ``math.tanh`` in compiled code; exact at 0 and +-1 in the tails (``exp`` overflows to inf,
-    harmless), within 1e-16 absolute elsewhere."""
-    return 1.0 - 2.0 / (math.exp(2.0 * x) + 1.0)
+    ``math.tanh`` in compiled code; exact at 0 and +-1 in the tails, within 1e-16 absolute
+    elsewhere. The exponent is capped at 40 (where the result is already 1.0 to the last bit)
+    so that no overflow occurs, interpreted or compiled."""
+    return 1.0 - 2.0 / (math.exp(min(2.0 * x, 40.0)) + 1.0)
 
 
 @njit
