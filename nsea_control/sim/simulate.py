@@ -18,7 +18,7 @@ from .._jit import state_template
 from ..controllers import Controller
 from ..controllers.layout import CF_SAME_SPRING
 from ..exceptions import SimulationError
-from ..model import ActuatorModel, Blob, ExactSensing
+from ..model import ActuatorModel, Blob, ExactSensing, Load
 from ..model.layout import N_X_MAX
 from .channels import CHANNELS, channel_codes
 from .equilibrium import equilibrium_rows, equilibrium_state
@@ -141,8 +141,8 @@ def _initial_states(models, ctrls, tau_ref: Signal, motion: Signal, x0, rows) ->
     guess, guess1 = np.zeros((B, N_X_MAX)), np.zeros((B, N_X_MAX))
     for idx in groups.values():
         m = models[idx[0]]
-        guess[idx, : m.n_states] = _guesses(m, ref0[idx], qd0[idx])
-        guess1[idx, : m.n_states] = _guesses(m, ref0[idx] + 1.0, qd0[idx])
+        guess[idx, : m.n_states] = _guesses(m, ref0[idx], q0[idx], qd0[idx])
+        guess1[idx, : m.n_states] = _guesses(m, ref0[idx] + 1.0, q0[idx], qd0[idx])
     pf, cf, blob = rows
     signals = np.stack([ref0, q0, qd0], axis=1)
     sizes = np.array([m.n_states for m in models])
@@ -157,13 +157,9 @@ def _initial_states(models, ctrls, tau_ref: Signal, motion: Signal, x0, rows) ->
     return out
 
 
-def _guesses(model: ActuatorModel, tau_ref: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
-    """The paper's rest states ``delta = n alpha(tau_ref)``, ``omega = n q_dot`` (m, n_x)."""
-    n = model.gearbox.n
-    X = np.zeros((tau_ref.size, model.n_states))
-    X[:, 0] = n * model.spring.alpha_of_tau(tau_ref, extrapolate=True)
-    X[:, 1] = n * q_dot
-    return X
+def _guesses(model: ActuatorModel, tau_ref: np.ndarray, q: np.ndarray, q_dot: np.ndarray):
+    """The paper's rest states (:meth:`ActuatorModel.states_at_rest`), shape (m, n_x)."""
+    return model.states_at_rest(tau_ref, q, q_dot)
 
 
 def _check_step(models, ctrls, dt: np.ndarray, tau_ref: Signal, n_steps: int) -> None:
@@ -331,6 +327,11 @@ def simulate(
     if len(labels) != B:
         raise SimulationError(f"labels: got {len(labels)} for {B} scenarios")
     motion = motion if motion is not None else FixedMotion()
+    if not isinstance(motion, FixedMotion) and any(isinstance(m.output, Load) for m in models):
+        raise SimulationError(
+            "motion: a model with a load on its output moves under the spring "
+            "torque; an imposed motion needs the output side ImposedMotion"
+        )
     record = tuple(record)
     if method == "solve_ivp":
         from .reference import simulate_reference
