@@ -173,6 +173,25 @@ def test_a_table_reference_is_interpolated_linearly(model, ctrls):
                                atol=1e-12)  # fmt: skip
 
 
+def test_a_table_per_scenario_runs_each_row_as_its_own_reference(model, ctrls):
+    """One row of values per scenario on common times: each row as if run alone with a shared
+    table, and the numpy evaluation (the scipy reference's) agrees with the compiled one."""
+    t = np.array([0.0, 0.01, 0.02, 0.05, 0.1])
+    rows = np.array([[0.0, 0.0, 2.0, 2.0, -1.0], [3.0, 3.0, -3.0, 1.0, 1.0]])
+    ref = TableSignal(t, rows)
+    np.testing.assert_allclose(ref(np.array([0.015, 0.2])), [1.0, 1.0], atol=1e-15)
+    batch = simulate(model, [ctrls["gs"], ctrls["high"]], ref, n_steps=1200, dt=1e-4)
+    for j, name in enumerate(("gs", "high")):
+        one = simulate(model, ctrls[name], TableSignal(t, rows[j]), n_steps=1200, dt=1e-4)
+        np.testing.assert_array_equal(batch.tau[j], one.tau[0])
+        np.testing.assert_array_equal(batch.tau_ref[j], one.tau_ref[0])
+    ivp = simulate(model, [ctrls["gs"], ctrls["high"]], ref, n_steps=1200, dt=1e-4,
+                   method="solve_ivp", record_every=20)  # fmt: skip
+    assert np.abs(batch.tau[:, ::20] - ivp.tau).max() < 1e-6
+    with pytest.raises(SimulationError, match="2 rows of values for 3 scenarios"):
+        simulate(model, [ctrls["gs"]] * 3, ref, n_steps=10, dt=1e-4)
+
+
 def test_leaving_the_spring_range_is_flagged_per_scenario(model, ctrls):
     gs = ctrls["gs"]
     tau_max = gs.profile.tau_max  # ~42 Nm at 10 deg

@@ -11,7 +11,7 @@ the output motion.
 - :class:`SineSignal`: ``offset + amplitude sin(2 pi f t)``;
 - :class:`PiecewiseConstant`: a sequence of levels switching at given times (a step sequence);
 - :class:`TableSignal`: linear interpolation in a table of samples (a recorded reference),
-  held at the end values outside it;
+  held at the end values outside it; shared, or one table per scenario on common times;
 - :class:`SineVelocityMotion`: output velocity ``q' = A sin(2 pi f t)`` from rest,
   ``q = A/(2 pi f) (1 - cos(2 pi f t))``.
 """
@@ -167,25 +167,59 @@ class PiecewiseConstant(Signal):
 
 @dataclass(frozen=True)
 class TableSignal(Signal):
-    """Linear interpolation in ``(times, values)``, shared by every scenario of the batch."""
+    """Linear interpolation in ``(times, values)``, held at the end values outside the table:
+    one table shared by every scenario, or one row of values per scenario on common times."""
 
     times: np.ndarray = field(repr=False)
     """Sample times [s], strictly increasing, shape (m,), m >= 2."""
     values: np.ndarray = field(repr=False)
-    """Values at those times, shape (m,)."""
+    """Values at those times, shape (m,) (shared) or (n_scenarios, m) (one row per scenario)."""
     kind = KIND_TABLE
 
     def __post_init__(self) -> None:
         t = np.asarray(self.times, dtype=float).ravel()
-        v = np.asarray(self.values, dtype=float).ravel()
-        if v.size != t.size or t.size < 2 or np.any(np.diff(t) <= 0):
-            raise SimulationError("TableSignal: needs >= 2 strictly increasing times, one value "
-                                  "each")  # fmt: skip
+        v = np.asarray(self.values, dtype=float)
+        v = v.ravel() if v.ndim < 2 else v
+        if v.ndim > 2 or v.shape[-1] != t.size or t.size < 2 or np.any(np.diff(t) <= 0):
+            raise SimulationError(
+                "TableSignal: needs >= 2 strictly increasing times, one value each (per "
+                "scenario: values of shape (n_scenarios, m))"
+            )
         object.__setattr__(self, "times", t)
         object.__setattr__(self, "values", v)
 
     def __call__(self, t):
-        return np.interp(t, self.times, self.values)
+        if self.values.ndim == 1:
+            return np.interp(t, self.times, self.values)
+        # per scenario, the compiled formula: v0 + (t - t0) / (t1 - t0) (v1 - v0), held outside
+        rows = self.values.shape[0]
+        tt = np.asarray(t, dtype=float)
+        self._check_rows(tt.size if tt.ndim else rows)
+        tt = np.broadcast_to(tt, (rows,))
+        times = self.times
+        lo = np.clip(np.searchsorted(times, tt, side="right") - 1, 0, times.size - 2)
+        v0 = self.values[np.arange(rows), lo]
+        v1 = self.values[np.arange(rows), lo + 1]
+        inner = v0 + (tt - times[lo]) / (times[lo + 1] - times[lo]) * (v1 - v0)
+        return np.where(tt <= times[0], self.values[:, 0],
+                        np.where(tt >= times[-1], self.values[:, -1], inner))  # fmt: skip
+
+    def pack(self, sf: np.ndarray, slot: int, blob: Blob) -> None:
+        """Write the signal rows; a per-scenario table puts each row's table in the blob."""
+        if self.values.ndim == 1:
+            super().pack(sf, slot, blob)
+            return
+        self._check_rows(sf.shape[0])
+        f0 = slot * SIG_F
+        sf[:, f0] = self.kind
+        for b, row in enumerate(self.values):
+            sf[b, f0 + 4] = blob.add(np.concatenate([self.times, row]))
+        sf[:, f0 + 5] = self.times.size
+
+    def _check_rows(self, n: int) -> None:
+        if self.values.shape[0] != n:
+            raise SimulationError(f"TableSignal: got {self.values.shape[0]} rows of values for "
+                                  f"{n} scenarios")  # fmt: skip
 
     def _table(self) -> np.ndarray:
         return np.concatenate([self.times, self.values])
