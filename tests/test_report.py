@@ -103,6 +103,48 @@ def test_simulation_studies_run_with_their_records_and_tables(quick_report, stud
     assert all(t.rows for t in outcome.tables)
 
 
+CERTIFY_TABLES = ("certify", "certify_physical", "certify_assumptions")
+
+
+def test_certificate_section_has_verdicts_tables_figures_and_summary(quick_report):
+    outcome = quick_report["certify"]
+    assert outcome.status == "ran", outcome.reason
+    # headline: the verdict per mode, every loop named under its verdict
+    head = outcome.headline
+    assert head.startswith("continuous 5/5 certified for every motion (any rate: gs-exact, "
+                           "gs-fit, gs-lut, low; to 15.1 rad/s: high); 200 Hz 0/5")  # fmt: skip
+    assert "frozen-unstable: gs-exact from k = 275.1 Nm/rad" in head
+    assert "low from k = 158.7 Nm/rad" in head
+    assert "|alpha_dot| = 11.1 rad/s" in head
+    tables = {t.name: t for t in outcome.tables}
+    assert tuple(tables) == CERTIFY_TABLES
+    verdicts = tables["certify"]
+    assert [(r[0], r[1]) for r in verdicts.rows] == [
+        (c, m) for c in ("gs-exact", "gs-fit", "gs-lut", "low", "high")
+        for m in ("continuous", "200 Hz")
+    ]  # fmt: skip
+    row = dict(zip(verdicts.headers, verdicts.rows[-2], strict=True))  # high, continuous
+    assert row["nu* [Nm/(rad s)]"] == pytest.approx(6.154e4, rel=0.01)
+    assert row["alpha_dot* [rad/s]"] == pytest.approx(15.07, rel=0.01)
+    assert row["certified every motion"] is True
+    assert verdicts.rows[0][6:8] == ("any", "any")  # gs-exact continuous: a common P
+    assert verdicts.rows[1][6:8] == (None, None)  # gs-exact 200 Hz: frozen-unstable
+    assert verdicts.rows[1][-1].startswith("not certified: frozen-time unstable")
+    physical = dict((r[0], r[1]) for r in tables["certify_physical"].rows)
+    assert physical["stiffness rate bound nu_max [Nm/(rad s)]"] == pytest.approx(8.045e4, rel=1e-3)
+    assert any("k_hat = k" in r[0] for r in tables["certify_assumptions"].rows)
+    # summary: what `nsea certify` writes to summary.json (inf as "inf")
+    s = outcome.summary
+    assert set(s) == {"physical", "assumptions", "results", "all_certified_every_motion",
+                      "certify_runtime_s"}  # fmt: skip
+    assert s["all_certified_every_motion"] is False
+    assert s["results"][0]["nu_star_Nm_per_rad_s"] == "inf"
+    assert s["results"][0]["verdict"].startswith("certified for every motion")
+    figures = outcome.figures()
+    assert len(figures) == 2  # spectral abscissa / radius over k, certified rate
+    assert figures[0].axes[0].get_ylabel() == "spectral abscissa [1/s]"
+
+
 def test_summary_merges_studies(quick_report):
     d = quick_report.to_dict()
     for key in STUDIES:
@@ -272,7 +314,15 @@ def test_table_columns():
 
 def test_cli_writes_page_summary_and_data(tmp_path, capsys):
     out = tmp_path / "rep"
-    args = ["report", "paper_sim", "--out", str(out), "--only", "element,gains", "--no-progress"]
+    args = [
+        "report",
+        "paper_sim",
+        "--out",
+        str(out),
+        "--only",
+        "element,gains,certify",
+        "--no-progress",
+    ]
     assert main(args) == 0
     text = capsys.readouterr().out
     assert "element      skipped" in text
@@ -286,6 +336,11 @@ def test_cli_writes_page_summary_and_data(tmp_path, capsys):
         assert (out / name).is_file(), name
     assert (out / "gains.csv").read_text().startswith("k [Nm/rad],")
     assert (out / "gains_1.png").read_bytes().startswith(PNG_MAGIC)
+    assert "certify      ran" in text
+    assert summary["certify"]["results"][0]["controller"] == "gs-exact"
+    assert (out / "certify.csv").read_text().startswith("controller,mode,frozen stable,")
+    for i in (1, 2):
+        assert (out / f"certify_{i}.png").read_bytes().startswith(PNG_MAGIC)
 
 
 def test_cli_failed_study_exits_1_and_still_writes_the_page(tmp_path, capsys, monkeypatch):

@@ -14,8 +14,9 @@ NAME = "report"
 HELP = "run every study that applies to a config and write one self-contained HTML report"
 DESCRIPTION = """\
 Run, for CONFIG, every study that applies: element (magnet element curves, when the config has
-an [element] section), gains (LQR schedule), step, bode (torque tracking) and transparency; a
-study that cannot run on this config is skipped with the reason (page, summary and stdout).
+an [element] section), gains (LQR schedule), step, bode (torque tracking), transparency and
+certify (stability certificate, as `nsea certify` with its defaults); a study that cannot run on
+this config is skipped with the reason (page, summary and stdout).
 Write into DIR:
   report.html    one self-contained page: tables and figures of every study (figures embedded
                  as PNG, no network needed), the config, the toolbox version and the run time
@@ -23,7 +24,7 @@ Write into DIR:
                  replaced as a whole: it holds one complete run)
   summary.json   config, version, created_utc, runtime_s, success, studies{study: {status,
                  reason, runtime_s}}, skipped{study: reason}, and the studies' summaries under
-                 element, gains, step, bode, transparency (null when not run)
+                 element, gains, step, bode, transparency, certify (null when not run)
   <table>.csv    the data of every table;  <study>_<i>.png  every figure
 Exit status: 0 when every study ran or was skipped for a reason, 1 when a study failed
 (an internal error; the page is still written), 2 for a user error (nothing written).
