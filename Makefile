@@ -1,16 +1,17 @@
-# nsea-control: `make demo` installs and runs the main job; `make test` installs and runs the tests.
+# nsea-control: `make demo` installs and runs the main job; `make test` installs and runs the tests;
+# `make docs` builds the documentation site into docs/_build/html.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_CONFIG ?= paper_sim
 
-.PHONY: install demo browser test bench lint format clean dist dist-check
+.PHONY: install demo browser test bench docs lint format clean dist dist-check
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test,docs]'
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -36,6 +37,12 @@ browser:
 test: $(STAMP)
 	-@timeout 240 $(MAKE) --no-print-directory browser || echo "chromium: install timed out; the browser test will be skipped"
 	$(BIN)/python -m pytest -q
+
+# Sphinx, warnings as errors; the notebooks are executed by myst-nb (NB_EXECUTE=off skips that).
+SPHINXOPTS ?= -W --keep-going -j 1
+docs: $(STAMP)
+	$(BIN)/sphinx-build -b html $(SPHINXOPTS) docs docs/_build/html
+	@echo "docs: $(CURDIR)/docs/_build/html/index.html"
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
@@ -67,4 +74,4 @@ format: $(STAMP)
 	$(BIN)/ruff check --fix .
 
 clean:
-	rm -rf $(VENV) results .pytest_cache .hypothesis build *.egg-info
+	rm -rf $(VENV) results .pytest_cache .hypothesis build *.egg-info docs/_build docs/api/generated

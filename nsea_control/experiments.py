@@ -598,7 +598,7 @@ class TrackingStudy(_SineFlags):
 
     @property
     def gain(self) -> np.ndarray:
-        """|response| [-], shape (n_plants, n_offsets, n_freqs)."""
+        """``abs(response)`` [-], shape (n_plants, n_offsets, n_freqs)."""
         return np.abs(self.response)
 
     @property

@@ -16,7 +16,7 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -160,6 +160,21 @@ def _check_value(value: Any, meta: dict, key: str) -> Any:
     raise AssertionError(f"unknown field kind {kind}")  # pragma: no cover
 
 
+class FieldDoc(NamedTuple):
+    """The documentation of one config field (``nsea config --fields``, the docs' reference)."""
+
+    name: str
+    """Field name, as written in the config file."""
+    doc: str
+    """What the field means."""
+    unit: str
+    """Unit of the value, ``""`` when dimensionless or not a number."""
+    allowed: str
+    """Allowed values, as the error messages state them."""
+    default: Any
+    """Default value (``None``: absent unless given)."""
+
+
 class _Params:
     """Base of the parameter sections: validates every field on construction."""
 
@@ -196,13 +211,22 @@ class _Params:
         }
 
     @classmethod
+    def field_table(cls) -> list[FieldDoc]:
+        """One :class:`FieldDoc` (name, meaning, unit, allowed range, default) per field."""
+        out = []
+        for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+            m = f.metadata
+            row = FieldDoc(f.name, m.get("doc", ""), m.get("unit", ""), _range_text(m), f.default)
+            out.append(row)
+        return out
+
+    @classmethod
     def field_docs(cls) -> dict[str, str]:
         """``{name: "meaning [unit] (allowed: range)"}`` for every field, for help texts."""
         out = {}
-        for f in dataclasses.fields(cls):  # type: ignore[arg-type]
-            m = f.metadata
-            unit = f" [{m['unit']}]" if m.get("unit") else ""
-            out[f.name] = f"{m.get('doc', '')}{unit} (allowed: {_range_text(m)})"
+        for row in cls.field_table():
+            unit = f" [{row.unit}]" if row.unit else ""
+            out[row.name] = f"{row.doc}{unit} (allowed: {row.allowed})"
         return out
 
 

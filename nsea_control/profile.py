@@ -419,7 +419,8 @@ class MeasuredFit:
     coeffs: tuple
     """Coefficients of ``alpha^1, alpha^3, ...`` [Nm/rad^(2j+1)]."""
     alpha_max: float
-    """Range of the fitted profile ``[-alpha_max, alpha_max]`` [rad] (largest measured |alpha|)."""
+    """Range of the fitted profile ``[-alpha_max, alpha_max]`` [rad] (the largest measured
+    ``abs(alpha)``)."""
     residual_rms: float
     """Root-mean-square fit residual [Nm]."""
     residual_max: float

@@ -2,15 +2,15 @@
 
 :func:`build_report` runs, for a config, every study that applies to it:
 
-========================  ================================================  ==================
-key                       study                                             applies when
-========================  ================================================  ==================
-``element``               magnet element torque and stiffness curves        ``[element]`` given
-``gains``                 LQR sweep and N2(k) schedule fit (``nsea gains``)  always
-``step``                  step responses per torque level and controller    always
-``bode``                  torque-tracking frequency response, bandwidth     always
-``transparency``          torque error under imposed output motion          always
-========================  ================================================  ==================
+==================  ==================================================  =====================
+key                 study                                               applies when
+==================  ==================================================  =====================
+``element``         magnet element torque and stiffness curves          ``[element]`` given
+``gains``           LQR sweep and N2(k) schedule fit (``nsea gains``)   always
+``step``            step responses per torque level and controller      always
+``bode``            torque-tracking frequency response, bandwidth       always
+``transparency``    torque error under imposed output motion            always
+==================  ==================================================  =====================
 
 A study that cannot run on this config (no ``[element]`` section, a step level beyond the
 profile's torque range, ...) is *skipped* with the reason; a study that crashes is *failed*

@@ -7,7 +7,7 @@ delays already in the state ``z``). Any controller (GS-LQR, PID+FF, DOB, higher-
 plugs in by providing that callable; :func:`paper_family` is the adapter for today's plant.
 
 Why ``(tau, v)`` and not eq 8's ``(tau, tau_dot)``
--------------------------------------------------
+---------------------------------------------------
 Output fixed, ``alpha = theta/n``, deflection rate ``v = alpha_dot = omega/n`` [rad/s],
 element torque ``tau = tau(alpha)`` [Nm], tangent stiffness ``k = k(alpha)`` [Nm/rad]. Eq 7 and
 the law ``i = N_FF r - N1 tau - N2(k) k v`` (SPEC section 4, ``tau_hat_dot = k v``) give, with

@@ -7,11 +7,11 @@ import time
 
 import numpy as np
 
+from .._io import OutputDir, csv_text
 from ..analysis.certificate import SOLVERS
 from ..analysis.lpv import CONTROLLERS
 from ..analysis.rates import EXAMPLE_SUPPLY_V
 from ..exceptions import ConfigError
-from .._io import OutputDir, csv_text
 from ..studies import certify_study
 from ._common import (
     add_config_arguments,

@@ -37,8 +37,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"{name:20s} {path}")
         return 0
     if args.fields:
-        for section, (_attr, cls) in SECTIONS.items():
-            print(f"[{section}]  {cls.__doc__.splitlines()[0]}")
+        for section, summary, cls in field_reference():
+            print(f"[{section}]  {summary}")
             for key, doc in cls.field_docs().items():
                 print(f"  {key}: {doc}")
         return 0
@@ -46,6 +46,17 @@ def run(args: argparse.Namespace) -> int:
     check_data_files(config)
     print(dump_config(config), end="")
     return 0
+
+
+def field_reference() -> list[tuple[str, str, type]]:
+    """``(section, summary line, parameter class)`` for every config section, in file order.
+
+    ``nsea config --fields`` prints it; the documentation's config reference renders it
+    (with :meth:`~nsea_control.params.ActuatorParams.field_table` of each class).
+    """
+    return [
+        (section, cls.__doc__.splitlines()[0], cls) for section, (_attr, cls) in SECTIONS.items()
+    ]
 
 
 def check_data_files(config) -> None:
