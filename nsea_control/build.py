@@ -297,6 +297,23 @@ def fixed_gain_controller(
 ) -> Controller:
     """A fixed-gain LQR controller designed at stiffness ``k`` [Nm/rad] (eq 8 at ``k``).
 
+    Parameters
+    ----------
+    config : Config or str or path
+        Actuator, LQR weights, ``[controller]`` options.
+    k : float
+        Design stiffness [Nm/rad].
+    name : str, optional
+        Label; default ``"k<k>"``, e.g. ``"k300"``.
+    profile : Profile, optional
+        The controller's model of the spring; default ``profile_from_config(config)``.
+    sampled : bool, optional
+        Override ``config.controller.sampled``.
+
+    Returns
+    -------
+    FixedGainLQR, or its :class:`~nsea_control.controllers.Sampled` form
+
     Examples
     --------
     >>> from nsea_control import Config
@@ -329,6 +346,25 @@ def pid_controller(
 
     ``Kp = N1``, ``Kd = N2``, ``K_FF = N_FF - N1`` (the LQR without the integrator) and
     ``Ki = Kp / integral_time_s``.
+
+    Parameters
+    ----------
+    config : Config or str or path
+        Actuator, LQR weights, ``[controller]`` options (``k_low``).
+    k_design : float, optional
+        Stiffness of the LQR the gains come from [Nm/rad]; default ``config.controller.k_low``.
+    integral_time_s : float
+        Integral time ``Kp / Ki`` [s], > 0.
+    profile : Profile, optional
+        The controller's model of the spring; default ``profile_from_config(config)``.
+    sampled : bool, optional
+        Override ``config.controller.sampled``.
+    name : str
+        Label.
+
+    Returns
+    -------
+    PIDFeedForward, or its :class:`~nsea_control.controllers.Sampled` form
     """
     config = as_config(config)
     k = config.controller.k_low if k_design is None else float(k_design)
@@ -355,7 +391,27 @@ def dob_controller(
     name: str = "dob",
 ) -> Controller:
     """A disturbance observer (Q-filter cut-off ``cutoff_hz`` [Hz]) around ``gs``/``low``/``high``,
-    with the config's actuator as the nominal motor model."""
+    with the config's actuator as the nominal motor model.
+
+    Parameters
+    ----------
+    config : Config or str or path
+        Actuator (the observer's nominal model), LQR weights, ``[controller]`` options.
+    cutoff_hz : float
+        Cut-off of the observer's Q-filter [Hz].
+    inner : {"gs", "low", "high"}
+        The law the observer wraps (:func:`controller_from_name`).
+    profile : Profile, optional
+        The controller's model of the spring; default ``profile_from_config(config)``.
+    sampled : bool, optional
+        Override ``config.controller.sampled``.
+    name : str
+        Label.
+
+    Returns
+    -------
+    DisturbanceObserver, or its :class:`~nsea_control.controllers.Sampled` form
+    """
     config = as_config(config)
     law = controller_from_name(config, inner, profile=profile, sampled=False)
     act = config.actuator

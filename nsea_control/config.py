@@ -302,7 +302,18 @@ def _toml_value(value: Any) -> str:
 
 
 def dump_config(config: Config) -> str:
-    """Render a config as TOML text that :func:`load_config` reads back to an equal config."""
+    """Render a config as TOML text that :func:`load_config` reads back to an equal config.
+
+    Parameters
+    ----------
+    config : Config
+        The config to render; sections that are absent (``None``) are left out.
+
+    Returns
+    -------
+    str
+        TOML text, one ``key = value`` a line, with a comment naming the config's source.
+    """
     lines: list[str] = [f"# nsea-control config (from {config.source})"]
     for path, (attr, _cls) in SECTIONS.items():
         section = getattr(config, attr)

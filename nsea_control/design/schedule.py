@@ -53,7 +53,20 @@ _N_DENSE = 2001
 
 
 def exact_N2(sweep: LQRSweep, k: np.ndarray | float) -> np.ndarray:
-    """The exact LQR law N2(k) for the sweep's actuator and weights [unit s/Nm], shape of ``k``."""
+    """The exact LQR law N2(k) for the sweep's actuator and weights [unit s/Nm], shape of ``k``.
+
+    Parameters
+    ----------
+    sweep : LQRSweep
+        Gives the actuator, the control input and the LQR weights (not its grid).
+    k : float or ndarray
+        Stiffness [Nm/rad], > 0, any shape.
+
+    Returns
+    -------
+    ndarray
+        ``N2`` of the closed-form LQR at every ``k`` (eq 8), same shape as ``k``.
+    """
     a, c, b = linear_coefficients(sweep.actuator, np.asarray(k, dtype=float), input=sweep.input)
     return lqr_gains(a, c, b, sweep.lqr.Q_matrix, sweep.lqr.R)[1]
 
