@@ -75,7 +75,7 @@ def gains_lines(cfg) -> list[str]:
             f"N2 at k = {ends.k[0]:g} Nm/rad [As/Nm]",
             "falls with k",
             _g(ends.N2[0], 5),
-            "",
+            "the largest N2: the softest spring needs the most rate feedback",
         ],
         [
             f"N2 at k = {ends.k[1]:g} Nm/rad [As/Nm]",
@@ -132,10 +132,12 @@ def profile_lines(cfg) -> list[str]:
             "(SPEC: 'about'); ``lam`` sets it",
         ],
         [
-            "torque at alpha_max [Nm]",
-            "about 12",
-            _g(profile.tau_max, 4),
-            f"the profile's range ends at alpha_max = {math.degrees(profile.alpha_max):.3g} deg",
+            f"deflection at {tau12:g} Nm [deg]",
+            "within the deflection range, alpha_max = 10 deg",
+            _g(math.degrees(float(profile.alpha_of_tau(tau12))), 4),
+            f"agrees; the sinh keeps stiffening beyond: {profile.tau_max:.4g} Nm at "
+            f"{math.degrees(profile.alpha_max):.3g} deg, outside the +-{PAPER['tau_range']:g} Nm"
+            " the paper works in",
         ],
     ]
     return [
@@ -320,6 +322,94 @@ def prototype_lines() -> list[str]:
     ]
 
 
+def _trend(values, rising: bool) -> bool:
+    d = np.diff(np.asarray(values, dtype=float))
+    return bool(np.all(d > 0) if rising else np.all(d < 0))
+
+
+def design_space_lines() -> list[str]:
+    from nsea_control.element.design_space import n_study, r2_study
+
+    ns = n_study()
+    rows = [
+        [
+            str(N),
+            _g(m.alpha_max_deg, 3),
+            _g(m.peak_torque, 4),
+            _g(m.k0, 4),
+            _g(m.k_max, 4),
+        ]
+        for N, m in zip(ns.N, ns.metrics, strict=True)
+    ]
+    ms = ns.metrics
+    n_checks = [
+        ["larger N raises peak torque", _verdict(_trend([m.peak_torque for m in ms], True))],
+        ["larger N raises k0", _verdict(_trend([m.k0 for m in ms], True))],
+        ["larger N raises the peak stiffness", _verdict(_trend([m.k_max for m in ms], True))],
+        ["larger N shrinks alpha_max", _verdict(_trend([m.alpha_max_deg for m in ms], False))],
+    ]
+    r2 = r2_study((50.0, 100.0, 150.0, 200.0, 250.0))
+    r_rows = []
+    for shape, table in (("box", r2.box), ("arc", r2.arc)):
+        for i, R2 in enumerate(table["R2_mm"]):
+            r_rows.append(
+                [
+                    shape,
+                    _g(R2, 4),
+                    _g(table["magnet_volume_mm3"][i], 4),
+                    _g(table["tau_max_Nm"][i], 4),
+                    _g(table["k0_Nm_per_rad"][i], 4),
+                    f"{table['tau_density_Nm_per_mm3'][i]:.3g}",
+                    f"{table['k_density_Nm_per_rad_mm3'][i]:.3g}",
+                ]
+            )
+    r_checks = [
+        [
+            f"torque grows strongly with R2 ({shape})",
+            _verdict(_trend(t["tau_max_Nm"], True))
+            + f": x{t['tau_max_Nm'][-1] / t['tau_max_Nm'][0]:.3g} from "
+            f"{t['R2_mm'][0]:g} to {t['R2_mm'][-1]:g} mm",
+        ]
+        for shape, t in (("box", r2.box), ("arc", r2.arc))
+    ] + [
+        [
+            f"stiffness grows strongly with R2 ({shape})",
+            _verdict(_trend(t["k0_Nm_per_rad"], True))
+            + f": x{t['k0_Nm_per_rad'][-1] / t['k0_Nm_per_rad'][0]:.3g}",
+        ]
+        for shape, t in (("box", r2.box), ("arc", r2.arc))
+    ]
+    return [
+        *_section("Design space (Sec. II-III)"),
+        f"N study: {ns.description}. The paper's guidelines (SPEC section 2) are trends;"
+        " the toolbox's curves give these numbers (physics force model, closed form).",
+        "",
+        *_table(
+            ["N", "alpha_max [deg]", "peak torque [Nm]", "k0 [Nm/rad]", "k_max [Nm/rad]"], rows
+        ),
+        *_table(["paper (SPEC): guideline", "toolbox"], n_checks, [50, 50]),
+        f"R2 study: {r2.description}.",
+        "",
+        *_table(
+            [
+                "magnet",
+                "R2 [mm]",
+                "magnet volume [mm^3]",
+                "peak torque [Nm]",
+                "k0 [Nm/rad]",
+                "torque density [Nm/mm^3]",
+                "stiffness density [Nm/(rad mm^3)]",
+            ],
+            r_rows,
+        ),
+        *_table(["paper (SPEC): guideline", "toolbox"], r_checks, [50, 50]),
+    ]
+
+
+def _verdict(ok: bool) -> str:
+    return "agrees" if ok else "DIFFERS"
+
+
 def rst_lines() -> list[str]:
     """The whole page body as reStructuredText lines."""
     import nsea_control as nc
@@ -331,6 +421,7 @@ def rst_lines() -> list[str]:
         ("gains", lambda: gains_lines(cfg)),
         ("spring", lambda: profile_lines(cfg)),
         ("prototype", prototype_lines),
+        ("design space", design_space_lines),
         ("step", lambda: step_lines(cfg)),
         ("bode", lambda: bode_lines(cfg)),
     ]:
