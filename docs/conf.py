@@ -35,6 +35,7 @@ extensions = [
 
 templates_path = ["_templates"]
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "Thumbs.db", ".DS_Store"]
+smartquotes = False  # option names (--set), quoted values ('current') stay as typed
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-nb"}
 
 # API reference: pages written by nsea_docs (config-inited); autosummary tables without stubs
@@ -60,5 +61,7 @@ html_title = f"nsea-control {release}"
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,
+    "collapse_navigation": True,  # lighter pages, faster writes
+    "navigation_depth": 2,
 }
 html_static_path: list[str] = []

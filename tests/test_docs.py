@@ -58,7 +58,8 @@ def built_site(tmp_path_factory) -> Path:
 
 
 def _text(page: Path) -> str:
-    return html.unescape(re.sub(r"<[^>]+>", " ", page.read_text()))
+    text = html.unescape(re.sub(r"<[^>]+>", "", page.read_text()))
+    return " ".join(text.split())
 
 
 def test_docs_build_without_warnings(built_site):
@@ -76,7 +77,7 @@ def test_config_reference_lists_every_field(built_site):
         assert f"[{section}]" in text, section
         for row in cls.field_table():
             assert row.name in text, f"{section}.{row.name}"
-            assert " ".join(row.allowed.split()) in " ".join(text.split()), row.allowed
+            assert " ".join(row.allowed.split()) in text, row.allowed
 
 
 def test_cli_reference_lists_every_command(built_site):
