@@ -214,8 +214,8 @@ def step_lines(cfg) -> list[str]:
         )
     return [
         *_section("Step responses (Sec. V)"),
-        "The paper states the trends in the first column of the second table (SPEC section 5);"
-        " it gives no step metrics as numbers, so there is no numeric difference to explain.",
+        "SPEC states the paper's expected behaviour of the steps, not step metrics as numbers:"
+        " the second table sets each expectation beside the toolbox's numbers.",
         "",
         *_table(
             [
@@ -247,6 +247,35 @@ def bode_lines(cfg) -> list[str]:
         ]
         for r in study.records()
     ]
+    profile = nc.profile_from_config(cfg)
+    bw = {(r["plant"], r["offset_Nm"]): r for r in study.records()}
+    checks = []
+    nonlinear = [r for r in study.records() if not r["plant"].startswith("linear")]
+    if nonlinear:
+        rel = max(
+            abs(r["bandwidth_hz"] / r["linearised_bandwidth_hz"] - 1.0)
+            for r in nonlinear
+            if np.isfinite(r["bandwidth_hz"]) and r["linearised_bandwidth_hz"] > 0
+        )
+        checks.append(
+            [
+                "non-linear loop vs its linearisation at the offset",
+                f"largest difference {100 * rel:.2g} %: the 1 Nm sine moves the stiffness along"
+                " the profile, and the non-linear bandwidth is read off the frequency grid",
+            ]
+        )
+        for r in nonlinear:
+            o = r["offset_Nm"]
+            k_here = float(profile.k_of_tau(o))
+            lo, hi = bw.get(("linear_k30", o)), bw.get(("linear_k300", o))
+            if lo and hi:
+                checks.append(
+                    [
+                        f"GS loop at {o:g} Nm (k = {k_here:.3g} Nm/rad) between the linear SEAs",
+                        f"{r['bandwidth_hz']:.3g} Hz; k = 30: {lo['bandwidth_hz']:.3g} Hz, "
+                        f"k = 300: {hi['bandwidth_hz']:.3g} Hz",
+                    ]
+                )
     return [
         *_section("Torque tracking, -3 dB bandwidth (Sec. V)"),
         f"Reference ``offset + {study.amplitude:g} Nm sin(2 pi f t)``, output fixed, "
@@ -254,11 +283,11 @@ def bode_lines(cfg) -> list[str]:
         f"{study.freqs_hz[-1]:g} Hz; the non-linear loop's bandwidth (fundamental of the response"
         " relative to its lowest-frequency gain) beside the loop linearised at the offset. The "
         "paper compares the GS loop with linear SEAs of k = 30 and k = 300 Nm/rad, each with its"
-        " own LQR; SPEC states no bandwidth as a number. The non-linear and the linearised "
-        "bandwidths differ because a 1 Nm sine moves the stiffness along the profile (most at"
-        " the stiff end), and because the non-linear one is read off the frequency grid.",
+        " own LQR, and finds the progressive spring's bandwidth growing with the torque; SPEC"
+        " states no bandwidth as a number.",
         "",
         *_table(["plant", "offset [Nm]", "bandwidth [Hz]", "linearised [Hz]", "status"], rows),
+        *_table(["comparison", "toolbox"], checks, [40, 60]),
     ]
 
 
