@@ -240,6 +240,7 @@ class ConfigFieldsDirective(_RstDirective):
 
     def rst_lines(self) -> list[str]:
         from nsea_control.commands.config_cmd import field_reference
+        from nsea_control.config import _toml_value
 
         lines: list[str] = []
         for section, summary, cls in field_reference():
@@ -261,7 +262,8 @@ class ConfigFieldsDirective(_RstDirective):
                 "     - meaning",
             ]
             for row in cls.field_table():
-                default = "(absent)" if row.default is None else repr(row.default)
+                # as written in a config file (the TOML that ``nsea config`` prints)
+                default = "(absent)" if row.default is None else _toml_value(row.default)
                 if callable(row.default) or "dataclasses._MISSING" in default:
                     default = " "
                 lines += [
