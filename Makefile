@@ -74,4 +74,4 @@ format: $(STAMP)
 	$(BIN)/ruff check --fix .
 
 clean:
-	rm -rf $(VENV) results .pytest_cache .hypothesis build *.egg-info docs/_build docs/api/generated
+	rm -rf $(VENV) results .pytest_cache .hypothesis build *.egg-info docs/_build docs/api/index.rst docs/api/public.rst docs/api/sub docs/notebooks
