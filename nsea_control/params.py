@@ -302,9 +302,9 @@ class FrictionParams(_Params):
 
 @dataclass(frozen=True)
 class LoadParams(_Params):
-    """A load on the output instead of the fixed output (SPEC section 7): ``J_L q'' = tau -
-    b_L q' - k_env q + tau_d``. Off (the paper's fixed output, the limit ``J_L -> inf``) while
-    ``J_L = inf``."""
+    """A load on the output instead of the fixed output (SPEC section 7):
+    ``J_L q_ddot = tau - b_L q_dot - k_env q + tau_d``. Off (the paper's fixed output, the limit
+    ``J_L -> inf``) while ``J_L = inf``."""
 
     SECTION: ClassVar[str] = "load"
 
