@@ -105,6 +105,20 @@ def _lut_eval(k: np.ndarray, k_first: float, dk: float, table: np.ndarray) -> np
     return table[i] + frac * (table[i + 1] - table[i])
 
 
+def _table_value(lut_k: np.ndarray, values: np.ndarray, k) -> np.ndarray:
+    """A uniform lookup table at ``k`` (linear interpolation, clamped at the ends)."""
+    dk = (lut_k[-1] - lut_k[0]) / (lut_k.size - 1)
+    return _lut_eval(np.asarray(k, dtype=float), float(lut_k[0]), dk, values)
+
+
+def _law_value(form: str, params: dict[str, float], lut_k, values, k) -> np.ndarray:
+    """A fitted law (:data:`_MODELS`) or, for ``form == "lut"``, its table, at ``k``."""
+    if form == "lut":
+        return _table_value(lut_k, values, k)
+    func, names = _MODELS[form]
+    return func(np.array([params[n] for n in names]), np.asarray(k, dtype=float))
+
+
 @dataclass(frozen=True)
 class ScheduleFit:
     """An N2(k) law with its accuracy over the design range.
@@ -137,16 +151,11 @@ class ScheduleFit:
 
     def __call__(self, k: np.ndarray | float) -> np.ndarray:
         """N2 [unit s/Nm] at stiffness ``k`` [Nm/rad], any shape."""
-        k = np.asarray(k, dtype=float)
-        if self.form == "lut":
-            return self.lut(k)
-        func, names = _MODELS[self.form]
-        return func(np.array([self.params[n] for n in names]), k)
+        return _law_value(self.form, self.params, self.lut_k, self.lut_N2, k)
 
     def lut(self, k: np.ndarray | float) -> np.ndarray:
         """N2 from the lookup table (linear interpolation, clamped at the ends), shape of ``k``."""
-        dk = (self.lut_k[-1] - self.lut_k[0]) / (self.lut_k.size - 1)
-        return _lut_eval(np.asarray(k, dtype=float), float(self.lut_k[0]), dk, self.lut_N2)
+        return _table_value(self.lut_k, self.lut_N2, k)
 
     def to_dict(self) -> dict[str, Any]:
         """``{"form", "params", "max_rel_error", "k_worst", "k_min", "k_max"}``."""
@@ -467,16 +476,11 @@ class GainFit:
 
     def __call__(self, k: np.ndarray | float) -> np.ndarray:
         """The gain at stiffness ``k`` [Nm/rad], any shape."""
-        k = np.asarray(k, dtype=float)
-        if self.form == "lut":
-            return self.lut(k)
-        func, names = _MODELS[self.form]
-        return func(np.array([self.params[n] for n in names]), k)
+        return _law_value(self.form, self.params, self.lut_k, self.lut_values, k)
 
     def lut(self, k: np.ndarray | float) -> np.ndarray:
         """The gain from the lookup table (linear interpolation, clamped), shape of ``k``."""
-        dk = (self.lut_k[-1] - self.lut_k[0]) / (self.lut_k.size - 1)
-        return _lut_eval(np.asarray(k, dtype=float), float(self.lut_k[0]), dk, self.lut_values)
+        return _table_value(self.lut_k, self.lut_values, k)
 
     def to_dict(self) -> dict[str, Any]:
         """``{"name", "form", "params", "max_rel_error", "k_worst", "k_min", "k_max",
