@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from nsea_control import ConfigError, load_config, step_study
+from nsea_control.build import controllers_from_config
 from nsea_control.cli import main
 from nsea_control.studies.executor import parse_scheduler
 from nsea_control.studies.montecarlo import METRICS, draw_factors, montecarlo_study
@@ -175,3 +176,20 @@ def test_nsea_montecarlo_bad_input_is_one_line_exit_2(tmp_path, capsys):
     assert err.startswith("error: --scheduler: scheduler: 'cluster' is not a scheduler")
     assert err.count("\n") == 1
     assert not (tmp_path / "x").exists()
+
+
+def test_a_spring_factor_leaves_the_steady_state_torque_the_rest_equations_predict():
+    """Plant spring f tau(alpha), controller estimate tau(alpha): at rest g n i = f tau_hat and
+    i = N_FF r - N1 tau_hat, so the torque settles at f g n N_FF r / (f + g n N1) (closed form,
+    independent of the simulator)."""
+    cfg = _config("uncertainty.profile_scale_rel=0.1", "experiments.step.controllers=['gs']",
+                  "experiments.step.duration_s=0.6")  # fmt: skip
+    st = montecarlo_study(cfg, 6, seed=7)
+    gs = controllers_from_config(cfg, ["gs"])["gs"]
+    gn = cfg.actuator.g_m * cfg.actuator.n
+    f = st.factors[:, 3][:, None]
+    r = np.array([b for _, _, b in st.labels])[None, :]
+    predicted = f * gn * gs.N_FF * r / (f + gn * gs.N1)
+    final = st.metrics[..., METRICS.index("steady_state_error_Nm")] + r
+    np.testing.assert_allclose(final, predicted, rtol=1e-6)
+    assert np.ptp(f) > 0.05  # the samples do differ
