@@ -337,3 +337,28 @@ def test_the_rest_state_of_a_plant_stiffer_or_softer_than_the_controllers_spring
     tau = res.records["tau"]
     assert np.all(np.abs(tau - tau[:, :1]) <= 1e-9 * np.abs(tau[:, :1]))
     assert np.any(np.abs(tau[:, 0] - np.tile(levels, 3)) > 1e-3)  # mismatch: tau != tau_ref
+
+
+def test_the_batched_newton_solve_itself_finds_the_rest_states_of_mismatched_plants():
+    """The robust per-scenario fallback must stay a fallback: Newton on the packed rows closes
+    every mismatched rest state on its own, and they are where the loop does not move."""
+    from nsea_control.model import Blob
+    from nsea_control.sim.equilibrium import equilibrium_rows, equilibrium_state
+    from nsea_control.sim.simulate import _rows
+
+    cfg = load_config("paper_sim")
+    p = profile_from_config(cfg)
+    gs = scheduled_controller(cfg, sampled=False)
+    models = [ActuatorModel.paper(cfg.actuator, SinhProfile(p.k0 * s, p.lam, p.alpha_max))
+              for s in (0.9, 0.95, 1.05, 1.1)]  # fmt: skip
+    refs = np.array([1.0, 5.0, 9.0, 10.0])
+    blob = Blob()
+    pf, cf = _rows(models, blob), _rows([gs] * 4, blob)
+    guess = np.stack([m.state_at_rest(r) for m, r in zip(models, refs, strict=True)])
+    guess1 = np.stack([m.state_at_rest(r + 1.0) for m, r in zip(models, refs, strict=True)])
+    signals = np.stack([refs, np.zeros(4), np.zeros(4)], axis=1)
+    X, at_rest = equilibrium_rows(pf, cf, blob.array(), guess, guess1, signals, 2)
+    assert at_rest.all()
+    assert np.all(np.abs(X[:, 0] - guess[:, 0]) > 1e-4)  # the guesses were not at rest
+    for j, m in enumerate(models):
+        np.testing.assert_allclose(X[j], equilibrium_state(m, gs, refs[j]), rtol=1e-9, atol=1e-12)
