@@ -9,8 +9,8 @@ at 200 Hz, without and with one sample of delay. Contenders are timed interleave
 from __future__ import annotations
 
 import os
-import statistics
-import time
+import sys
+from pathlib import Path
 
 import control as ct
 import numpy as np
@@ -18,17 +18,8 @@ import numpy as np
 from nsea_control import load_config
 from nsea_control.design import discrete_lqr_sweep
 
-
-def interleaved_medians(funcs, repeats: int) -> list[float]:
-    """Median wall time of each function, the repeats interleaved so that load spikes of the
-    shared machine hit every contender alike."""
-    times: list[list[float]] = [[] for _ in funcs]
-    for _ in range(repeats):
-        for j, func in enumerate(funcs):
-            start = time.perf_counter()
-            func()
-            times[j].append(time.perf_counter() - start)
-    return [statistics.median(t) for t in times]
+sys.path.insert(0, str(Path(__file__).parent))
+from _timing import interleaved_medians
 
 
 def _dlqr_loop(sweep) -> None:

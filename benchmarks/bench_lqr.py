@@ -6,8 +6,8 @@ Targets (issue 2): the closed form is >= 10,000x faster per grid point than a py
 
 from __future__ import annotations
 
-import statistics
-import time
+import sys
+from pathlib import Path
 
 import control as ct
 import numpy as np
@@ -15,17 +15,8 @@ import numpy as np
 from nsea_control import Config, lqr_sweep
 from nsea_control.plant import linear_plant
 
-
-def interleaved_medians(funcs, repeats: int) -> list[float]:
-    """Median wall time of each function, the repeats interleaved so that load spikes of the
-    shared machine hit every contender alike."""
-    times: list[list[float]] = [[] for _ in funcs]
-    for _ in range(repeats):
-        for j, func in enumerate(funcs):
-            start = time.perf_counter()
-            func()
-            times[j].append(time.perf_counter() - start)
-    return [statistics.median(t) for t in times]
+sys.path.insert(0, str(Path(__file__).parent))
+from _timing import interleaved_medians
 
 
 def main() -> int:

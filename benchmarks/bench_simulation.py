@@ -32,6 +32,7 @@ from scipy.integrate import solve_ivp
 
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
+from _timing import interleaved  # noqa: E402  (a sibling module of the benchmarks)
 
 N_SCENARIOS = 10_002  # 3334 levels x 3 controllers
 N_STEPS = 6000
@@ -46,19 +47,6 @@ def _median(fn, repeats: int) -> tuple[float, object]:
         out = fn()
         times.append(time.perf_counter() - t)
     return statistics.median(times), out
-
-
-def _interleaved(contenders: dict, rounds: int) -> dict[str, tuple[float, object]]:
-    """Median time and last output of each contender, run in turn ``rounds`` times, so that the
-    load of a shared machine hits every contender alike."""
-    times: dict[str, list[float]] = {name: [] for name in contenders}
-    outputs: dict[str, object] = {}
-    for _ in range(rounds):
-        for name, fn in contenders.items():
-            t = time.perf_counter()
-            outputs[name] = fn()
-            times[name].append(time.perf_counter() - t)
-    return {name: (statistics.median(times[name]), outputs[name]) for name in contenders}
 
 
 def _levels(n: int) -> np.ndarray:
@@ -165,7 +153,7 @@ def _steps_section(cfg) -> tuple[list[str], bool]:
         **{name: (lambda kern=kern: _hand(cfg, batch_ctrls, levels, x0, kern))
            for name, kern in kernels.items()},
     }  # fmt: skip
-    timed = _interleaved(contenders, ROUNDS)
+    timed = interleaved(contenders, ROUNDS)
     study_t, study = timed["study"]
     integ_t, _ = timed["integrator"]
     hand = {name: timed[name] for name in kernels}
