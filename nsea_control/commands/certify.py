@@ -12,7 +12,7 @@ from ..analysis.certificate import SOLVERS
 from ..analysis.lpv import CONTROLLERS
 from ..analysis.rates import EXAMPLE_SUPPLY_V
 from ..exceptions import ConfigError
-from ..studies import certify_study
+from ..studies.certify import certify_study, check_controller_names
 from ._common import (
     add_config_arguments,
     config_from_args,
@@ -108,14 +108,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _controllers(text: str) -> list[str]:
     names = [c.strip() for c in text.split(",") if c.strip()]
-    bad = [c for c in names if c not in CONTROLLERS]
-    if bad or not names:
-        raise ConfigError(
-            "--controllers",
-            f"unknown controller {bad[0]!r}" if bad else "is empty",
-            ", ".join(CONTROLLERS),
-        )
-    return names
+    return check_controller_names(names, "--controllers", "")
 
 
 def _study(args, config):

@@ -17,7 +17,13 @@ from ..config import as_config
 from ..design.lqr import lqr_sweep
 from ..exceptions import ConfigError
 
-__all__ = ["CertifyRecord", "CertifyStudy", "certify_study", "families_from_config"]
+__all__ = [
+    "CertifyRecord",
+    "CertifyStudy",
+    "certify_study",
+    "check_controller_names",
+    "families_from_config",
+]
 
 EVERY_MOTION = "certified for every motion of this actuator"
 
@@ -227,15 +233,20 @@ def certify_study(
     )  # fmt: skip
 
 
-def _controllers(config, names: Sequence[str]) -> dict[str, Any]:
+def check_controller_names(names: Sequence[str], key: str = "controllers",
+                           source: str = "argument") -> list[str]:  # fmt: skip
+    """``names`` as a list when each is one of :data:`CONTROLLERS` and there is at least one,
+    else a :class:`ConfigError` on ``key`` from ``source``."""
+    names = list(names)
     bad = [c for c in names if c not in CONTROLLERS]
     if bad or not names:
-        raise ConfigError(
-            "controllers",
-            f"unknown controller {bad[0]!r}" if bad else "is empty",
-            ", ".join(CONTROLLERS),
-            "argument",
-        )
+        raise ConfigError(key, f"unknown controller {bad[0]!r}" if bad else "is empty",
+                          ", ".join(CONTROLLERS), source)  # fmt: skip
+    return names
+
+
+def _controllers(config, names: Sequence[str]) -> dict[str, Any]:
+    names = check_controller_names(names)
     sweep = lqr_sweep(config)
     out = {}
     for name in names:
