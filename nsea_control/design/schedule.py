@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
+from .._machine import available_memory_bytes
 from .._version import __version__
 from ..exceptions import ConfigError, DesignError
 from ..params import Config, require_config
@@ -368,12 +369,7 @@ def _check_grid_budget(config, engine: str) -> None:
     sched = config.schedule
     n = len(sched.k_values) if sched.k_values is not None else sched.n_points
     seconds = n * _SECONDS_PER_POINT.get(engine, 1e-3)
-    try:
-        with open("/proc/meminfo") as f:
-            avail = next(1024.0 * float(line.split()[1]) for line in f
-                         if line.startswith("MemAvailable:"))  # fmt: skip
-    except (OSError, StopIteration):
-        avail = 8e9
+    avail = available_memory_bytes()
     limit_s = config.simulation.time_budget_s
     if n * _BYTES_PER_POINT > 0.5 * avail:
         raise ConfigError("schedule.n_points", f"{n:g} grid points need about "

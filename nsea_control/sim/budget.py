@@ -4,26 +4,13 @@ from __future__ import annotations
 
 import os
 
+from .._machine import available_memory_bytes
+
 __all__ = ["SECONDS_PER_SCENARIO_STEP", "available_memory_bytes", "estimate_run"]
 
 SECONDS_PER_SCENARIO_STEP = 1.5e-7
 """Conservative cost of one RK4 step of one scenario on one core [s] (``make bench`` measures
 about a third of it for the paper's loop)."""
-
-
-def available_memory_bytes() -> float:
-    """Memory this machine has available [bytes] (half the physical memory if unknown)."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return 1024.0 * float(line.split()[1])
-    except OSError:
-        pass
-    try:
-        return 0.5 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        return 8e9
 
 
 def estimate_run(n_scenarios: int, n_steps: int, n_recorded: int) -> tuple[float, float]:
