@@ -36,7 +36,7 @@ browser:
 
 test: $(STAMP)
 	-@timeout 240 $(MAKE) --no-print-directory browser || echo "chromium: install timed out; the browser test will be skipped"
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto
 
 # Sphinx, warnings as errors; the notebooks are executed by myst-nb (NB_EXECUTE=off skips that).
 SPHINXOPTS ?= -W --keep-going -j 1
