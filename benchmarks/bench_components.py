@@ -9,7 +9,9 @@ integrator alone on the packed batch. Ratios are against the paper's plant of th
 Components: Coulomb + Stribeck friction (tau_c 2 mNm, tau_s 3 mNm at the motor, w_s 1 rad/s,
 w_eps 0.02 rad/s: the steps still settle); a load (J_L 0.01 kg m^2, b_L 0.05 Nms/rad, k_env
 200 Nm/rad, tau_d 0.5 Nm: an environment spring, so that every level has a rest state); both
-together; and ten times the friction (tau_s 30 mNm, 1.3 Nm at the output), where the LQR without
+together; the motor electrics with a PI current loop sampled at 10 kHz (the example motor of
+``[motor]``, 1 kHz current bandwidth: two more states and a sample every step); and ten times the
+friction (tau_s 30 mNm, 1.3 Nm at the output), where the LQR without
 integral action leaves most steps outside their 2 % band: the same compiled work, but the study
 then linearises the loop of every unsettled scenario for its status.
 """
@@ -31,11 +33,13 @@ FRICTION = ["friction.tau_c_Nm=0.002", "friction.tau_s_Nm=0.003", "friction.w_s_
 HEAVY = ["friction.tau_c_Nm=0.02", "friction.tau_s_Nm=0.03", "friction.w_s_rad_s=1",
          "friction.w_eps_rad_s=0.02"]  # fmt: skip
 LOAD = ["load.J_L=0.01", "load.b_L=0.05", "load.k_env=200", "load.tau_d_Nm=0.5"]
+DRIVE = ["drive.kind='current_loop'", "drive.rate_hz=10000", "drive.bandwidth_hz=1000"]
 CASES = {
     "paper plant (eq 7)": [],
     "+ Coulomb/Stribeck friction": FRICTION,
     "+ load (J_L, b_L, k_env, tau_d)": LOAD,
     "+ friction + load": FRICTION + LOAD,
+    "+ motor electrics, PI current loop at 10 kHz": DRIVE,
     "+ 10x friction (steps not settled)": HEAVY,
 }
 

@@ -28,8 +28,8 @@ from .controllers import (
 from .design.lqr import LQRSweep, lqr_sweep
 from .design.schedule import fit_schedule
 from .exceptions import ConfigError, DesignError, DesignFieldError
-from .model import ActuatorModel, Load, StribeckFriction
-from .params import Config
+from .model import ActuatorModel, CurrentLoopDrive, IdealCurrentSource, Load, StribeckFriction
+from .params import Config, check_hardware
 from .profile import PolynomialProfile, Profile, SinhProfile, TableProfile
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -385,7 +385,9 @@ def actuator_model(
     """The actuator model of a config: the paper's composition with the config's spring and the
     components its sections turn on.
 
-    ``[friction]`` with ``tau_s_Nm > 0`` adds Coulomb and Stribeck friction to the viscous
+    ``[drive]`` with ``kind = "current_loop"`` puts the motor electrics (``[motor]``) and a PI
+    current loop in place of the ideal current source; ``[friction]`` with ``tau_s_Nm > 0``
+    adds Coulomb and Stribeck friction to the viscous
     ``actuator.R_m``; ``[load]`` with a finite ``J_L`` puts a load on the output.
 
     Parameters
@@ -417,6 +419,16 @@ def actuator_model(
                           "0 < J_L < inf kg m^2", config.origin("load.J_L"))  # fmt: skip
     model = ActuatorModel.paper(config.actuator, spring,
                                 output="imposed" if output == "imposed" else "fixed")  # fmt: skip
+    check_hardware(config)
+    if config.drive.on:
+        m, d = config.motor, config.drive
+        model = model.replace(drive=CurrentLoopDrive(
+            R_w=m.R_w, L=m.L, k_e=config.actuator.g_m, V_bus=m.V_bus, rate_hz=d.rate_hz,
+            bandwidth_hz=d.bandwidth_hz, current_limit_A=d.current_limit_A))  # fmt: skip
+    elif config.drive.current_limit_A < math.inf:
+        model = model.replace(
+            drive=IdealCurrentSource(current_limit_A=config.drive.current_limit_A)
+        )
     f = config.friction
     if f.on:
         model = model.replace(friction=StribeckFriction(
@@ -426,6 +438,54 @@ def actuator_model(
         model = model.replace(output=Load(J_L=load.J_L, b_L=load.b_L, k_env=load.k_env,
                                           tau_d=load.tau_d_Nm))  # fmt: skip
     return model
+
+
+EXTENSION_SECTIONS = ("drive", "friction", "load", "sensors", "gearbox", "plant")
+"""Config sections of the components beyond the paper's plant (each has an ``on`` property)."""
+
+
+def extensions(config: Config | str | Path) -> dict[str, dict]:
+    """The components beyond the paper's plant that a config turns on, with their settings, and
+    the controller's sampling when it is sampled (``{}``: the paper's plant, continuous control).
+
+    Examples
+    --------
+    >>> from nsea_control import load_config
+    >>> extensions(load_config("paper_sim"))
+    {}
+    >>> sorted(extensions(load_config("paper_sim", ["drive.kind='current_loop'"])))
+    ['drive']
+    """
+    config = as_config(config)
+    out: dict[str, dict] = {}
+    for name in EXTENSION_SECTIONS:
+        section = getattr(config, name, None)
+        if section is not None and getattr(section, "on", False):
+            out[name] = section.to_dict()
+    c = config.controller
+    if c.sampled:
+        out["controller"] = {"sampled": True, "rate_hz": c.rate_hz, "design": c.design,
+                             "derivative_filter_hz": c.derivative_filter_hz}  # fmt: skip
+    return out
+
+
+def extensions_text(config: Config | str | Path) -> str:
+    """One line naming what :func:`extensions` turns on, for tables and reports."""
+    ext = extensions(config)
+    if not ext:
+        return "paper's plant (ideal current source, viscous friction, fixed output, exact " \
+            "sensing), continuous controller"  # fmt: skip
+    parts = []
+    for name, fields in ext.items():
+        kind = fields.get("kind")
+        if name == "controller":
+            parts.append(f"sampled controller at {fields['rate_hz']:g} Hz ({fields['design']})")
+        elif name == "drive":
+            parts.append(f"current loop at {fields['rate_hz']:g} Hz, {fields['bandwidth_hz']:g}"
+                         " Hz bandwidth")  # fmt: skip
+        else:
+            parts.append(f"{name} ({kind})" if isinstance(kind, str) else name)
+    return "extensions on: " + ", ".join(parts)
 
 
 def _finish(config: Config, law: Controller, sampled: bool | None) -> Controller:

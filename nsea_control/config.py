@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from .exceptions import ConfigError
-from .params import SECTIONS, Config
+from .params import SECTIONS, Config, check_hardware
 
 __all__ = ["as_config", "dump_config", "load_config", "parse_override", "shipped_configs"]
 
@@ -264,6 +264,7 @@ def load_config(
         raise exc.with_source("--set" if field_key in overridden else source) from None
     config = dataclasses.replace(config, file=source, overrides=overrides)
     _check_files(config)
+    check_hardware(config)
     return config
 
 

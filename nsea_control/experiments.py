@@ -35,6 +35,7 @@ import numpy as np
 
 from ._version import __version__
 from .analysis.loop import bandwidth_rad_s, closed_loop, frequency_response, loop_stable
+from .analysis.thermal import winding_temperature
 from .build import (
     actuator_model,
     controllers_from_config,
@@ -196,26 +197,28 @@ def _simulate(config: Config, *args, dt_key: str = "simulation.dt_s", **kwargs) 
 
 
 def scenario_status(
-    hit_range_limit, nonfinite, settled=True, saturated=False, linear_unstable=False
-) -> list[str]:
+    hit_range_limit, nonfinite, settled=True, saturated=False, linear_unstable=False,
+    voltage_limited=False,
+) -> list[str]:  # fmt: skip
     """One word per scenario for tables: why a run is not ``"ok"``.
 
     A scenario fails when it reached the end of the spring's range, produced NaN/inf or did not
     settle. Its status is then ``"unstable"`` when the loop linearised at the operating point is
     unstable (:func:`~nsea_control.controllers.linearised_loop_stable`); otherwise the fact:
-    ``"range limit"`` (magnets touch), ``"diverged"`` (NaN/inf), ``"current limit"`` (did not
-    settle with the current saturated) or ``"not settled"``. Arguments broadcast (bool arrays).
+    ``"range limit"`` (magnets touch), ``"diverged"`` (NaN/inf), ``"voltage limit"`` (did not
+    settle with the current loop's voltage at the bus voltage: back-EMF), ``"current limit"``
+    (did not settle with the current saturated) or ``"not settled"``. Arguments broadcast
+    (bool arrays).
 
     Examples
     --------
     >>> scenario_status([False, True, True], [False, False, True], linear_unstable=[0, 0, 1])
     ['ok', 'range limit', 'unstable']
     """
-    flags = (hit_range_limit, nonfinite, settled, saturated, linear_unstable)
-    r, n, st, sat, lu = np.broadcast_arrays(*(np.asarray(v, dtype=bool) for v in flags))
-    fact = np.where(
-        r, "range limit", np.where(n, "diverged", np.where(sat, "current limit", "not settled"))
-    )
+    flags = (hit_range_limit, nonfinite, settled, saturated, linear_unstable, voltage_limited)
+    r, n, st, sat, lu, vl = np.broadcast_arrays(*(np.asarray(v, dtype=bool) for v in flags))
+    limit = np.where(vl, "voltage limit", np.where(sat, "current limit", "not settled"))
+    fact = np.where(r, "range limit", np.where(n, "diverged", limit))
     out = np.where(~(r | n | ~st), "ok", np.where(lu, "unstable", fact))
     return [str(v) for v in out.ravel()]
 
@@ -271,12 +274,16 @@ class StepStudy:
     """The loop settled near its target (finite, final 10 % within half a step of it),
     shape (n_scenarios,), bool."""
     status: tuple[str, ...]
-    """``"ok"``, ``"range limit"``, ``"diverged"``, ``"current limit"`` or ``"unstable"`` per
-    scenario (see :func:`scenario_status`)."""
+    """``"ok"``, ``"range limit"``, ``"diverged"``, ``"voltage limit"``, ``"current limit"``,
+    ``"unstable"`` per scenario (see :func:`scenario_status`), or ``"winding limit"`` (a run
+    that settled but heated the winding past ``thermal.T_max_C``)."""
     config: Config = field(repr=False)
     """Config of the study (provenance)."""
     version: str = __version__
     """nsea-control version."""
+    winding_peak_C: np.ndarray | None = None
+    """Hottest winding temperature of each run [degC] (two-node thermal model,
+    :mod:`nsea_control.analysis.thermal`; ``None`` when the current was not recorded)."""
 
     @property
     def success(self) -> bool:
@@ -301,6 +308,9 @@ class StepStudy:
                     "stable": bool(self.stable[j]),
                     "nonfinite": bool(s.nonfinite[j]),
                     "status": self.status[j],
+                    "winding_peak_C": None
+                    if self.winding_peak_C is None
+                    else float(self.winding_peak_C[j]),
                 }
             )
         return out
@@ -358,7 +368,10 @@ def _step_grid(config: Config, batch: Sequence[Controller]) -> tuple[float, int,
     """Step [s], step count and step instant of the step study."""
     dt = config.simulation.dt_s
     sampled = [c for c in batch if c.sampled]
-    if sampled:
+    if config.drive.on:  # a whole number of steps per sample of the current loop
+        Ts = 1.0 / config.drive.rate_hz
+        dt = Ts / math.ceil(Ts / dt - 1e-9)
+    elif sampled:
         Ts = 1.0 / sampled[0].rate_hz
         dt = Ts / math.ceil(Ts / dt - 1e-9)
     n_steps = math.ceil(config.step.duration_s / dt - 1e-9)
@@ -445,10 +458,16 @@ def _step_result(sim, names, tau_from, tau_to, t_step, model, batch, config) -> 
     lin_unstable[idx] = _linear_unstable([model] * idx.size, [batch[j] for j in idx],
                                          tau_to[idx])  # fmt: skip
     status = scenario_status(sim.hit_range_limit, sim.nonfinite, settled, sim.saturated,
-                             lin_unstable)  # fmt: skip
+                             lin_unstable, sim.voltage_limited_flags)  # fmt: skip
+    peak = None
+    if "current" in sim.records:
+        peak = winding_temperature(config, sim.t, sim.current, runaway="inf").peak_C
+        status = ["winding limit" if s == "ok" and p > config.thermal.T_max_C else s
+                  for s, p in zip(status, peak, strict=True)]  # fmt: skip
     return StepStudy(
         controller=tuple(names), tau_from=tau_from, tau_to=tau_to, t_step=t_step,
         simulation=sim, metrics=m, stable=stable, status=tuple(status), config=config,
+        winding_peak_C=peak,
     )  # fmt: skip
 
 
@@ -470,7 +489,11 @@ def _sine_grid(config: Config, freqs: np.ndarray, ctrls: Sequence[Controller]):
     dt = T / n_pp
     n_steps = periods * n_pp
     sampled = np.array([c.sampled for c in ctrls])
-    if sampled.any():
+    if config.drive.on:  # a whole number of steps per sample of the current loop
+        Ts = 1.0 / config.drive.rate_hz
+        dt = Ts / np.ceil(Ts / dt - 1e-9)
+        n_steps = int(np.max(np.ceil(periods * T / dt - 1e-9)))
+    elif sampled.any():
         Ts = np.array([1.0 / c.rate_hz if c.sampled else np.nan for c in ctrls])
         dt = np.where(sampled, Ts / np.ceil(Ts / dt - 1e-9), dt)
         n_steps = int(np.max(np.ceil(periods * T / dt - 1e-9)))
@@ -549,13 +572,17 @@ class _SineFlags:
 
     @property
     def status(self) -> np.ndarray:
-        """``"ok"``, ``"unstable"``, ``"range limit"``, ``"diverged"`` or ``"current limit"``
-        (the command saturated at some frequency: the response is the limit's, not the loop's)
+        """``"ok"``, ``"unstable"``, ``"range limit"``, ``"diverged"``, ``"voltage limit"`` or
+        ``"current limit"`` (the voltage or the command saturated at some frequency: the
+        response is the limit's, not the loop's)
         per (plant, level), see :func:`scenario_status`; shape (n_plants, n_levels)."""
         r = self.hit_range_limit.any(axis=-1)  # type: ignore[attr-defined]
         n = self.nonfinite.any(axis=-1)  # type: ignore[attr-defined]
         sat = self.saturated.any(axis=-1)  # type: ignore[attr-defined]
-        status = scenario_status(r, n, ~sat, sat, self.linear_unstable)  # type: ignore[attr-defined]
+        volts = self.voltage_limited  # type: ignore[attr-defined]
+        vl = False if volts is None else volts.any(axis=-1)
+        status = scenario_status(r, n, ~(sat | vl), sat, self.linear_unstable,  # type: ignore[attr-defined]
+                                 vl)  # fmt: skip
         return np.array(status).reshape(r.shape)
 
     @property
@@ -600,6 +627,9 @@ class TrackingStudy(_SineFlags):
     """Config of the study."""
     version: str = __version__
     """nsea-control version."""
+    voltage_limited: np.ndarray | None = None
+    """A current loop's voltage reached the bus voltage, same shape as ``saturated``, bool
+    (``None``: no current loop)."""
 
     @property
     def gain(self) -> np.ndarray:
@@ -736,6 +766,7 @@ def tracking_study(
         hit_range_limit=sim.hit_range_limit.reshape(shape),
         nonfinite=sim.nonfinite.reshape(shape),
         saturated=sim.saturated.reshape(shape),
+        voltage_limited=sim.voltage_limited_flags.reshape(shape),
         dt_s=sim.dt.reshape(shape),
         linear_unstable=_linear_unstable_grid(plants, offsets),
         config=config,
@@ -771,6 +802,9 @@ class TransparencyStudy(_SineFlags):
     """Config of the study."""
     version: str = __version__
     """nsea-control version."""
+    voltage_limited: np.ndarray | None = None
+    """A current loop's voltage reached the bus voltage, same shape as ``saturated``, bool
+    (``None``: no current loop)."""
 
     @property
     def error_amp(self) -> np.ndarray:
@@ -893,6 +927,7 @@ def transparency_study(
         hit_range_limit=sim.hit_range_limit.reshape(shape),
         nonfinite=sim.nonfinite.reshape(shape),
         saturated=sim.saturated.reshape(shape),
+        voltage_limited=sim.voltage_limited_flags.reshape(shape),
         linear_unstable=_linear_unstable_grid(plants, refs),
         config=config,
     )

@@ -6,7 +6,8 @@ value against that range and raises :class:`~nsea_control.exceptions.ConfigError
 (``actuator.I_m``) and the range. The defaults are the paper's simulation values
 (``configs/paper_sim.toml``), so ``Config()`` is the paper's setup.
 
-Fields whose names end in ``_deg``, ``_mm``, ``_hz``, ``_s`` or ``_Nm`` hold those units; everything
+Fields whose names end in ``_deg``, ``_mm``, ``_hz``, ``_s``, ``_Nm``, ``_A`` or ``_C`` (degrees
+Celsius) hold those units; everything
 else is SI. Derived SI values are properties (``ProfileParams.alpha_max`` [rad]).
 """
 
@@ -27,17 +28,21 @@ __all__ = [
     "ActuatorParams",
     "Config",
     "ControllerParams",
+    "DriveParams",
     "ElementParams",
     "FrictionParams",
     "LQRParams",
     "LoadParams",
+    "MotorParams",
     "ProfileParams",
     "ScheduleParams",
     "SimulationParams",
     "StepParams",
+    "ThermalParams",
     "TrackingParams",
     "TransparencyParams",
     "UncertaintyParams",
+    "check_hardware",
     "require_config",
 ]
 
@@ -258,6 +263,110 @@ class ActuatorParams(_Params):
     def input_gain(self) -> float:
         """Motor torque per unit of control input: ``g_m`` for current, 1 for torque [Nm/unit]."""
         return self.g_m if self.input == "current" else 1.0
+
+
+@dataclass(frozen=True)
+class MotorParams(_Params):
+    """Motor electrics (SPEC section 7): ``L i' = v - R_w i - k_e theta'`` with the back-EMF
+    constant ``k_e = actuator.g_m`` (SI). A current-loop drive integrates them; the thermal model
+    and the voltage limits read them. The defaults are EXAMPLE values of a 24 V motor with the
+    paper's torque constant (no-load speed ``V_bus / g_m`` = 457 rad/s), not a datasheet's."""
+
+    SECTION: ClassVar[str] = "motor"
+
+    R_w: float = _param(
+        0.3, lo=0, hi=1e3, lo_open=True, unit="Ohm", doc="winding (terminal) resistance"
+    )
+    """Winding resistance, terminal to terminal [Ohm]."""
+    L: float = _param(2e-4, lo=0, hi=10, lo_open=True, unit="H", doc="winding inductance")
+    """Winding inductance, terminal to terminal [H]."""
+    V_bus: float = _param(24.0, lo=0, hi=1e4, lo_open=True, unit="V", doc="bus voltage")
+    """Supply voltage of the drive: its output saturates at ``+-V_bus`` [V]."""
+
+
+@dataclass(frozen=True)
+class DriveParams(_Params):
+    """The motor drive (SPEC section 7): an ideal current source (the paper's), or a PI current
+    loop on the motor electrics (``[motor]``) at its own rate, its voltage saturating at
+    ``+-motor.V_bus``; either with a current limit."""
+
+    SECTION: ClassVar[str] = "drive"
+
+    kind: str = _param(
+        "ideal", "str", choices=("ideal", "current_loop"),
+        doc="drive: ideal current source, or a PI current loop on the motor electrics",
+    )  # fmt: skip
+    """``"ideal"`` (current follows the command at once) or ``"current_loop"``."""
+    current_limit_A: float = _param(
+        _INF, lo=0, hi=_INF, lo_open=True, unit="A", doc="largest current the drive delivers"
+    )
+    """Current limit of the drive [A] (``inf``: none)."""
+    rate_hz: float = _param(
+        10_000.0, lo=0, hi=1e7, lo_open=True, unit="Hz", doc="sample rate of the current loop"
+    )
+    """Sample rate of the PI current loop [Hz]."""
+    bandwidth_hz: float = _param(
+        1000.0, lo=0, hi=1e6, lo_open=True, unit="Hz",
+        doc="bandwidth the current loop's gains are set for (K_p = 2 pi f L, K_i = 2 pi f R_w)",
+    )  # fmt: skip
+    """Bandwidth of the closed current loop [Hz]."""
+
+    @property
+    def on(self) -> bool:
+        """Whether the drive is a current loop on the motor electrics."""
+        return self.kind == "current_loop"
+
+    def _check(self) -> None:
+        if self.on and self.bandwidth_hz > self.rate_hz / 5.0:
+            self._fail("bandwidth_hz", f"{self.bandwidth_hz:g} is above a fifth of the loop's "
+                       f"rate_hz = {self.rate_hz:g}",
+                       f"bandwidth_hz <= rate_hz / 5 = {self.rate_hz / 5:g} Hz")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ThermalParams(_Params):
+    """Two-node thermal model of the motor (SPEC section 7): winding -> housing (``R_th1``,
+    winding time constant), housing -> ambient (``R_th2``, housing time constant); the winding's
+    resistance rises with its temperature (copper, 0.0039 /K, ``motor.R_w`` at ambient). Gives
+    the rated (continuous) and peak output torque and the winding temperature over a run. The
+    defaults are EXAMPLE values of a small flat brushless motor, not a datasheet's."""
+
+    SECTION: ClassVar[str] = "thermal"
+
+    R_th1: float = _param(
+        1.9, lo=0, hi=1e3, lo_open=True, unit="K/W", doc="thermal resistance winding-housing"
+    )
+    """Thermal resistance from the winding to the housing [K/W]."""
+    R_th2: float = _param(
+        3.6, lo=0, hi=1e3, lo_open=True, unit="K/W", doc="thermal resistance housing-ambient"
+    )
+    """Thermal resistance from the housing to the ambient [K/W]."""
+    tau_winding_s: float = _param(
+        25.0, lo=0, hi=1e6, lo_open=True, unit="s", doc="thermal time constant of the winding"
+    )
+    """Thermal time constant of the winding, ``R_th1 C_winding`` [s]."""
+    tau_housing_s: float = _param(
+        190.0, lo=0, hi=1e7, lo_open=True, unit="s", doc="thermal time constant of the housing"
+    )
+    """Thermal time constant of the housing, ``R_th2 C_housing`` [s]."""
+    T_ambient_C: float = _param(
+        25.0, lo=-100, hi=200, unit="degC", doc="ambient temperature (and of the run's start)"
+    )
+    """Ambient temperature, and the temperature a run starts at [degC]."""
+    T_max_C: float = _param(
+        125.0, lo=-100, hi=400, unit="degC", doc="largest allowed winding temperature"
+    )
+    """Largest allowed winding temperature [degC]."""
+    peak_current_A: float = _param(
+        _INF, lo=0, hi=_INF, lo_open=True, unit="A",
+        doc="peak current of the motor (inf: the drive's limit, else what the bus drives)",
+    )  # fmt: skip
+    """Peak (short-time) current [A]; ``inf``: the drive's current limit, or ``V_bus / R_w``."""
+
+    def _check(self) -> None:
+        if self.T_max_C <= self.T_ambient_C:
+            self._fail("T_max_C", f"{self.T_max_C:g} is not above T_ambient_C = "
+                       f"{self.T_ambient_C:g}", f"T_max_C > {self.T_ambient_C:g} degC")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -884,6 +993,9 @@ class UncertaintyParams(_Params):
 
 SECTIONS: dict[str, tuple[str, type[_Params]]] = {
     "actuator": ("actuator", ActuatorParams),
+    "motor": ("motor", MotorParams),
+    "drive": ("drive", DriveParams),
+    "thermal": ("thermal", ThermalParams),
     "friction": ("friction", FrictionParams),
     "load": ("load", LoadParams),
     "lqr": ("lqr", LQRParams),
@@ -910,6 +1022,12 @@ class Config:
 
     actuator: ActuatorParams = field(default_factory=ActuatorParams)
     """Motor and gearbox."""
+    motor: MotorParams = field(default_factory=MotorParams)
+    """Motor electrics (example values by default; used by a current-loop drive)."""
+    drive: DriveParams = field(default_factory=DriveParams)
+    """Motor drive (an ideal current source by default)."""
+    thermal: ThermalParams = field(default_factory=ThermalParams)
+    """Two-node thermal model of the motor (example values by default)."""
     friction: FrictionParams = field(default_factory=FrictionParams)
     """Motor-side Coulomb and Stribeck friction (off by default)."""
     load: LoadParams = field(default_factory=LoadParams)
@@ -976,6 +1094,68 @@ class Config:
                 node = node.setdefault(p, {})
             node[last] = section.to_dict()
         return out
+
+
+def check_hardware(config: Config) -> None:
+    """Refuse hardware whose parts cannot work together (one :class:`ConfigError` naming the
+    field, the bound and where it came from).
+
+    With a current-loop drive: the control input must be the current; the drive's current limit
+    must be one the bus can drive through the winding at rest (``V_bus / R_w``); the current loop
+    must run at least as fast as a sampled torque controller.
+
+    Examples
+    --------
+    >>> cfg = Config(drive=DriveParams(kind="current_loop", current_limit_A=100.0))
+    >>> check_hardware(cfg)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    nsea_control.exceptions.ConfigError: <defaults>: drive.current_limit_A: 100 A is above ...
+    """
+    d, m = config.drive, config.motor
+    if not d.on:
+        return
+    problems = []
+    if config.actuator.input != "current":
+        problems.append(
+            (
+                "actuator.input",
+                f"{config.actuator.input!r}: a current-loop drive takes a current command",
+                "'current' with drive.kind = 'current_loop'",
+            )
+        )
+    stall = m.V_bus / m.R_w
+    if math.isfinite(d.current_limit_A) and d.current_limit_A > stall:
+        problems.append(
+            (
+                "drive.current_limit_A",
+                f"{d.current_limit_A:g} A is above what "
+                f"motor.V_bus / motor.R_w = {stall:.4g} A can drive",
+                f"current_limit_A <= {stall:.4g} A",
+            )
+        )
+    c = config.controller
+    if c.sampled and d.rate_hz < c.rate_hz:
+        problems.append(
+            (
+                "drive.rate_hz",
+                f"{d.rate_hz:g} Hz: the current loop is slower than "
+                f"the torque controller (controller.rate_hz = {c.rate_hz:g} Hz)",
+                f"rate_hz >= {c.rate_hz:g} Hz",
+            )
+        )
+    ratio = d.rate_hz / c.rate_hz
+    if c.sampled and abs(ratio - round(ratio)) > 1e-9 * ratio:
+        problems.append(
+            (
+                "drive.rate_hz",
+                f"{d.rate_hz:g} Hz is not a whole multiple of controller.rate_hz = "
+                f"{c.rate_hz:g} Hz (the two loops share one clock)",
+                f"rate_hz = m x {c.rate_hz:g} Hz, m = 1, 2, ...",
+            )
+        )
+    for key, problem, allowed in problems[:1]:
+        raise ConfigError(key, problem, allowed, config.source)
 
 
 def require_config(config: Any, name: str = "config") -> Config:

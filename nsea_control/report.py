@@ -44,6 +44,7 @@ import numpy as np
 
 from . import experiments
 from ._version import __version__
+from .build import extensions, extensions_text
 from .config import dump_config
 from .exceptions import ConfigError, NseaError
 from .params import Config
@@ -176,7 +177,8 @@ class Report:
     def to_dict(self) -> dict[str, Any]:
         """The report's ``summary.json`` content.
 
-        Keys: ``command`` (``"report"``), ``config``, ``config_name``, ``version``,
+        Keys: ``command`` (``"report"``), ``config``, ``config_name``, ``extensions`` (the
+        components beyond the paper's plant that were on), ``version``,
         ``created_utc``, ``runtime_s`` [s], ``success``; ``studies`` = ``{study: {"status",
         "reason", "headline", "runtime_s"}}``; ``skipped`` = ``{study: "status: reason"}`` for
         every study that did not run; and one key per study (``element``, ``gains``, ``step``,
@@ -187,6 +189,7 @@ class Report:
             "command": "report",
             "config": self.config.source,
             "config_name": self.config.name,
+            "extensions": extensions(self.config),
             "version": self.version,
             "created_utc": self.created_utc,
             "runtime_s": round(self.runtime_s, 4),
@@ -921,6 +924,7 @@ def report_html(report: Report, figures: Mapping[str, Sequence[bytes]]) -> str:
         f"<h1>nsea-control report: {esc(cfg.name)}</h1>",
         '<table class="meta"><tbody>',
         f"<tr><th>config</th><td>{esc(cfg.name)} ({esc(cfg.source)})</td></tr>",
+        f"<tr><th>model</th><td>{esc(extensions_text(cfg))}</td></tr>",
         f"<tr><th>nsea-control version</th><td>{esc(report.version)}</td></tr>",
         f"<tr><th>created (UTC)</th><td>{esc(report.created_utc)}</td></tr>",
         f"<tr><th>run time</th><td>{report.runtime_s:.2f} s (all studies)</td></tr>",

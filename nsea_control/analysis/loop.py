@@ -51,7 +51,9 @@ class OperatingPoint:
 
 def _unlimited(controller: Controller) -> Controller:
     """The controller without its current limit: the linearised loop is the unsaturated one
-    (saturation alone does not destabilise a stable loop; a saturated linearisation would)."""
+    (saturation alone does not destabilise a stable loop; a saturated linearisation would).
+    The model's drive is linearised without its limits likewise
+    (:meth:`~nsea_control.model.ActuatorModel.without_limits`)."""
     if controller.current_limit_A == float("inf"):
         return controller
     return controller.with_options(current_limit_A=float("inf"))
@@ -61,6 +63,7 @@ def operating_point(model: ActuatorModel, controller: Controller, tau_ref: float
     """The rest state of the loop at ``tau_ref`` [Nm] (see
     :func:`~nsea_control.sim.equilibrium.equilibrium_state`), current limit ignored."""
     law = _unlimited(controller.continuous)
+    model = model.without_limits()
     x = equilibrium_state(model, law, float(tau_ref))
     y = model.outputs(x)[1:]
     z = law.initial_state(y, float(tau_ref))
@@ -71,7 +74,7 @@ def operating_point(model: ActuatorModel, controller: Controller, tau_ref: float
 def _plant(model: ActuatorModel, op: OperatingPoint) -> ct.StateSpace:
     w = np.zeros(N_W)
     w[W_QD] = 0.0
-    return model.linearize(op.x, op.u, w)
+    return model.without_limits().linearize(op.x, op.u, w)
 
 
 def _q_integrator(dt=0) -> ct.StateSpace:

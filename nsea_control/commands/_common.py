@@ -75,14 +75,25 @@ def output_dir(args: argparse.Namespace) -> OutputDir:
 
 
 def summary_header(config: Config, command: str, started: float) -> dict[str, Any]:
-    """Provenance keys every ``summary.json`` starts with."""
+    """Provenance keys every ``summary.json`` starts with (``extensions``: the components
+    beyond the paper's plant that the config turns on, :func:`nsea_control.build.extensions`)."""
+    from ..build import extensions
+
     return {
         "command": command,
         "config": config.source,
         "config_name": config.name,
         "version": __version__,
         "runtime_s": round(time.perf_counter() - started, 4),
+        "extensions": extensions(config),
     }
+
+
+def print_model_line(config: Config) -> None:
+    """Say which model ran: the paper's plant, or the extensions the config turns on."""
+    from ..build import extensions_text
+
+    print(extensions_text(config))
 
 
 def write_summary(out: OutputDir, summary: dict[str, Any]) -> None:

@@ -14,6 +14,7 @@ from ._common import (
     config_from_args,
     format_table,
     output_dir,
+    print_model_line,
     print_results_location,
     save_figure,
     summary_header,
@@ -77,5 +78,6 @@ def run(args: argparse.Namespace) -> int:
         for r in data["results"]
     ]
     print(format_table(["plant", "offset [Nm]", "BW [Hz]", "linearised BW [Hz]", "status"], rows))
+    print_model_line(config)
     print_results_location(out)
     return 0

@@ -12,6 +12,7 @@ from ._common import (
     config_from_args,
     format_table,
     output_dir,
+    print_model_line,
     print_results_location,
     save_figure,
     summary_header,
@@ -73,5 +74,6 @@ def run(args: argparse.Namespace) -> int:
     headers = ["controller", "step [Nm]", "rise [ms]", "settle [ms]", "overshoot [%]",
                "ss error [Nm]", "status"]  # fmt: skip
     print(format_table(headers, rows))
+    print_model_line(config)
     print_results_location(out)
     return 0

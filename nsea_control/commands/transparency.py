@@ -14,6 +14,7 @@ from ._common import (
     config_from_args,
     format_table,
     output_dir,
+    print_model_line,
     print_results_location,
     save_figure,
     summary_header,
@@ -77,5 +78,6 @@ def run(args: argparse.Namespace) -> int:
     headers = ["plant", "tau_ref [Nm]", "error at f_min [Nm]", "peak error [Nm]",
                "at [Hz]", "status"]  # fmt: skip
     print(format_table(headers, rows))
+    print_model_line(config)
     print_results_location(out)
     return 0

@@ -5,7 +5,7 @@ from .actuator import INPUT_NAMES, OUTPUT_NAMES, SENSED_NAMES, ActuatorModel, pl
 from .blob import Blob
 from .friction import StribeckFriction, ViscousFriction
 from .gearbox import Gearbox
-from .motor import IdealCurrentSource, Motor
+from .motor import CurrentLoopDrive, IdealCurrentSource, Motor
 from .output import FixedOutput, ImposedMotion, Load
 from .sensors import ExactSensing
 from .spring import SpringData, spring_data
@@ -16,6 +16,7 @@ __all__ = [
     "SENSED_NAMES",
     "ActuatorModel",
     "Blob",
+    "CurrentLoopDrive",
     "ExactSensing",
     "FixedOutput",
     "Gearbox",

@@ -28,7 +28,7 @@ import control as ct
 import numpy as np
 
 from .._jit import (
-    ROW32,
+    ROW48,
     njit,
     njit_inline,
     padded_tuple,
@@ -58,12 +58,13 @@ from .layout import (
     PF_SPRING_C2,
     PF_SPRING_LEN,
     PF_SPRING_OFF,
+    PF_X_I,
     STATE_NAMES,
     STATE_UNITS,
     X_DELTA,
     X_OMEGA,
 )
-from .motor import IdealCurrentSource, Motor
+from .motor import CurrentLoopDrive, IdealCurrentSource, Motor
 from .output import FixedOutput, ImposedMotion, Load
 from .sensors import ExactSensing
 from .spring import pack_spring, spring_data, spring_eval
@@ -103,34 +104,38 @@ def plant_spring(p, blob, s):
 
 
 @njit_inline
-def plant_dynamics(p, s, u, q_dot, spring):
-    """``(ds, i)`` for the command ``u`` [A] given the spring's ``(tau, k)`` at ``s`` (the second
-    half of :func:`plant_rhs`); ``q_dot`` is the output's rate
-    (:func:`~nsea_control.model.output.output_motion`)."""
+def plant_dynamics(p, s, u, q_dot, spring, held):
+    """``(ds, i, v)`` for the command ``u`` [A] given the spring's ``(tau, k)`` at ``s`` (the
+    second half of :func:`plant_rhs`); ``q_dot`` is the output's rate
+    (:func:`~nsea_control.model.output.output_motion`); ``held = (sampled, v)``: the current
+    loop's held voltage [V] when it is sampled (:func:`~nsea_control.model.motor.drive_rates`).
+    ``i`` is the winding current [A], ``v`` the winding voltage [V] (NaN for an ideal current
+    source)."""
     tau = spring[0]
-    i = motor.drive_current(p, u)
+    i = motor.drive_current(p, s, u)
     omega = s[X_OMEGA]
     tau_f = friction.friction_torque(p, omega)
     ds = zeros_like(s)
     ds = tuple_setitem(ds, X_DELTA, output.relative_rate(p, omega, q_dot))
     ds = tuple_setitem(ds, X_OMEGA, motor.rotor_acceleration(p, i, gearbox.reflected_torque(p, tau),
                                                              tau_f))  # fmt: skip
-    return output.output_rates(p, s, ds, tau), i
+    ds, v = motor.drive_rates(p, s, ds, u, omega, held)
+    return output.output_rates(p, s, ds, tau), i, v
 
 
 @njit_inline
 def plant_rhs(p, blob, s, u, q, q_dot):
     """Derivative of the stacked state ``s`` (plant entries; the controller's are zero) for the
     current command ``u`` [A] with the output at ``q``, ``q_dot`` (the motion signal; a load's
-    own states replace it).
+    own states replace it); a current loop runs in continuous time.
 
     ``p`` is the plant's parameter row as a tuple (:meth:`ActuatorModel.pack`). Returns
-    ``(ds, tau [Nm], k [Nm/rad], i [A])``: the spring torque and stiffness and the delivered
+    ``(ds, tau [Nm], k [Nm/rad], i [A])``: the spring torque and stiffness and the winding
     current.
     """
     q, q_dot = output.output_motion(p, s, q, q_dot)
     spring = plant_spring(p, blob, s)
-    ds, i = plant_dynamics(p, s, u, q_dot, spring)
+    ds, i, _ = plant_dynamics(p, s, u, q_dot, spring, (False, 0.0))
     return ds, spring[0], spring[1], i
 
 
@@ -139,7 +144,7 @@ def plant_eval(pf, blob, x, u, q, q_dot, template, dx, out):
     """Array form of :func:`plant_rhs` for Python callers: fills ``dx`` (the plant's states) and
     ``out = [tau, *sensed]``."""
     blob = tables_address(blob)
-    p = row_tuple(pf, ROW32)
+    p = row_tuple(pf, ROW48)
     n = x.size
     s = padded_tuple(x, n, template)
     ds, tau, _, _ = plant_rhs(p, blob, s, u, q, q_dot)
@@ -162,7 +167,7 @@ class ActuatorModel:
 
     motor: Motor
     """Rotor inertia and torque constant."""
-    drive: IdealCurrentSource
+    drive: IdealCurrentSource | CurrentLoopDrive
     """The motor drive."""
     friction: ViscousFriction | StribeckFriction
     """Motor-side friction."""
@@ -207,6 +212,12 @@ class ActuatorModel:
         """A copy with components replaced."""
         return dataclasses.replace(self, **components)
 
+    def without_limits(self) -> ActuatorModel:
+        """The model with its drive's current and voltage limits lifted (the unsaturated loop
+        that small-signal analysis and rest states are about)."""
+        unlimited = self.drive.unlimited()
+        return self if unlimited == self.drive else self.replace(drive=unlimited)
+
     @property
     def n_states(self) -> int:
         """Number of states."""
@@ -214,13 +225,14 @@ class ActuatorModel:
 
     @property
     def state_names(self) -> tuple[str, ...]:
-        """State names, in layout order (the motor side's, then a load's ``q``, ``q_dot``)."""
-        return STATE_NAMES + self.output.states
+        """State names, in layout order (the motor side's, a load's ``q``, ``q_dot``, then a
+        current loop's ``i``, ``xi``)."""
+        return STATE_NAMES + self.output.states + self.drive.states
 
     @property
     def state_units(self) -> tuple[str, ...]:
         """State units, in layout order."""
-        return STATE_UNITS + self.output.units
+        return STATE_UNITS + self.output.units + self.drive.units
 
     def components(self) -> dict[str, Any]:
         """The components by role."""
@@ -248,6 +260,7 @@ class ActuatorModel:
         pack_spring(pf, PF_SPRING, d, blob.add(d.table))
         pf[PF_ALPHA_MIN], pf[PF_ALPHA_MAX] = d.alpha_min, d.alpha_max
         pf[PF_N_X] = self.n_states
+        pf[PF_X_I] = len(STATE_NAMES) + len(self.output.states)
         return pf
 
     @cached_property
@@ -300,11 +313,20 @@ class ActuatorModel:
         alpha = self.spring.alpha_of_tau(tau, extrapolate=True)
         X = np.zeros((tau.size, self.n_states))
         X[:, X_DELTA] = self.gearbox.n * (alpha + 0.0)
-        if self.output.states:
+        n_out = len(self.output.states)
+        if n_out:
             for j in range(tau.size):
-                X[j, X_OMEGA + 1 :] = self.output.rest(float(tau[j]), float(q[j]))
+                X[j, X_OMEGA + 1 : X_OMEGA + 1 + n_out] = self.output.rest(float(tau[j]),
+                                                                          float(q[j]))  # fmt: skip
         else:
             X[:, X_OMEGA] = self.gearbox.n * q_dot
+        if self.drive.states:
+            omega = X[:, X_OMEGA]
+            i = (tau / self.gearbox.n + friction.friction_curve(self.friction, omega)) \
+                / self.motor.g_m  # fmt: skip
+            j0 = X_OMEGA + 1 + n_out
+            for j in range(tau.size):
+                X[j, j0:] = self.drive.rest(float(i[j]), float(omega[j]))
         return X
 
     def iosystem(self) -> ct.NonlinearIOSystem:
@@ -349,8 +371,8 @@ class ActuatorModel:
             dx, out = self._eval(v[:nx], v[nx], v[nx + 1 :])
             return np.concatenate([dx, out])
 
-        scale = np.concatenate([[self.gearbox.n * 1e-2, 1.0], [1e-2, 1.0][: nx - 2],
-                                [1.0, 1e-2, 1.0]])  # fmt: skip
+        step = {"delta": self.gearbox.n * 1e-2, "q": 1e-2, "i": 1e-2, "xi": 1e-2}
+        scale = np.array([step.get(name, 1.0) for name in self.state_names] + [1.0, 1e-2, 1.0])
         J = jacobian(f, v0, scale)
         A, B = J[:nx, :nx], J[:nx, nx:]
         C, D = J[nx:, :nx], J[nx:, nx:]

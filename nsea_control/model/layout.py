@@ -28,6 +28,16 @@ state, appended after the motor side's:
 3     ``q_dot``    output (load) speed [rad/s]
 ====  ===========  ==========================================================================
 
+With the motor electrics and a PI current loop on them
+(:class:`~nsea_control.model.motor.CurrentLoopDrive`) the winding current and the loop's
+integral follow, after the output side's states (slot ``PF_X_I`` of the parameter row says
+where):
+
+====  ===========  ==========================================================================
+n     ``i``        winding current [A]: ``L i' = v - R_w i - k_e omega``
+n+1   ``xi``       integral part of the current loop's voltage [V]
+====  ===========  ==========================================================================
+
 Exogenous inputs ``w``: ``W_Q`` imposed output angle [rad], ``W_QD`` its rate [rad/s].
 
 Sensed signals ``y`` (what a controller may read; exact sensing passes the physical values):
@@ -39,6 +49,8 @@ Sensed signals ``y`` (what a controller may read; exact sensing passes the physi
 from __future__ import annotations
 
 __all__ = [
+    "DRIVE_STATE_NAMES",
+    "DRIVE_STATE_UNITS",
     "LOAD_STATE_NAMES",
     "LOAD_STATE_UNITS",
     "N_PF",
@@ -49,19 +61,26 @@ __all__ = [
     "PF_ALPHA_MAX",
     "PF_ALPHA_MIN",
     "PF_B_L",
+    "PF_DRIVE",
     "PF_DRIVE_LIMIT",
+    "PF_DRIVE_TS",
     "PF_FRICTION",
     "PF_G_M",
     "PF_INV_I_M",
     "PF_INV_J_L",
+    "PF_INV_L",
     "PF_INV_N",
     "PF_INV_W_EPS",
     "PF_INV_W_S",
+    "PF_KI",
+    "PF_KP",
+    "PF_K_E",
     "PF_K_ENV",
     "PF_N",
     "PF_N_X",
     "PF_OUTPUT",
     "PF_R_M",
+    "PF_R_W",
     "PF_SPRING",
     "PF_SPRING_C0",
     "PF_SPRING_C1",
@@ -71,6 +90,8 @@ __all__ = [
     "PF_TAU_C",
     "PF_TAU_D",
     "PF_TAU_SC",
+    "PF_V_BUS",
+    "PF_X_I",
     "SPRING_SLOTS",
     "STATE_NAMES",
     "STATE_UNITS",
@@ -95,6 +116,8 @@ STATE_NAMES = ("delta", "omega")
 STATE_UNITS = ("rad", "rad/s")
 X_Q = 2
 X_QD = 3
+DRIVE_STATE_NAMES = ("i", "xi")
+DRIVE_STATE_UNITS = ("A", "V")
 LOAD_STATE_NAMES = ("q", "q_dot")
 LOAD_STATE_UNITS = ("rad", "rad/s")
 
@@ -132,7 +155,16 @@ PF_INV_J_L = 21  # 1 / load inertia [1/(kg m^2)]
 PF_B_L = 22  # load damping [Nms/rad]
 PF_K_ENV = 23  # environment stiffness on the load [Nm/rad]
 PF_TAU_D = 24  # disturbance torque on the load [Nm]
-N_PF = 32
+PF_DRIVE = 25  # drive: 0 ideal current source, 1 PI current loop on the motor electrics
+PF_INV_L = 26  # 1 / winding inductance [1/H]
+PF_R_W = 27  # winding resistance [Ohm]
+PF_K_E = 28  # back-EMF constant [V s/rad] (= g_m in SI)
+PF_V_BUS = 29  # bus voltage: the drive's output saturates at +-V_bus [V]
+PF_KP = 30  # current loop proportional gain [V/A]
+PF_KI = 31  # current loop integral gain [V/(A s)]
+PF_DRIVE_TS = 32  # current loop sample period [s]
+PF_X_I = 33  # slot of the current state in the state tuple (the PI integral follows it)
+N_PF = 48
 
 SPRING_SLOTS = 6
 N_Z = 2

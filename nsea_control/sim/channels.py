@@ -13,13 +13,15 @@ CH_COMMAND = 5
 CH_Q = 6
 CH_Q_DOT = 7
 CH_OMEGA = 8
-N_CH = 9
+CH_VOLTAGE = 9
+N_CH = 10
 
-CHANNELS = ("tau", "tau_ref", "current", "alpha", "tau_error", "command", "q", "q_dot", "omega")
-"""Channel names in code order: spring torque, reference [Nm], delivered current [A], deflection
+CHANNELS = ("tau", "tau_ref", "current", "alpha", "tau_error", "command", "q", "q_dot", "omega",
+            "voltage")  # fmt: skip
+"""Channel names in code order: spring torque, reference [Nm], winding current [A], deflection
 [rad], torque error ``tau - tau_ref`` [Nm], current command [A], output angle [rad] and rate
-[rad/s], motor speed [rad/s]."""
-CHANNEL_UNITS = ("Nm", "Nm", "A", "rad", "Nm", "A", "rad", "rad/s", "rad/s")
+[rad/s], motor speed [rad/s], winding voltage [V] (NaN for an ideal current source)."""
+CHANNEL_UNITS = ("Nm", "Nm", "A", "rad", "Nm", "A", "rad", "rad/s", "rad/s", "V")
 """Unit of each channel."""
 
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import (
-    ROW32,
     ROW48,
     njit,
     njit_inline,
@@ -26,32 +25,48 @@ from .._jit import (
 )
 from ..controllers.kernels import control_output
 from ..model.actuator import plant_dynamics, plant_spring
+from ..model.motor import drive_sample
 from ..model.output import output_motion
 from ..model.sensors import sense
 
-__all__ = ["closed_loop_batch", "closed_loop_derivative", "closed_loop_rows"]
+__all__ = [
+    "closed_loop_batch",
+    "closed_loop_derivative",
+    "closed_loop_rows",
+    "closed_loop_scenarios",
+    "drive_sample_row",
+    "loop_command",
+]
 
 
 @njit_inline
-def closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold):
-    """``(ds, tau, i, u, y, q, q_dot)`` at state ``s`` for reference ``r`` [Nm], the motion
-    signal at ``q``, ``q_dot``; ``hold = (sampled, held command)``: a sampled controller's
-    command is held.
-
-    ``tau`` is the spring torque [Nm], ``i`` the current delivered [A], ``u`` the command [A],
-    ``y`` the sensed signals, ``q``, ``q_dot`` the output's angle and rate (a load's states, else
-    the signal's).
-    """
+def loop_command(p, c, blob, s, r, q, q_dot, hold):
+    """``(u, dz, y, spring, q, q_dot)``: the controller's command [A] and law-state rate at the
+    state ``s`` (see :func:`closed_loop_derivative`), with what it was formed from."""
     q, q_dot = output_motion(p, s, q, q_dot)
     y = sense(p, s, q, q_dot)
-    zi = len(s) - 2
     spring = plant_spring(p, blob, s)  # shared with a controller that believes this spring
     if hold[0]:
         u, dz = hold[1], 0.0
     else:
-        u, dz = control_output(c, blob, y, r, s[zi], spring)
-    ds, i = plant_dynamics(p, s, u, q_dot, spring)
-    return tuple_setitem(ds, zi, dz), spring[0], i, u, y, q, q_dot
+        u, dz = control_output(c, blob, y, r, s[len(s) - 2], spring)
+    return u, dz, y, spring, q, q_dot
+
+
+@njit_inline
+def closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold):
+    """``(ds, tau, i, u, y, q, q_dot, v)`` at state ``s`` for reference ``r`` [Nm], the motion
+    signal at ``q``, ``q_dot``; ``hold = (sampled, held command, drive sampled, held
+    voltage)``: a sampled controller's command is held, and so is a sampled current loop's
+    voltage (else the loop runs in continuous time).
+
+    ``tau`` is the spring torque [Nm], ``i`` the winding current [A], ``u`` the command [A],
+    ``y`` the sensed signals, ``q``, ``q_dot`` the output's angle and rate (a load's states, else
+    the signal's), ``v`` the winding voltage [V] (NaN for an ideal current source).
+    """
+    u, dz, y, spring, q, q_dot = loop_command(p, c, blob, s, r, q, q_dot, hold)
+    ds, i, v = plant_dynamics(p, s, u, q_dot, spring, (hold[2], hold[3]))
+    return tuple_setitem(ds, len(s) - 2, dz), spring[0], i, u, y, q, q_dot, v
 
 
 @njit
@@ -60,22 +75,22 @@ def closed_loop_batch(pf, cf, blob, X, Z, signals, hold, template, DS, OUT):
 
     Parameters: the rows ``pf``, ``cf``, the blob, plant states ``X`` (m, n_x), law states ``Z``
     (m,), ``signals`` (m, 3) = ``(tau_ref, q, q_dot)``, ``hold = (sampled, held command)``, the
-    state template; fills ``DS`` (m, n_x + 1) with ``[dx, dz]`` and ``OUT`` (m, 5) with
-    ``(tau, i, u, q, q_dot)``.
+    state template; fills ``DS`` (m, n_x + 1) with ``[dx, dz]`` and ``OUT`` (m, 6) with
+    ``(tau, i, u, q, q_dot, v)``.
     """
     blob = tables_address(blob)
-    p, c = row_tuple(pf, ROW32), row_tuple(cf, ROW48)
+    p, c = row_tuple(pf, ROW48), row_tuple(cf, ROW48)
     n = X.shape[1]
     zi = len(template) - 2
     for row in range(X.shape[0]):
         s = tuple_setitem(padded_tuple(X[row], n, template), zi, Z[row])
         r, q, q_dot = signals[row, 0], signals[row, 1], signals[row, 2]
-        ds, tau, i, u, _, q, q_dot = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
+        ds, tau, i, u, _, q, q_dot, v = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
         for j in range(n):
             DS[row, j] = ds[j]
         DS[row, n] = ds[zi]
         OUT[row, 0], OUT[row, 1], OUT[row, 2] = tau, i, u
-        OUT[row, 3], OUT[row, 4] = q, q_dot
+        OUT[row, 3], OUT[row, 4], OUT[row, 5] = q, q_dot, v
 
 
 @njit
@@ -86,13 +101,29 @@ def closed_loop_scenarios(pf, cf, blob, X, signals, template, DS):
     blob = tables_address(blob)
     n = X.shape[1]
     for row in range(X.shape[0]):
-        p, c = row_tuple(pf[row], ROW32), row_tuple(cf[row], ROW48)
+        p, c = row_tuple(pf[row], ROW48), row_tuple(cf[row], ROW48)
         s = padded_tuple(X[row], n, template)
-        ds, _, _, _, _, _, _ = closed_loop_derivative(p, c, blob, s, signals[row, 0],
-                                                      signals[row, 1], signals[row, 2],
-                                                      (False, 0.0))  # fmt: skip
+        ds = closed_loop_derivative(p, c, blob, s, signals[row, 0], signals[row, 1],
+                                    signals[row, 2], (False, 0.0, False, 0.0))[0]  # fmt: skip
         for j in range(n):
             DS[row, j] = ds[j]
+
+
+@njit
+def drive_sample_row(pf, cf, blob, x, z, signals, hold, template, out):
+    """Array form of a current loop's sample (:func:`~nsea_control.model.motor.drive_sample`)
+    on the controller's command at the plant state ``x`` with law state ``z`` and ``signals =
+    (tau_ref, q, q_dot)``: fills ``out`` with the plant state after the sample, returns the
+    voltage to hold [V]."""
+    blob = tables_address(blob)
+    p, c = row_tuple(pf, ROW48), row_tuple(cf, ROW48)
+    n = x.size
+    s = tuple_setitem(padded_tuple(x, n, template), len(template) - 2, z)
+    u = loop_command(p, c, blob, s, signals[0], signals[1], signals[2], hold)[0]
+    v, s = drive_sample(p, s, u)
+    for j in range(n):
+        out[j] = s[j]
+    return v
 
 
 def closed_loop_rows(model, controller, X, Z, signals, *, held=None):
@@ -105,8 +136,8 @@ def closed_loop_rows(model, controller, X, Z, signals, *, held=None):
     cf = (controller if held is not None else controller.continuous).pack(blob)
     X = np.ascontiguousarray(X, dtype=float)
     m = X.shape[0]
-    DS, OUT = np.zeros((m, X.shape[1] + 1)), np.zeros((m, 5))
-    hold = (held is not None, 0.0 if held is None else float(held))
+    DS, OUT = np.zeros((m, X.shape[1] + 1)), np.zeros((m, 6))
+    hold = (held is not None, 0.0 if held is None else float(held), False, 0.0)
     closed_loop_batch(pf, cf, blob.array(), X, np.ascontiguousarray(Z, dtype=float),
                       np.ascontiguousarray(signals, dtype=float), hold,
                       state_template(model.n_states), DS, OUT)  # fmt: skip

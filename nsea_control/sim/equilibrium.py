@@ -18,6 +18,7 @@ from ..controllers import Controller
 from ..controllers.layout import CF_LIMIT, CF_SAMPLED
 from ..exceptions import SimulationError
 from ..model import ActuatorModel
+from ..model.layout import PF_DRIVE_LIMIT, PF_V_BUS
 from .closed_loop import closed_loop_rows, closed_loop_scenarios
 
 __all__ = ["equilibrium_rows", "equilibrium_state", "equilibrium_states"]
@@ -57,6 +58,7 @@ def equilibrium_state(
     -------
     ndarray, shape (model.n_states,)
     """
+    model = model.without_limits()
     x = model.state_at_rest(tau_ref, q, q_dot)
     if q_dot != 0.0:
         return x
@@ -89,6 +91,7 @@ def equilibrium_states(model: ActuatorModel, controller: Controller, tau_ref, q,
     tau_ref, q, q_dot = np.broadcast_arrays(
         *(np.asarray(v, dtype=float) for v in (tau_ref, q, q_dot))
     )
+    model = model.without_limits()
     X = model.states_at_rest(tau_ref.ravel(), q.ravel(), q_dot.ravel())
     controller = _unlimited(controller)
     sig = np.stack([tau_ref, q, np.zeros_like(q)], axis=1)
@@ -110,7 +113,8 @@ def equilibrium_rows(pf, cf, blob, X, X1, signals, n_x: int, *, max_iter: int = 
     ----------
     pf, cf : ndarray, shape (m, N_PF), (m, N_CF)
         The scenarios' model and controller rows; the controllers run as their continuous,
-        unlimited laws (the rest state the loop is designed for, as :func:`equilibrium_state`).
+        unlimited laws, the drives without their limits (the rest state the loop is designed
+        for, as :func:`equilibrium_state`).
     blob : ndarray
         Their tables.
     X, X1 : ndarray, shape (m, n_x)
@@ -129,6 +133,8 @@ def equilibrium_rows(pf, cf, blob, X, X1, signals, n_x: int, *, max_iter: int = 
     """
     cf = np.array(cf, dtype=float)
     cf[:, CF_SAMPLED], cf[:, CF_LIMIT] = 0.0, np.inf
+    pf = np.array(pf, dtype=float)
+    pf[:, PF_DRIVE_LIMIT], pf[:, PF_V_BUS] = np.inf, np.inf  # the drive's limits likewise
     template = state_template(n_x)
     X = np.array(X, dtype=float)
     signals = np.ascontiguousarray(signals, dtype=float)

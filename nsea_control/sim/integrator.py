@@ -9,11 +9,13 @@ for (:class:`Outputs`): recorded channels every ``record_every`` steps, online s
 fundamental sums, and the flags.
 
 One step from ``t_j = j dt``: a sampled controller first takes its sample when ``j`` is a
-multiple of its ``sample_every`` steps (the command is held over the sample: zero-order hold);
-then the four RK4 stages evaluate the closed loop at ``t_j``, ``t_j + dt/2`` (twice) and
-``t_j + dt (1 - 1e-6)`` (so that a step in a signal at ``t_(j+1)`` acts from ``t_(j+1)`` on). The
-first stage's values are the sample at ``t_j`` that is recorded, analysed and flagged. A state
-that becomes NaN or infinite stops the scenario: later samples are NaN.
+multiple of its ``sample_every`` steps (the command is held over the sample: zero-order hold),
+then a sampled current loop (:class:`~nsea_control.model.motor.CurrentLoopDrive`) takes its
+sample on that command when ``j`` is a multiple of its ``drive_every`` steps (the voltage is
+held in turn); then the four RK4 stages evaluate the closed loop at ``t_j``, ``t_j + dt/2``
+(twice) and ``t_j + dt (1 - 1e-6)`` (so that a step in a signal at ``t_(j+1)`` acts from
+``t_(j+1)`` on). The first stage's values are the sample at ``t_j`` that is recorded, analysed
+and flagged. A state that becomes NaN or infinite stops the scenario: later samples are NaN.
 """
 
 from __future__ import annotations
@@ -28,7 +30,6 @@ import numpy as np
 
 from .._jit import (
     ROW16,
-    ROW32,
     ROW48,
     axpy,
     njit,
@@ -41,23 +42,35 @@ from .._jit import (
 )
 from ..controllers.kernels import control_sample, control_start
 from ..controllers.layout import CF_LIMIT
-from ..model.layout import PF_ALPHA_MAX, PF_ALPHA_MIN, PF_N_X, X_OMEGA, Y_ALPHA
+from ..model.layout import (
+    PF_ALPHA_MAX,
+    PF_ALPHA_MIN,
+    PF_DRIVE_LIMIT,
+    PF_N_X,
+    PF_V_BUS,
+    X_OMEGA,
+    Y_ALPHA,
+)
+from ..model.motor import drive_sample
 from ..model.output import output_motion
 from ..model.sensors import sense
 from .channels import (
     CH_ALPHA,
     CH_COMMAND,
     CH_TAU,
+    CH_VOLTAGE,
 )
-from .closed_loop import closed_loop_derivative
+from .closed_loop import closed_loop_derivative, loop_command
 from .online import FUND_START, STEP_START, fundamental_update, step_update
 from .signals import motion_value, reference_value
 
 __all__ = [
+    "FL_DRIVE_LIMIT",
     "FL_RANGE",
     "FL_SATURATED",
     "FL_STOP",
     "FL_T_RANGE",
+    "FL_VOLTAGE",
     "N_FLAGS",
     "STAGE4",
     "Batch",
@@ -75,7 +88,9 @@ FL_STOP = 2  # step whose update became non-finite (-1: none)
 FL_SATURATED = 3  # the command reached the controller's current limit at some sample
 FL_ALPHA_MIN = 4  # smallest deflection [rad]
 FL_ALPHA_MAX = 5  # largest deflection [rad]
-N_FLAGS = 6
+FL_VOLTAGE = 6  # the current loop's voltage reached +-V_bus at some sample
+FL_DRIVE_LIMIT = 7  # the command reached the drive's current limit at some sample
+N_FLAGS = 8
 _RANGE_TOL = 1e-12
 
 
@@ -96,6 +111,8 @@ class Batch(NamedTuple):
     """Initial plant states, shape (B, N_X_MAX)."""
     sample_every: np.ndarray
     """Integration steps per controller sample (0: continuous), shape (B,)."""
+    drive_every: np.ndarray
+    """Integration steps per current-loop sample (0: no sampled current loop), shape (B,)."""
 
 
 class Outputs(NamedTuple):
@@ -113,8 +130,8 @@ class Outputs(NamedTuple):
 
 
 @njit_inline
-def _channels(tau, r, i, u, y, q, q_dot, omega):
-    return (tau, r, i, y[Y_ALPHA], tau - r, u, q, q_dot, omega)
+def _channels(tau, r, i, u, y, q, q_dot, omega, v):
+    return (tau, r, i, y[Y_ALPHA], tau - r, u, q, q_dot, omega, v)
 
 
 @njit_inline
@@ -122,20 +139,24 @@ def _stage(p, c, blob, sig, s, t, hold):
     """``(ds, channels)`` of the closed loop at time ``t``."""
     r = reference_value(sig, blob, t)
     q, q_dot = motion_value(sig, t)
-    ds, tau, i, u, y, q, q_dot = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
-    return ds, _channels(tau, r, i, u, y, q, q_dot, s[X_OMEGA])
+    ds, tau, i, u, y, q, q_dot, v = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
+    return ds, _channels(tau, r, i, u, y, q, q_dot, s[X_OMEGA], v)
 
 
 @njit_inline
 def _flags(fl, ch, t, p, limit):
-    """The flags tuple ``(range, t_range, saturated, alpha_min, alpha_max)`` after a sample."""
+    """The flags tuple ``(range, t_range, saturated, alpha_min, alpha_max, voltage, drive
+    limit)`` after a sample."""
     alpha = ch[CH_ALPHA]
     hit, t_hit = fl[0], fl[1]
     out = alpha < p[PF_ALPHA_MIN] - _RANGE_TOL or alpha > p[PF_ALPHA_MAX] + _RANGE_TOL
     if hit == 0.0 and out:
         hit, t_hit = 1.0, t
-    sat = 1.0 if abs(ch[CH_COMMAND]) >= limit * (1.0 - 1e-9) else fl[2]
-    return (hit, t_hit, sat, min(fl[3], alpha), max(fl[4], alpha))
+    u = abs(ch[CH_COMMAND])
+    sat = 1.0 if u >= limit * (1.0 - 1e-9) else fl[2]
+    volt = 1.0 if abs(ch[CH_VOLTAGE]) >= p[PF_V_BUS] * (1.0 - 1e-9) else fl[5]
+    drive = 1.0 if u >= p[PF_DRIVE_LIMIT] * (1.0 - 1e-9) else fl[6]
+    return (hit, t_hit, sat, min(fl[3], alpha), max(fl[4], alpha), volt, drive)
 
 
 @njit_inline
@@ -170,6 +191,7 @@ def _store(out, b, fl, stop, step, fund):
     row = out.flags[b]
     row[FL_RANGE], row[FL_T_RANGE], row[FL_SATURATED] = fl[0], fl[1], fl[2]
     row[4], row[5], row[FL_STOP] = fl[3], fl[4], stop
+    row[FL_VOLTAGE], row[FL_DRIVE_LIMIT] = fl[5], fl[6]
     if out.step_spec.shape[0] > 0:
         for k in range(len(step)):
             out.step_acc[b, k] = step[k]
@@ -198,7 +220,7 @@ def _finite(s):
 @njit
 def _start(bt, b, state):
     """Tuples of a scenario: parameters, signals, initial state, controller states."""
-    p, c, sig = row_tuple(bt.pf[b], ROW32), row_tuple(bt.cf[b], ROW48), row_tuple(bt.sf[b], ROW16)
+    p, c, sig = row_tuple(bt.pf[b], ROW48), row_tuple(bt.cf[b], ROW48), row_tuple(bt.sf[b], ROW16)
     s = padded_tuple(bt.x0[b], int(p[PF_N_X]), state)
     q0, qd0 = motion_value(sig, 0.0)
     q0, qd0 = output_motion(p, s, q0, qd0)
@@ -218,26 +240,38 @@ def _sample(p, c, blob, sig, s, t, d):
 
 
 @njit
+def _drive_sample(p, c, blob, sig, s, t, hold):
+    """A sampled current loop's sample at ``t`` on the controller's command now: ``(held
+    voltage, state with the loop's integral advanced)``."""
+    q, q_dot = motion_value(sig, t)
+    u = loop_command(p, c, blob, s, reference_value(sig, blob, t), q, q_dot, hold)[0]
+    return drive_sample(p, s, u)
+
+
+@njit
 def _run_one(bt, out, b, n_steps, state):
     p, c, sig, s, d = _start(bt, b, state)
     blob, dt, every = tables_address(bt.blob), bt.dt[b], bt.sample_every[b]
     sampled = every > 0
+    drive_every = bt.drive_every[b]
     limit = c[CF_LIMIT]
     has_step, spec, fund_ch = _specs(out, b)
     rec, rec_ch, rec_every = out.rec, out.rec_channels, out.record_every
-    fl = (0.0, np.nan, 0.0, np.inf, -np.inf)
+    fl = (0.0, np.nan, 0.0, np.inf, -np.inf, 0.0, 0.0)
     stop = -1.0
     step, fund = STEP_START, (FUND_START, FUND_START)
-    held = 0.0
+    held, volts = 0.0, 0.0
     h2, h6 = 0.5 * dt, dt / 6.0
     for j in range(n_steps + 1):
         t = j * dt
         if sampled and j % every == 0:
             held, d = _sample(p, c, blob, sig, s, t, d)
-        hold = (sampled, held)
+        if drive_every > 0 and j % drive_every == 0:
+            volts, s = _drive_sample(p, c, blob, sig, s, t, (sampled, held, False, 0.0))
+        hold = (sampled, held, drive_every > 0, volts)
         k1, k2, k3 = s, s, s
         s_new = s
-        ch1 = _channels(0.0, 0.0, 0.0, 0.0, (0.0,) * 6, 0.0, 0.0, 0.0)
+        ch1 = _channels(0.0, 0.0, 0.0, 0.0, (0.0,) * 6, 0.0, 0.0, 0.0, 0.0)
         # the four stages share one call site of the (inlined) closed loop
         for m in range(1 if j == n_steps else 4):
             if m == 0:

@@ -23,7 +23,7 @@ from ..model import Blob
 from ..model.actuator import plant_eval
 from ..model.layout import N_Y
 from .channels import CHANNELS, N_CH
-from .closed_loop import closed_loop_batch
+from .closed_loop import closed_loop_batch, drive_sample_row
 from .equilibrium import equilibrium_state
 from .result import SimulationResult
 
@@ -50,6 +50,8 @@ class _Scenario:
         self.ctrl, self.tau_ref, self.motion, self.b, self.B = ctrl, tau_ref, motion, b, B
         self.held = 0.0
         self.d = np.zeros(N_D)
+        self.drive_Ts = getattr(model.drive, "Ts", None)
+        self.volts = 0.0
 
     def signals(self, t: float) -> tuple[float, float, float]:
         tt = np.full(self.B, t)
@@ -62,15 +64,31 @@ class _Scenario:
         r, q, qd = self.signals(t)
         x = np.ascontiguousarray(v[: self.nx])
         z = np.array([float(v[self.nx]) if self.nz else 0.0])
-        ds, res = np.zeros((1, self.nx + 1)), np.zeros((1, 5))
+        ds, res = np.zeros((1, self.nx + 1)), np.zeros((1, 6))
         closed_loop_batch(self.pf, self.cf, self.blob, x[None], z, np.array([[r, q, qd]]),
-                          (self.ctrl.sampled, self.held), self.template, ds, res)  # fmt: skip
-        tau, i, u, q, qd = res[0]
+                          self._hold(), self.template, ds, res)  # fmt: skip
+        tau, i, u, q, qd, volts = res[0]
         ds = ds[0]
         out = np.zeros(1 + N_Y)
         plant_eval(self.pf, self.blob, x, 0.0, q, qd, self.template, np.zeros(self.nx), out)
-        ch = np.array([tau, r, i, out[1], tau - r, u, q, qd, v[1]])
+        ch = np.array([tau, r, i, out[1], tau - r, u, q, qd, v[1], volts])
         return ds[: self.nx + self.nz], ch
+
+    def _hold(self) -> tuple[bool, float, bool, float]:
+        return (self.ctrl.sampled, self.held, self.drive_Ts is not None, self.volts)
+
+    def drive_sample(self, t: float, v: np.ndarray) -> np.ndarray:
+        """The current loop's sample at ``t``: holds its voltage, returns the state after it."""
+        r, q, qd = self.signals(t)
+        x = np.ascontiguousarray(v[: self.nx])
+        out = np.zeros(self.nx)
+        z = float(v[self.nx]) if self.nz else 0.0
+        self.volts = float(drive_sample_row(self.pf, self.cf, self.blob, x, z,
+                                            np.array([r, q, qd]), self._hold(), self.template,
+                                            out))  # fmt: skip
+        v = v.copy()
+        v[: self.nx] = out
+        return v
 
     def _sensed(self, t: float, v: np.ndarray) -> tuple[np.ndarray, float]:
         r, q, qd = self.signals(t)
@@ -98,8 +116,10 @@ class _Scenario:
 def _edges(sc: _Scenario, t_end: float, dt: float) -> list[float]:
     edges = {0.0, t_end}
     edges.update(tb for tb in getattr(sc.tau_ref, "breakpoints", ()) if 0.0 < tb < t_end)
-    if sc.ctrl.sampled:
-        Ts = 1.0 / sc.ctrl.rate_hz
+    periods = [1.0 / sc.ctrl.rate_hz] if sc.ctrl.sampled else []
+    if sc.drive_Ts is not None:
+        periods.append(sc.drive_Ts)
+    for Ts in periods:
         edges.update(np.arange(1, int(np.floor(t_end / Ts + 1e-9)) + 1) * Ts)
     return sorted(e for e in edges if e <= t_end)
 
@@ -110,11 +130,16 @@ def _integrate(sc: _Scenario, s: np.ndarray, t_eval: np.ndarray, dt: float):
     out = np.full((N_CH, t_eval.size), np.nan)
     Ts = 1.0 / sc.ctrl.rate_hz if sc.ctrl.sampled else None
     edges = _edges(sc, t_end, dt)
+    jumps = {float(tb) for tb in getattr(sc.tau_ref, "breakpoints", ())}
     for lo, hi in itertools.pairwise(edges):
         if Ts is not None and abs(lo / Ts - round(lo / Ts)) < 1e-9:
             sc.sample(lo, s)
+        if sc.drive_Ts is not None and abs(lo / sc.drive_Ts - round(lo / sc.drive_Ts)) < 1e-9:
+            s = sc.drive_sample(lo, s)
         last = hi == t_end
-        end = hi if last else hi - 1e-10
+        # stop short of a jump of the signals (the solver must not sample past it); a sample
+        # instant is reached exactly (the held values change only in the sample hook)
+        end = hi - 1e-10 if (not last and hi in jumps) else hi
         sel = (t_eval >= lo - 1e-12) & ((t_eval <= hi) if last else (t_eval < hi - 1e-12))
         with np.errstate(all="ignore"):
             sol = solve_ivp(lambda t, v: sc.evaluate(t, v)[0], (lo, end), s, method="DOP853",
@@ -127,7 +152,9 @@ def _integrate(sc: _Scenario, s: np.ndarray, t_eval: np.ndarray, dt: float):
         s = sol.y[:, -1].copy()
     if sc.ctrl.sampled and abs(t_end / Ts - round(t_end / Ts)) < 1e-9:
         sc.sample(t_end, s)
-        out[:, -1] = sc.evaluate(t_end, s)[1]
+    if sc.drive_Ts is not None and abs(t_end / sc.drive_Ts - round(t_end / sc.drive_Ts)) < 1e-9:
+        s = sc.drive_sample(t_end, s)
+    out[:, -1] = sc.evaluate(t_end, s)[1]
     return out, np.nan
 
 
@@ -150,7 +177,8 @@ def simulate_reference(models, ctrls, tau_ref, motion, *, n_steps, dt, x0, recor
         else:
             xb = np.broadcast_to(np.asarray(x0, dtype=float), (B, models[b].n_states))[b]
         chans[b], t_fail[b] = _integrate(sc, sc.start(xb), steps * dt[b], float(dt[b]))
-    limits = np.array([c.current_limit_A for c in ctrls])
+    limits = np.array([min(c.current_limit_A, m.drive.current_limit_A)
+                       for c, m in zip(ctrls, models, strict=True)])  # fmt: skip
     return _reference_result(chans, steps, dt, models, limits, record, step, fundamentals, labels,
                              t_fail)  # fmt: skip
 
@@ -181,10 +209,13 @@ def _reference_result(chans, steps, dt, models, limits, record, step, fundamenta
                 for c in fundamentals.channels}  # fmt: skip
     with np.errstate(invalid="ignore"):
         saturated = np.any(np.abs(chans[:, 5]) >= limits[:, None] * (1 - 1e-9), axis=1)
+        v_bus = np.array([getattr(m.drive, "V_bus", np.inf) for m in models])
+        volts = np.any(np.abs(chans[:, 9]) >= v_bus[:, None] * (1 - 1e-9), axis=1)
     return SimulationResult(
         t=t, records={c: chans[:, CHANNELS.index(c)] for c in record}, dt=dt,
         n_steps=int(steps[-1]), hit_range_limit=hit, t_range_limit=first,
         nonfinite=np.isfinite(t_fail), t_nonfinite=t_fail, saturated=saturated,
+        voltage_limited=volts,
         alpha_range=np.stack([np.nanmin(alpha, axis=1), np.nanmax(alpha, axis=1)], axis=1),
         labels=tuple(labels), method="solve_ivp", step=figures, fundamentals=fund,
     )  # fmt: skip

@@ -40,7 +40,8 @@ class SimulationResult:
     t_nonfinite: np.ndarray
     """Time of the step that produced it [s] (NaN if never), shape (n_scenarios,)."""
     saturated: np.ndarray
-    """The command reached the controller's current limit, shape (n_scenarios,), bool."""
+    """The command reached the controller's or the drive's current limit, shape
+    (n_scenarios,), bool."""
     alpha_range: np.ndarray
     """Smallest and largest deflection [rad], shape (n_scenarios, 2)."""
     labels: tuple[str, ...]
@@ -52,6 +53,9 @@ class SimulationResult:
     ``steady_state_error``, ``tail_error``), each shape (n_scenarios,), when asked for."""
     fundamentals: dict[str, tuple[np.ndarray, np.ndarray]] | None = field(default=None, repr=False)
     """Per analysed channel: ``(mean, phasor)``, each shape (n_scenarios,), when asked for."""
+    voltage_limited: np.ndarray | None = None
+    """A current loop's voltage reached the bus voltage at some sample, shape (n_scenarios,),
+    bool (``None``: all-false, no current loop)."""
     version: str = __version__
     """nsea-control version."""
 
@@ -85,6 +89,13 @@ class SimulationResult:
     def alpha(self) -> np.ndarray:
         """Deflection [rad], shape (n_scenarios, n_samples)."""
         return self._channel("alpha")
+
+    @property
+    def voltage_limited_flags(self) -> np.ndarray:
+        """:attr:`voltage_limited` as an array (all false without a current loop)."""
+        if self.voltage_limited is None:
+            return np.zeros(self.n_scenarios, dtype=bool)
+        return np.asarray(self.voltage_limited, dtype=bool)
 
     @property
     def success(self) -> bool:
@@ -151,6 +162,7 @@ class SimulationResult:
             "hit_range_limit": self.hit_range_limit.tolist(),
             "nonfinite": self.nonfinite.tolist(),
             "saturated": self.saturated.tolist(),
+            "voltage_limited": self.voltage_limited_flags.tolist(),
             "success": self.success,
             "message": self.message,
             "method": self.method,

@@ -18,7 +18,7 @@ from .._jit import state_template
 from ..controllers import Controller
 from ..controllers.layout import CF_SAME_SPRING
 from ..exceptions import SimulationError
-from ..model import ActuatorModel, Blob, ExactSensing, Load
+from ..model import ActuatorModel, Blob, CurrentLoopDrive, ExactSensing, Load
 from ..model.layout import N_X_MAX
 from .channels import CHANNELS, channel_codes
 from .equilibrium import equilibrium_rows, equilibrium_state
@@ -26,10 +26,12 @@ from .guard import RK4_STABLE_STEP, StepSizeError, fastest_poles
 from .integrator import (
     FL_ALPHA_MAX,
     FL_ALPHA_MIN,
+    FL_DRIVE_LIMIT,
     FL_RANGE,
     FL_SATURATED,
     FL_STOP,
     FL_T_RANGE,
+    FL_VOLTAGE,
     N_FLAGS,
     Batch,
     Outputs,
@@ -120,6 +122,23 @@ def _sample_every(ctrls: list[Controller], dt: np.ndarray) -> np.ndarray:
                 f"divides its period {Ts:g} s, got dt = {dt[j]:g} s"
             )
         every[j] = m
+    return every
+
+
+def _drive_every(models: list[ActuatorModel], dt: np.ndarray) -> np.ndarray:
+    """Integration steps per sample of each scenario's current loop (0: none)."""
+    every = np.zeros(dt.size, dtype=np.int64)
+    for j, m in enumerate(models):
+        if not isinstance(m.drive, CurrentLoopDrive):
+            continue
+        Ts = m.drive.Ts
+        n = round(Ts / dt[j])
+        if n < 1 or abs(n * dt[j] - Ts) > 1e-6 * Ts:
+            raise SimulationError(
+                f"a current loop at {m.drive.rate_hz:g} Hz needs an integration step that "
+                f"divides its period {Ts:g} s, got dt = {dt[j]:g} s"
+            )
+        every[j] = n
     return every
 
 
@@ -222,7 +241,8 @@ def _run_chunks(batch: Batch, out: Outputs, n_steps: int, size: int, progress: b
         sl = slice(s, min(s + _CHUNK, B))
         part_b = batch._replace(pf=batch.pf[sl], cf=batch.cf[sl], sf=batch.sf[sl],
                                 dt=batch.dt[sl], x0=batch.x0[sl],
-                                sample_every=batch.sample_every[sl])  # fmt: skip
+                                sample_every=batch.sample_every[sl],
+                                drive_every=batch.drive_every[sl])  # fmt: skip
         part_o = out._replace(
             rec=out.rec[sl], step_acc=out.step_acc[sl] if out.step_spec.shape[0] else out.step_acc,
             step_spec=out.step_spec[sl] if out.step_spec.shape[0] else out.step_spec,
@@ -360,7 +380,8 @@ def _pack_batch(models, ctrls, tau_ref: Signal, motion: Signal, dt: np.ndarray, 
     tables = blob.array()
     return Batch(pf=pf, cf=cf, sf=sf, blob=tables, dt=dt,
                  x0=_initial_states(models, ctrls, tau_ref, motion, x0, (pf, cf, tables)),
-                 sample_every=_sample_every(ctrls, dt))  # fmt: skip
+                 sample_every=_sample_every(ctrls, dt),
+                 drive_every=_drive_every(models, dt))  # fmt: skip
 
 
 def _result(out: Outputs, batch: Batch, n_steps: int, labels, fundamentals) -> SimulationResult:
@@ -387,7 +408,8 @@ def _result(out: Outputs, batch: Batch, n_steps: int, labels, fundamentals) -> S
         t_range_limit=np.where(fl[:, FL_RANGE] > 0, fl[:, FL_T_RANGE], np.nan),
         nonfinite=nonfinite,
         t_nonfinite=np.where(nonfinite, stop * batch.dt, np.nan),
-        saturated=fl[:, FL_SATURATED] > 0,
+        saturated=(fl[:, FL_SATURATED] > 0) | (fl[:, FL_DRIVE_LIMIT] > 0),
+        voltage_limited=fl[:, FL_VOLTAGE] > 0,
         alpha_range=fl[:, [FL_ALPHA_MIN, FL_ALPHA_MAX]].copy(),
         labels=tuple(labels),
         method="rk4",
