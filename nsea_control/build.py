@@ -28,9 +28,9 @@ from .controllers import (
 from .design.lqr import LQRSweep, lqr_sweep
 from .design.schedule import fit_schedule
 from .exceptions import ConfigError, DesignError, DesignFieldError
-from .model import ActuatorModel, Load, StribeckFriction
+from .model import ActuatorModel, Gearbox, Load, StribeckFriction
 from .params import Config
-from .profile import PolynomialProfile, Profile, SinhProfile, TableProfile
+from .profile import PolynomialProfile, Profile, SinhProfile, TableProfile, scaled_profile
 
 if TYPE_CHECKING:  # pragma: no cover
     from .design.discrete import DiscreteScheduleDesign
@@ -50,6 +50,7 @@ __all__ = [
     "fixed_gain_controller",
     "linear_profile",
     "pid_controller",
+    "plant_profile",
     "profile_from_config",
     "schedule_design",
     "scheduled_controller",
@@ -93,6 +94,41 @@ def profile_from_config(config: Config | str | Path) -> Profile:
     except ConfigError as exc:
         raise _attributed(exc, "profile", config) from None
     return element_profile_from_config(config)
+
+
+def plant_profile(config: Config | str | Path, belief: Profile | None = None) -> Profile:
+    """The plant's true spring (``[plant]``): the controllers' belief unless the config makes
+    them differ (model mismatch).
+
+    Parameters
+    ----------
+    config : Config, or a config path or shipped name
+    belief : Profile, optional
+        The controllers' profile; default ``profile_from_config(config)``.
+
+    Returns
+    -------
+    Profile
+        ``belief`` itself for ``profile = "model"``; the table ``profile_csv`` for ``"csv"``
+        (measured-style ``alpha_rad,tau_Nm`` or ``alpha_deg,tau_Nm`` points, errors naming the
+        file and line); ``belief`` with its torque times ``stiffness_scale`` for ``"scaled"``.
+
+    Examples
+    --------
+    >>> from nsea_control import load_config
+    >>> cfg = load_config("paper_sim", ["plant.profile='scaled'", "plant.stiffness_scale=0.5"])
+    >>> plant_profile(cfg).describe()["k0"], profile_from_config(cfg).describe()["k0"]
+    (15.0, 30.0)
+    """
+    config = as_config(config)
+    p = config.plant
+    if p.profile == "csv":
+        try:
+            return TableProfile.from_csv(p.profile_csv)
+        except ConfigError as exc:
+            raise _attributed(exc, "plant", config) from None
+    belief = belief if belief is not None else profile_from_config(config)
+    return scaled_profile(belief, p.stiffness_scale) if p.profile == "scaled" else belief
 
 
 def element_profile_from_config(
@@ -386,13 +422,21 @@ def actuator_model(
     components its sections turn on.
 
     ``[friction]`` with ``tau_s_Nm > 0`` adds Coulomb and Stribeck friction to the viscous
-    ``actuator.R_m``; ``[load]`` with a finite ``J_L`` puts a load on the output.
+    ``actuator.R_m``; ``[load]`` with a finite ``J_L`` puts a load on the output; ``[gearbox]``
+    makes the gear lossy (``efficiency < 1``) or adds backlash (``backlash_deg > 0``).
 
     Parameters
     ----------
     config : Config
     spring : Profile, optional
-        The plant's spring; default ``profile_from_config(config)``.
+        The plant's spring; default :func:`plant_profile` (the ``[profile]`` unless ``[plant]``
+        replaces it).
+
+    Raises
+    ------
+    ConfigError
+        For a backlash wider than the spring's ``alpha_max``, naming ``gearbox.backlash_deg``
+        and the bound.
     output : {"fixed", "imposed", "load"}, optional
         Output side; default the config's (a load when ``[load]`` is on, else fixed).
 
@@ -405,7 +449,7 @@ def actuator_model(
     ('StribeckFriction', ('delta', 'omega', 'q', 'q_dot'))
     """
     config = as_config(config)
-    spring = spring if spring is not None else profile_from_config(config)
+    spring = spring if spring is not None else plant_profile(config)
     load = config.load
     if output is None:
         output = "load" if load.on else "fixed"
@@ -422,6 +466,17 @@ def actuator_model(
         model = model.replace(friction=StribeckFriction(
             R_m=config.actuator.R_m, tau_c=f.tau_c_Nm, tau_s=f.tau_s_Nm, w_s=f.w_s_rad_s,
             w_eps=f.w_eps_rad_s))  # fmt: skip
+    g = config.gearbox
+    if g.on:
+        reach = math.degrees(min(spring.alpha_max, -spring.alpha_min))
+        if g.backlash_deg > reach:
+            key = "gearbox.backlash_deg"
+            raise ConfigError(key, f"{g.backlash_deg:g} deg is wider than the spring's alpha_max "
+                              f"= {reach:.6g} deg", f"0 <= backlash_deg <= {reach:.6g} deg",
+                              config.origin(key))  # fmt: skip
+        model = model.replace(gearbox=Gearbox(n=config.actuator.n, efficiency=g.efficiency,
+                                              w_eps=g.efficiency_w_eps_rad_s,
+                                              backlash=g.backlash))  # fmt: skip
     if output == "load":
         model = model.replace(output=Load(J_L=load.J_L, b_L=load.b_L, k_env=load.k_env,
                                           tau_d=load.tau_d_Nm))  # fmt: skip

@@ -22,7 +22,7 @@ from .params import SECTIONS, Config
 
 __all__ = ["as_config", "dump_config", "load_config", "parse_override", "shipped_configs"]
 
-_PATH_FIELDS = {("profile", "csv"), ("element", "vendor_csv")}
+_PATH_FIELDS = {("profile", "csv"), ("element", "vendor_csv"), ("plant", "profile_csv")}
 
 
 def shipped_configs() -> dict[str, Path]:
@@ -180,6 +180,8 @@ def _check_files(config: Config) -> None:
     used = []
     if config.profile.kind == "table" and config.profile.csv:
         used.append(("profile.csv", config.profile.csv))
+    if config.plant.profile == "csv" and config.plant.profile_csv:
+        used.append(("plant.profile_csv", config.plant.profile_csv))
     element = config.element
     if element is not None and element.force_source == "vendor" and element.vendor_csv:
         used.append(("element.vendor_csv", element.vendor_csv))
@@ -219,7 +221,8 @@ def load_config(
         For a missing file, invalid TOML, an unknown section or key, or a value out of range;
         the message names the file, the dotted key and the allowed range. Also for a data
         file the config uses (``profile.csv`` of a table profile, ``element.vendor_csv`` of a
-        vendor force table) that does not exist. A UTF-8 byte-order mark is accepted.
+        vendor force table, ``plant.profile_csv`` of a measured plant spring) that does not
+        exist. A UTF-8 byte-order mark is accepted.
 
     Examples
     --------

@@ -40,6 +40,7 @@ from .build import (
     controllers_from_config,
     fixed_gain_controller,
     linear_profile,
+    plant_profile,
     profile_from_config,
     scheduled_controller,
 )
@@ -105,7 +106,8 @@ def comparison_plants(config: Config, profile: Profile | None = None) -> list[Co
     config : Config
         ``[controller] k_low``, ``k_high`` set the linear stiffnesses.
     profile : Profile, optional
-        Non-linear profile; default ``profile_from_config(config)``.
+        Non-linear profile the scheduled controller believes (the non-linear plant's too,
+        unless ``[plant]`` replaces it); default ``profile_from_config(config)``.
 
     Returns
     -------
@@ -114,7 +116,11 @@ def comparison_plants(config: Config, profile: Profile | None = None) -> list[Co
     profile = profile if profile is not None else profile_from_config(config)
     sweep = lqr_sweep(config)
     gs = scheduled_controller(config, sweep=sweep, profile=profile)
-    plants = [ComparisonPlant("nonlinear", actuator_model(config, spring=profile), gs)]
+    plants = [
+        ComparisonPlant(
+            "nonlinear", actuator_model(config, spring=plant_profile(config, profile)), gs
+        )
+    ]
     span = max(abs(profile.tau_min), abs(profile.tau_max))
     for k in (config.controller.k_low, config.controller.k_high):
         lin = linear_profile(k, span / k)
@@ -386,7 +392,8 @@ def step_study(
         Names among ``gs``, ``low``, ``high``, or controller objects; default
         ``[experiments.step] controllers``.
     profile : Profile, optional
-        Plant (and named controllers') profile; default ``profile_from_config(config)``.
+        The named controllers' profile, and the plant's unless ``[plant]`` replaces it
+        (:func:`~nsea_control.build.plant_profile`); default ``profile_from_config(config)``.
     record : bool
         Keep the trajectories (``False``: figures only, for large batches).
     progress : bool
@@ -421,7 +428,7 @@ def step_study(
     n_rec = 4 * (n_steps + 1) if record else 0
     _check_budget(config, len(batch), n_steps, n_rec, "simulation.dt_s",
                   f"with experiments.step.duration_s = {config.step.duration_s:g} s")  # fmt: skip
-    model = actuator_model(config, spring=profile)
+    model = actuator_model(config, spring=plant_profile(config, profile))
     sim = _simulate(
         config, model, batch, StepSignal(tau_from, tau_to, t_step), n_steps=n_steps, dt=dt,
         n_scenarios=len(batch), record=("tau", "tau_ref", "current", "alpha") if record else (),
@@ -679,7 +686,8 @@ def tracking_study(
     freqs_hz : sequence of float, optional
         Increasing test frequencies [Hz].
     profile : Profile, optional
-        Non-linear profile; default ``profile_from_config(config)``.
+        Non-linear profile the scheduled controller believes (the non-linear plant's too,
+        unless ``[plant]`` replaces it); default ``profile_from_config(config)``.
     progress : bool
         Progress bar on a terminal.
 
@@ -844,7 +852,8 @@ def transparency_study(
     freqs_hz : sequence of float, optional
         Increasing frequencies of the imposed velocity [Hz].
     profile : Profile, optional
-        Non-linear profile; default ``profile_from_config(config)``.
+        Non-linear profile the scheduled controller believes (the non-linear plant's too,
+        unless ``[plant]`` replaces it); default ``profile_from_config(config)``.
     progress : bool
         Progress bar on a terminal.
 

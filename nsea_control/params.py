@@ -29,8 +29,10 @@ __all__ = [
     "ControllerParams",
     "ElementParams",
     "FrictionParams",
+    "GearboxParams",
     "LQRParams",
     "LoadParams",
+    "PlantParams",
     "ProfileParams",
     "ScheduleParams",
     "SimulationParams",
@@ -336,6 +338,88 @@ class LoadParams(_Params):
             if getattr(self, name) != 0.0:
                 self._fail(name, f"{getattr(self, name):g} acts on a load, but J_L = inf "
                            "(the output is fixed)", "0 unless load.J_L is finite")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class GearboxParams(_Params):
+    """Gearbox efficiency and backlash (SPEC section 7): the motor supplies ``tau/(n eta)``
+    driving the spring and receives ``tau eta/n`` back-driven (switch regularised on the motor
+    speed); a dead zone of ``backlash_deg`` between gear output and spring. Off (rigid and
+    lossless, the paper's eq 7) while ``efficiency = 1`` and ``backlash_deg = 0``."""
+
+    SECTION: ClassVar[str] = "gearbox"
+
+    efficiency: float = _param(
+        1.0, lo=0, hi=1, lo_open=True,
+        doc="efficiency eta in each direction of power flow (1: lossless)",
+    )  # fmt: skip
+    """Gearbox efficiency ``eta`` [-], ``0 < eta <= 1``; 1 is the paper's lossless gear."""
+    efficiency_w_eps_rad_s: float = _param(
+        0.1, lo=0, hi=1e3, lo_open=True, unit="rad/s",
+        doc="motor-speed scale of the tanh that regularises the power-flow switch",
+    )  # fmt: skip
+    """Motor-speed scale of the regularised switch between driving and back-driven [rad/s]:
+    below it the loss fades to zero at rest (see :mod:`nsea_control.model.gearbox`)."""
+    backlash_deg: float = _param(
+        0.0, lo=0, hi=180, hi_open=True, unit="deg",
+        doc="total backlash between gear output and spring, output side (at most the spring's "
+        "alpha_max)",
+    )  # fmt: skip
+    """Total width of the dead zone between the gear output and the spring [deg]; the encoders
+    (so the controller) see the deflection with the gap included."""
+
+    @property
+    def on(self) -> bool:
+        """Whether the gearbox is lossy or has backlash."""
+        return self.efficiency < 1.0 or self.backlash_deg > 0.0
+
+    @property
+    def backlash(self) -> float:
+        """Total backlash [rad]."""
+        return math.radians(self.backlash_deg)
+
+
+@dataclass(frozen=True)
+class PlantParams(_Params):
+    """Model mismatch (SPEC section 7): the plant's spring may differ from the ``[profile]``
+    the controllers believe. ``profile = "model"`` (default): the same spring; ``"csv"``: a
+    measured-style table ``profile_csv`` (``alpha_rad,tau_Nm`` or ``alpha_deg,tau_Nm``);
+    ``"scaled"``: the ``[profile]`` torque times ``stiffness_scale``."""
+
+    SECTION: ClassVar[str] = "plant"
+
+    profile: str = _param(
+        "model", "str", choices=("model", "csv", "scaled"),
+        doc="the plant's spring: the controllers' [profile], a CSV table, or the [profile] "
+        "scaled",
+    )  # fmt: skip
+    """Source of the plant's true spring (the controllers keep ``[profile]``)."""
+    profile_csv: str | None = _param(
+        None, "?str", doc="path of the plant's (alpha, tau) table (profile = 'csv'), relative "
+        "to the config",
+    )  # fmt: skip
+    """Path of the plant's spring table (relative paths resolve against the config file)."""
+    stiffness_scale: float = _param(
+        1.0, lo=0, hi=1e3, lo_open=True,
+        doc="factor on the [profile] torque and stiffness (profile = 'scaled')",
+    )  # fmt: skip
+    """Factor on the believed torque and stiffness that gives the plant's [-]."""
+
+    @property
+    def on(self) -> bool:
+        """Whether the plant's spring differs from the controllers' belief."""
+        return self.profile != "model"
+
+    def _check(self) -> None:
+        if self.profile == "csv" and not self.profile_csv:
+            self._fail("profile_csv", "is required for profile = 'csv'", "path of an alpha,tau CSV")
+        if self.profile != "csv" and self.profile_csv:
+            self._fail("profile_csv", f"is used by profile = 'csv' only, got profile = "
+                       f"{self.profile!r}", "absent unless profile = 'csv'")  # fmt: skip
+        if self.profile != "scaled" and self.stiffness_scale != 1.0:
+            self._fail("stiffness_scale", f"{self.stiffness_scale:g} is used by profile = "
+                       f"'scaled' only, got profile = {self.profile!r}",
+                       "1 unless profile = 'scaled'")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -886,9 +970,11 @@ SECTIONS: dict[str, tuple[str, type[_Params]]] = {
     "actuator": ("actuator", ActuatorParams),
     "friction": ("friction", FrictionParams),
     "load": ("load", LoadParams),
+    "gearbox": ("gearbox", GearboxParams),
     "lqr": ("lqr", LQRParams),
     "schedule": ("schedule", ScheduleParams),
     "profile": ("profile", ProfileParams),
+    "plant": ("plant", PlantParams),
     "element": ("element", ElementParams),
     "controller": ("controller", ControllerParams),
     "simulation": ("simulation", SimulationParams),
@@ -914,12 +1000,16 @@ class Config:
     """Motor-side Coulomb and Stribeck friction (off by default)."""
     load: LoadParams = field(default_factory=LoadParams)
     """Load on the output (off by default: the output is fixed)."""
+    gearbox: GearboxParams = field(default_factory=GearboxParams)
+    """Gearbox efficiency and backlash (off by default: rigid and lossless)."""
     lqr: LQRParams = field(default_factory=LQRParams)
     """LQR weights and engine."""
     schedule: ScheduleParams = field(default_factory=ScheduleParams)
     """Stiffness grid and exported fit."""
     profile: ProfileParams = field(default_factory=ProfileParams)
     """Element torque profile."""
+    plant: PlantParams = field(default_factory=PlantParams)
+    """The plant's spring when it differs from the profile (off by default: model mismatch)."""
     element: ElementParams | None = None
     """Magnet element, present when the config has an ``[element]`` section."""
     controller: ControllerParams = field(default_factory=ControllerParams)

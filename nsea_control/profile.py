@@ -35,9 +35,11 @@ __all__ = [
     "MeasuredFit",
     "PolynomialProfile",
     "Profile",
+    "ScaledProfile",
     "SinhProfile",
     "TableProfile",
     "fit_measured_profile",
+    "scaled_profile",
 ]
 
 _RANGE_TOL = 1e-12
@@ -406,6 +408,59 @@ class TableProfile(Profile):
         for _ in range(3):
             alpha = alpha - (self._interp(alpha) - tau) / self._deriv(alpha)
         return alpha
+
+
+class ScaledProfile(Profile):
+    """A profile's torque and stiffness times a factor: ``tau = s tau_base(alpha)``, same range.
+
+    Parameters
+    ----------
+    base : Profile
+    scale : float
+        Factor ``s`` [-], > 0.
+
+    Examples
+    --------
+    >>> p = ScaledProfile(TableProfile([0.0, 0.05, 0.1], [0.0, 2.0, 6.0]), 0.5)
+    >>> float(p.tau(0.05)), float(p.alpha_of_tau(1.0))
+    (1.0, 0.05)
+    """
+
+    def __init__(self, base: Profile, scale: float) -> None:
+        self.base = base
+        self.scale = _positive("scale", scale)
+        self.alpha_min, self.alpha_max = base.alpha_min, base.alpha_max
+        self.k_peak_margin = base.k_peak_margin
+
+    def describe(self) -> dict[str, Any]:
+        return {"kind": "scaled", "scale": self.scale, "base": self.base.describe()}
+
+    def _tau(self, alpha: np.ndarray) -> np.ndarray:
+        return self.scale * self.base._tau(alpha)
+
+    def _k(self, alpha: np.ndarray) -> np.ndarray:
+        return self.scale * self.base._k(alpha)
+
+    def _alpha_of_tau(self, tau: np.ndarray) -> np.ndarray:
+        return self.base._alpha_of_tau(tau / self.scale)
+
+
+def scaled_profile(profile: Profile, scale: float) -> Profile:
+    """``profile`` with its torque and stiffness times ``scale``, in its own family when it has
+    one (sinh: ``k0``; polynomial: the coefficients), else a :class:`ScaledProfile`.
+
+    Examples
+    --------
+    >>> scaled_profile(SinhProfile(30.0, 0.0413, 0.17), 0.5).describe()["k0"]
+    15.0
+    """
+    if scale == 1.0:
+        return profile
+    if type(profile) is SinhProfile:
+        return SinhProfile(profile.k0 * scale, profile.lam, profile.alpha_max)
+    if type(profile) is PolynomialProfile:
+        return PolynomialProfile(profile.coeffs * scale, profile.alpha_max)
+    return ScaledProfile(profile, scale)
 
 
 @dataclass(frozen=True)

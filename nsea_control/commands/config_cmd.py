@@ -17,8 +17,8 @@ HELP = "print a validated config as TOML, list the shipped configs, or document 
 DESCRIPTION = """\
 Validate CONFIG (with --set overrides) and print it as TOML that nsea reads back. The data files
 it names must exist, and the ones it uses (profile.csv of kind = "table", element.vendor_csv of
-force_source = "vendor") are read and checked as the commands would; an error names the file
-and its line."""
+force_source = "vendor", plant.profile_csv of [plant] profile = "csv") are read and checked as
+the commands would; an error names the file and its line."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -65,7 +65,7 @@ def check_data_files(config) -> None:
 
     from ..exceptions import ConfigError
 
-    named = [("profile.csv", config.profile.csv)]
+    named = [("profile.csv", config.profile.csv), ("plant.profile_csv", config.plant.profile_csv)]
     if config.element is not None:
         named.append(("element.vendor_csv", config.element.vendor_csv))
     for key, path in named:
@@ -80,6 +80,10 @@ def check_data_files(config) -> None:
         from ..build import profile_from_config
 
         profile_from_config(config)
+    if config.plant.profile == "csv":
+        from ..build import plant_profile
+
+        plant_profile(config)
     if config.element is not None and config.element.force_source == "vendor":
         from ..element import vendor_force_curve
 

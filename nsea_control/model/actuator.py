@@ -12,7 +12,8 @@ friction, a rigid gearbox, fixed or imposed output and exact sensing::
 
 Components beyond the paper, each off by default: Coulomb and Stribeck friction
 (:class:`~nsea_control.model.friction.StribeckFriction`), a load on the output
-(:class:`~nsea_control.model.output.Load`, which adds the states ``q``, ``q_dot``).
+(:class:`~nsea_control.model.output.Load`, which adds the states ``q``, ``q_dot``), gearbox
+efficiency and backlash (:class:`~nsea_control.model.gearbox.Gearbox`).
 
 State layout, exogenous inputs and sensed signals: :mod:`nsea_control.model.layout`.
 """
@@ -28,7 +29,7 @@ import control as ct
 import numpy as np
 
 from .._jit import (
-    ROW32,
+    ROW48,
     njit,
     njit_inline,
     padded_tuple,
@@ -99,7 +100,7 @@ def spring_torque(p, blob, alpha):
 def plant_spring(p, blob, s):
     """The spring's ``(tau [Nm], k [Nm/rad])`` at the state ``s`` (the first half of
     :func:`plant_rhs`, shared with a controller that believes the same spring)."""
-    return spring_torque(p, blob, gearbox.deflection(p, s[X_DELTA]))
+    return spring_torque(p, blob, gearbox.spring_deflection(p, s[X_DELTA]))
 
 
 @njit_inline
@@ -113,8 +114,8 @@ def plant_dynamics(p, s, u, q_dot, spring):
     tau_f = friction.friction_torque(p, omega)
     ds = zeros_like(s)
     ds = tuple_setitem(ds, X_DELTA, output.relative_rate(p, omega, q_dot))
-    ds = tuple_setitem(ds, X_OMEGA, motor.rotor_acceleration(p, i, gearbox.reflected_torque(p, tau),
-                                                             tau_f))  # fmt: skip
+    ds = tuple_setitem(ds, X_OMEGA, motor.rotor_acceleration(
+        p, i, gearbox.reflected_torque(p, tau, omega), tau_f))  # fmt: skip
     return output.output_rates(p, s, ds, tau), i
 
 
@@ -139,7 +140,7 @@ def plant_eval(pf, blob, x, u, q, q_dot, template, dx, out):
     """Array form of :func:`plant_rhs` for Python callers: fills ``dx`` (the plant's states) and
     ``out = [tau, *sensed]``."""
     blob = tables_address(blob)
-    p = row_tuple(pf, ROW32)
+    p = row_tuple(pf, ROW48)
     n = x.size
     s = padded_tuple(x, n, template)
     ds, tau, _, _ = plant_rhs(p, blob, s, u, q, q_dot)
@@ -246,7 +247,7 @@ class ActuatorModel:
                 comp.pack(pf)
         d = spring_data(self.spring)
         pack_spring(pf, PF_SPRING, d, blob.add(d.table))
-        pf[PF_ALPHA_MIN], pf[PF_ALPHA_MAX] = d.alpha_min, d.alpha_max
+        pf[PF_ALPHA_MIN], pf[PF_ALPHA_MAX] = self.gearbox.input_range(d.alpha_min, d.alpha_max)
         pf[PF_N_X] = self.n_states
         return pf
 
@@ -286,7 +287,8 @@ class ActuatorModel:
         """State at which the spring carries ``tau`` [Nm], moving with the output.
 
         ``delta = n alpha(tau)``, ``omega = n q_dot``: the equilibrium of the paper's plant
-        under a controller whose estimate of the torque is exact. A load rests where its
+        under a controller whose estimate of the torque is exact. Backlash adds half its width
+        on the side of the torque (the middle of the gap at ``tau = 0``). A load rests where its
         environment spring holds the torque (:meth:`~nsea_control.model.output.Load.rest`;
         a free load carrying a torque has no rest state: ``q`` is kept, ``q_dot = 0``).
         """
@@ -299,7 +301,7 @@ class ActuatorModel:
                                               for v in (tau, q, q_dot)))  # fmt: skip
         alpha = self.spring.alpha_of_tau(tau, extrapolate=True)
         X = np.zeros((tau.size, self.n_states))
-        X[:, X_DELTA] = self.gearbox.n * (alpha + 0.0)
+        X[:, X_DELTA] = self.gearbox.n * self.gearbox.input_deflection(alpha)
         if self.output.states:
             for j in range(tau.size):
                 X[j, X_OMEGA + 1 :] = self.output.rest(float(tau[j]), float(q[j]))

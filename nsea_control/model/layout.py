@@ -14,9 +14,11 @@ the last ``N_Z`` entries, the continuous controller states into one tuple):
 slot  name         meaning
 ====  ===========  ==========================================================================
 0     ``delta``    motor angle relative to the output, ``theta - n q`` [rad]; the deflection
-                   of a rigid gearbox is ``alpha = delta / n``. With an imposed output motion the
-                   motion enters exactly (``delta' = omega - n q'``) and the truncation error of
-                   the integrator scales with the deflection, not with the output travel.
+                   of a rigid gearbox is ``alpha = delta / n`` (with backlash the spring's is
+                   the dead zone of ``delta / n``: :mod:`~nsea_control.model.gearbox`). With an
+                   imposed output motion the motion enters exactly (``delta' = omega - n q'``)
+                   and the truncation error of the integrator scales with the deflection, not
+                   with the output travel.
 1     ``omega``    motor speed ``theta'`` [rad/s]
 ====  ===========  ==========================================================================
 
@@ -48,9 +50,13 @@ __all__ = [
     "N_Z",
     "PF_ALPHA_MAX",
     "PF_ALPHA_MIN",
+    "PF_BACKLASH_HALF",
     "PF_B_L",
     "PF_DRIVE_LIMIT",
     "PF_FRICTION",
+    "PF_GEAR_INV_W_EPS",
+    "PF_GEAR_LOSS_1",
+    "PF_GEAR_LOSS_2",
     "PF_G_M",
     "PF_INV_I_M",
     "PF_INV_J_L",
@@ -132,7 +138,13 @@ PF_INV_J_L = 21  # 1 / load inertia [1/(kg m^2)]
 PF_B_L = 22  # load damping [Nms/rad]
 PF_K_ENV = 23  # environment stiffness on the load [Nm/rad]
 PF_TAU_D = 24  # disturbance torque on the load [Nm]
-N_PF = 32
+# 25-33: drive and electrics
+PF_GEAR_LOSS_1 = 34  # gearbox efficiency: (1/eta - eta)/2, the odd part of the loss factor [-]
+PF_GEAR_LOSS_2 = 35  # gearbox efficiency: (1/eta + eta)/2 - 1, the even part [-]
+PF_GEAR_INV_W_EPS = 36  # 1 / speed scale of the power-flow regularisation [s/rad]
+PF_BACKLASH_HALF = 37  # half the backlash, output side [rad] (0: none)
+# 38-47: sensors
+N_PF = 48
 
 SPRING_SLOTS = 6
 N_Z = 2

@@ -67,7 +67,7 @@ def loop_jacobians(
     n = nx if held else nx + law.n_states
     alpha = np.asarray(alpha, dtype=float)
     base = np.zeros((alpha.size, nx + 1))
-    base[:, 0] = model.gearbox.n * alpha
+    base[:, 0] = model.gearbox.n * model.gearbox.input_deflection(alpha)  # spring at alpha
     scale = np.ones(nx + 1)
     scale[0] = model.gearbox.n * 1e-2
     h = 1e-4 * np.maximum(np.abs(base), scale)  # (P, nx + 1)

@@ -94,7 +94,8 @@ def _rows(objects: list, blob: Blob) -> np.ndarray:
 
 
 def _same_springs(models, ctrls) -> np.ndarray:
-    """Per scenario: the controller believes the plant's spring and reads it exactly."""
+    """Per scenario: the controller believes the plant's spring and reads it exactly (no
+    backlash: through a gap the sensed deflection is not the spring's)."""
     cache: dict[tuple[int, int], bool] = {}
     out = np.zeros(len(models))
     for j, (m, c) in enumerate(zip(models, ctrls, strict=True)):
@@ -102,7 +103,8 @@ def _same_springs(models, ctrls) -> np.ndarray:
         if key not in cache:
             a, b = m.spring, c.profile
             same = a is b or (type(a) is type(b) and a.describe() == b.describe())
-            cache[key] = same and isinstance(m.sensors, ExactSensing)
+            cache[key] = (same and isinstance(m.sensors, ExactSensing)
+                          and m.gearbox.backlash == 0.0)  # fmt: skip
         out[j] = cache[key]
     return out
 
