@@ -11,7 +11,11 @@ tables (the step torques every 5th sample). ``tests/test_golden.py`` checks that
 code reproduces them: 1e-9 relative on gains, 1e-6 Nm on torques, 1e-3 relative on bandwidths
 and times.
 
-The files of this folder were made at commit 16a241e (the last commit on the old simulator core).
+The files of this folder were made at commit 16a241e (the last commit on the old simulator core),
+except those of configs shipped later, recorded on the code that added them (``prototype_mismatch``:
+the gearbox/mismatch branch of issue 9). Name cases to record only those::
+
+    .venv/bin/python tests/data/golden/make_golden.py prototype_mismatch
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 COMMANDS = ("gains", "step", "bode", "transparency")
-CONFIGS = ("paper_sim", "prototype_box", "arc_r40", "arc_r63")
+CONFIGS = ("paper_sim", "prototype_box", "arc_r40", "arc_r63", "prototype_mismatch")
 VARIANTS = {
     "paper_sim-sampled": ("paper_sim", ["controller.sampled=true"]),
     "paper_sim-sampled-limit": (
@@ -73,9 +77,11 @@ def read_outputs(command: str, out: Path) -> dict:
     return {"summary": summary, "tables": tables}
 
 
-def main() -> None:
+def main(only: list[str] | None = None) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for case, config, overrides, commands in cases():
+            if only and case not in only:
+                continue
             record = {"config": config, "overrides": overrides, "outputs": {}}
             for command in commands:
                 out = Path(tmp) / case / command
@@ -87,4 +93,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -1,0 +1,83 @@
+"""What the gearbox of the actuator as built (issue 9) costs when it is on.
+
+The 1,000-scenario step batch of ``bench_components`` (paper_sim, 334 levels over 0-9 Nm, +1 Nm
+steps, gs/low/high, 0.6 s at dt 1e-4) on the paper's plant and with the gearbox lossy
+(efficiency 0.9, the power-flow switch regularised over 0.1 rad/s of motor speed), with 0.5 deg
+of backlash, and with both; all in one run, repeats interleaved, medians. Two timings per
+composition: the whole step study (``step_study(..., record=False)``: guard, rest states, online
+figures, statuses; with backlash the controller reads the gap as deflection, so no rest state is
+the paper's guess and each is solved for) and the compiled integrator alone on the packed batch.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+_spec = importlib.util.spec_from_file_location(
+    "bench_components", Path(__file__).with_name("bench_components.py")
+)
+_components = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_components)
+
+REPEATS = 3
+EFFICIENCY = ["gearbox.efficiency=0.9", "gearbox.efficiency_w_eps_rad_s=0.1"]
+BACKLASH = ["gearbox.backlash_deg=0.5"]
+CASES = {
+    "paper plant (eq 7)": [],
+    "+ gearbox efficiency 0.9": EFFICIENCY,
+    "+ backlash 0.5 deg": BACKLASH,
+    "+ efficiency + backlash": EFFICIENCY + BACKLASH,
+}
+
+
+def main() -> int:
+    from nsea_control import load_config, step_study
+    from nsea_control.sim.integrator import integrate
+
+    lv = _components._levels()
+    configs = {name: load_config("paper_sim", over) for name, over in CASES.items()}
+    packed = {name: _components._prepare(cfg, lv) for name, cfg in configs.items()}
+    for cfg in configs.values():  # warm: compile, fill the caches
+        step_study(cfg, levels=lv[:4], record=False, progress=False)
+    study_t: dict[str, list[float]] = {n: [] for n in CASES}
+    integ_t: dict[str, list[float]] = {n: [] for n in CASES}
+    statuses: dict[str, dict[str, int]] = {}
+    for _ in range(REPEATS):
+        for name, cfg in configs.items():
+            t0 = time.perf_counter()
+            study = step_study(cfg, levels=lv, record=False, progress=False)
+            study_t[name].append(time.perf_counter() - t0)
+            values, counts = np.unique(study.status, return_counts=True)
+            statuses[name] = dict(zip(values.tolist(), counts.tolist(), strict=True))
+            bt, size, outputs = packed[name]
+            out = outputs()
+            t0 = time.perf_counter()
+            integrate(bt, out, _components.N_STEPS, size)
+            integ_t[name].append(time.perf_counter() - t0)
+    med_s = {n: statistics.median(v) for n, v in study_t.items()}
+    med_i = {n: statistics.median(v) for n, v in integ_t.items()}
+    base = next(iter(CASES))
+    print("Command: `.venv/bin/python benchmarks/run.py gearbox`\n")
+    print(f"{3 * _components.N_LEVELS} step scenarios (paper_sim, 0.6 s at dt 1e-4, gs/low/high), "
+          f"medians of {REPEATS} interleaved repeats, one run.\n")  # fmt: skip
+    print("| composition | step study [s] | ratio | integrator alone [s] | ratio | statuses |")
+    print("|---|---:|---:|---:|---:|---|")
+    for name in CASES:
+        st = ", ".join(f"{k} {v}" for k, v in statuses[name].items())
+        print(f"| {name} | {med_s[name]:.3f} | {med_s[name] / med_s[base]:.2f}x | "
+              f"{med_i[name]:.3f} | {med_i[name] / med_i[base]:.2f}x | {st} |")  # fmt: skip
+    print(
+        json.dumps(
+            {
+                "study_ratio": {n: round(med_s[n] / med_s[base], 3) for n in CASES},
+                "integrator_ratio": {n: round(med_i[n] / med_i[base], 3) for n in CASES},
+            }
+        )
+    )
+    return 0
