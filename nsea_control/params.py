@@ -342,10 +342,12 @@ class LoadParams(_Params):
 
 @dataclass(frozen=True)
 class GearboxParams(_Params):
-    """Gearbox efficiency and backlash (SPEC section 7): the motor supplies ``tau/(n eta)``
-    driving the spring and receives ``tau eta/n`` back-driven (switch regularised on the motor
-    speed); a dead zone of ``backlash_deg`` between gear output and spring. Off (rigid and
-    lossless, the paper's eq 7) while ``efficiency = 1`` and ``backlash_deg = 0``."""
+    """Gearbox efficiency and backlash (SPEC section 7), off by default.
+
+    The motor supplies ``tau/(n eta)`` driving the spring and receives ``tau eta/n`` back-driven
+    (the switch regularised on the motor speed); a dead zone of ``backlash_deg`` lies between
+    gear output and spring. Off (rigid and lossless, the paper's eq 7) while ``efficiency = 1``
+    and ``backlash_deg = 0``."""
 
     SECTION: ClassVar[str] = "gearbox"
 
@@ -381,10 +383,11 @@ class GearboxParams(_Params):
 
 @dataclass(frozen=True)
 class PlantParams(_Params):
-    """Model mismatch (SPEC section 7): the plant's spring may differ from the ``[profile]``
-    the controllers believe. ``profile = "model"`` (default): the same spring; ``"csv"``: a
-    measured-style table ``profile_csv`` (``alpha_rad,tau_Nm`` or ``alpha_deg,tau_Nm``);
-    ``"scaled"``: the ``[profile]`` torque times ``stiffness_scale``."""
+    """Model mismatch (SPEC section 7): the plant's spring, when not the controllers' profile.
+
+    The controllers believe ``[profile]``. ``profile = "model"`` (default): the plant has the
+    same spring; ``"csv"``: a measured-style table ``profile_csv`` (``alpha_rad,tau_Nm`` or
+    ``alpha_deg,tau_Nm``); ``"scaled"``: the ``[profile]`` torque times ``stiffness_scale``."""
 
     SECTION: ClassVar[str] = "plant"
 
