@@ -7,6 +7,11 @@ of backlash, and with both; all in one run, repeats interleaved, medians. Two ti
 composition: the whole step study (``step_study(..., record=False)``: guard, rest states, online
 figures, statuses; with backlash the controller reads the gap as deflection, so no rest state is
 the paper's guess and each is solved for) and the compiled integrator alone on the packed batch.
+
+Backlash makes every step "not settled" (the controller reads the gap as deflection, so the
+spring settles a gap's torque away from the reference, outside the 2 % band); the step study then
+linearises the loop of every unsettled scenario for its status (python-control per scenario),
+which is where its extra time goes, not the integrator.
 """
 
 from __future__ import annotations
