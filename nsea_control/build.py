@@ -431,14 +431,14 @@ def actuator_model(
     spring : Profile, optional
         The plant's spring; default :func:`plant_profile` (the ``[profile]`` unless ``[plant]``
         replaces it).
+    output : {"fixed", "imposed", "load"}, optional
+        Output side; default the config's (a load when ``[load]`` is on, else fixed).
 
     Raises
     ------
     ConfigError
         For a backlash wider than the spring's ``alpha_max``, naming ``gearbox.backlash_deg``
         and the bound.
-    output : {"fixed", "imposed", "load"}, optional
-        Output side; default the config's (a load when ``[load]`` is on, else fixed).
 
     Examples
     --------
