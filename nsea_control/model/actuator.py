@@ -28,7 +28,7 @@ import control as ct
 import numpy as np
 
 from .._jit import (
-    ROW32,
+    ROW48,
     njit,
     njit_inline,
     padded_tuple,
@@ -139,7 +139,7 @@ def plant_eval(pf, blob, x, u, q, q_dot, template, dx, out):
     """Array form of :func:`plant_rhs` for Python callers: fills ``dx`` (the plant's states) and
     ``out = [tau, *sensed]``."""
     blob = tables_address(blob)
-    p = row_tuple(pf, ROW32)
+    p = row_tuple(pf, ROW48)
     n = x.size
     s = padded_tuple(x, n, template)
     ds, tau, _, _ = plant_rhs(p, blob, s, u, q, q_dot)

@@ -132,7 +132,7 @@ PF_INV_J_L = 21  # 1 / load inertia [1/(kg m^2)]
 PF_B_L = 22  # load damping [Nms/rad]
 PF_K_ENV = 23  # environment stiffness on the load [Nm/rad]
 PF_TAU_D = 24  # disturbance torque on the load [Nm]
-N_PF = 32
+N_PF = 48
 
 SPRING_SLOTS = 6
 N_Z = 2

@@ -14,7 +14,6 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import (
-    ROW32,
     ROW48,
     njit,
     njit_inline,
@@ -64,7 +63,7 @@ def closed_loop_batch(pf, cf, blob, X, Z, signals, hold, template, DS, OUT):
     ``(tau, i, u, q, q_dot)``.
     """
     blob = tables_address(blob)
-    p, c = row_tuple(pf, ROW32), row_tuple(cf, ROW48)
+    p, c = row_tuple(pf, ROW48), row_tuple(cf, ROW48)
     n = X.shape[1]
     zi = len(template) - 2
     for row in range(X.shape[0]):
@@ -86,7 +85,7 @@ def closed_loop_scenarios(pf, cf, blob, X, signals, template, DS):
     blob = tables_address(blob)
     n = X.shape[1]
     for row in range(X.shape[0]):
-        p, c = row_tuple(pf[row], ROW32), row_tuple(cf[row], ROW48)
+        p, c = row_tuple(pf[row], ROW48), row_tuple(cf[row], ROW48)
         s = padded_tuple(X[row], n, template)
         ds, _, _, _, _, _, _ = closed_loop_derivative(p, c, blob, s, signals[row, 0],
                                                       signals[row, 1], signals[row, 2],

@@ -28,7 +28,6 @@ import numpy as np
 
 from .._jit import (
     ROW16,
-    ROW32,
     ROW48,
     axpy,
     njit,
@@ -198,7 +197,7 @@ def _finite(s):
 @njit
 def _start(bt, b, state):
     """Tuples of a scenario: parameters, signals, initial state, controller states."""
-    p, c, sig = row_tuple(bt.pf[b], ROW32), row_tuple(bt.cf[b], ROW48), row_tuple(bt.sf[b], ROW16)
+    p, c, sig = row_tuple(bt.pf[b], ROW48), row_tuple(bt.cf[b], ROW48), row_tuple(bt.sf[b], ROW16)
     s = padded_tuple(bt.x0[b], int(p[PF_N_X]), state)
     q0, qd0 = motion_value(sig, 0.0)
     q0, qd0 = output_motion(p, s, q0, qd0)
