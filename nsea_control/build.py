@@ -28,7 +28,7 @@ from .controllers import (
 from .design.lqr import LQRSweep, lqr_sweep
 from .design.schedule import fit_schedule
 from .exceptions import ConfigError, DesignError, DesignFieldError
-from .model import ActuatorModel, Load, StribeckFriction
+from .model import ActuatorModel, Load, Sensors, StribeckFriction
 from .params import Config
 from .profile import PolynomialProfile, Profile, SinhProfile, TableProfile
 
@@ -38,6 +38,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .element import ElementProfile
 
 __all__ = [
+    "ALPHA_RESOLUTION",
     "EXACT_TABLE_POINTS",
     "actuator_model",
     "controller_from_name",
@@ -53,6 +54,7 @@ __all__ = [
     "profile_from_config",
     "schedule_design",
     "scheduled_controller",
+    "sensors_from_config",
 ]
 
 
@@ -425,7 +427,81 @@ def actuator_model(
     if output == "load":
         model = model.replace(output=Load(J_L=load.J_L, b_L=load.b_L, k_env=load.k_env,
                                           tau_d=load.tau_d_Nm))  # fmt: skip
+    if config.sensors.on:
+        model = model.replace(sensors=sensors_from_config(config, spring))
     return model
+
+
+ALPHA_RESOLUTION = 20
+"""The encoders must resolve the deflection range: a deflection step of at most
+``alpha_max / ALPHA_RESOLUTION``."""
+
+
+def sensors_from_config(config: Config | str | Path, spring: Profile | None = None) -> Sensors:
+    """The ``[sensors]`` section as a :class:`~nsea_control.model.Sensors` component, checked
+    against the actuator it reads.
+
+    Refused (one :class:`ConfigError` naming the field and the bound): encoders whose deflection
+    step ``2 pi/(n motor_cpr) + 2 pi/output_cpr`` exceeds ``alpha_max / 20`` of the plant's
+    spring (the message names the coarser encoder and the fewest counts that would do), and
+    torque noise or a delay with a continuous controller (``controller.sampled = false``).
+
+    Parameters
+    ----------
+    config : Config, or a config path or shipped name
+    spring : Profile, optional
+        The plant's spring (its ``alpha_max`` bounds the encoders); default
+        ``profile_from_config(config)``.
+
+    Returns
+    -------
+    Sensors
+
+    Examples
+    --------
+    >>> from nsea_control import load_config
+    >>> cfg = load_config("paper_sim", ["sensors.motor_cpr=4096", "sensors.output_cpr=16384"])
+    >>> sensors_from_config(cfg).alpha_quantum(43.0) < 1e-3
+    True
+    >>> sensors_from_config(load_config("paper_sim", ["sensors.motor_cpr=2"]))
+    ... # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    nsea_control.exceptions.ConfigError: --set: sensors.motor_cpr: ...(allowed: motor_cpr >= 17 ...)
+    """
+    config = as_config(config)
+    spring = spring if spring is not None else profile_from_config(config)
+    sp, n = config.sensors, config.actuator.n
+    sensors = Sensors(motor_cpr=sp.motor_cpr, output_cpr=sp.output_cpr,
+                      torque_noise=sp.torque_noise_Nm, noise_seed=sp.noise_seed,
+                      delay_samples=sp.delay_samples)  # fmt: skip
+    budget = spring.alpha_max / ALPHA_RESOLUTION
+    step = sensors.alpha_quantum(n)
+    if step > budget:
+        motor = 2.0 * math.pi / (n * sp.motor_cpr) if sp.motor_cpr else 0.0
+        out = step - motor
+        name, other = ("motor_cpr", "output_cpr") if motor >= out else ("output_cpr", "motor_cpr")
+        rest = budget - (out if name == "motor_cpr" else motor)
+        scale = n if name == "motor_cpr" else 1.0
+        if rest > 0:
+            allowed = (f"{name} >= {math.ceil(2.0 * math.pi / (scale * rest))} with {other} = "
+                       f"{getattr(sp, other)}")  # fmt: skip
+        else:  # the other encoder is too coarse alone: each gets half the budget
+            m_min = math.ceil(4.0 * math.pi / (n * budget))
+            o_min = math.ceil(4.0 * math.pi / budget)
+            allowed = f"motor_cpr >= {m_min} and output_cpr >= {o_min}"
+        key = f"sensors.{name}"
+        raise ConfigError(key, f"{getattr(sp, name)} counts/rev cannot resolve the deflection "
+                          f"range: a deflection step of {step:.3g} rad (2 pi/(n motor_cpr) + "
+                          f"2 pi/output_cpr) is above alpha_max/{ALPHA_RESOLUTION} = "
+                          f"{budget:.3g} rad", allowed, config.origin(key))  # fmt: skip
+    if sensors.sampled_only and not config.controller.sampled:
+        name = "torque_noise_Nm" if sp.torque_noise_Nm > 0 else "delay_samples"
+        key = f"sensors.{name}"
+        raise ConfigError(key, f"{getattr(sp, name):g} acts at controller samples, but the "
+                          "controller is continuous", "controller.sampled = true",
+                          config.origin(key))  # fmt: skip
+    return sensors
 
 
 def _finish(config: Config, law: Controller, sampled: bool | None) -> Controller:

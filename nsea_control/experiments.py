@@ -418,16 +418,23 @@ def step_study(
     tau_from, tau_to = np.tile(lv[:, 0], len(ctrls)), np.tile(lv[:, 1], len(ctrls))
     batch = [ctrls[n] for n in names]
     dt, n_steps, t_step = _step_grid(config, batch)
-    n_rec = 4 * (n_steps + 1) if record else 0
+    n_rec = len(_step_channels(config)) * (n_steps + 1) if record else 0
     _check_budget(config, len(batch), n_steps, n_rec, "simulation.dt_s",
                   f"with experiments.step.duration_s = {config.step.duration_s:g} s")  # fmt: skip
     model = actuator_model(config, spring=profile)
     sim = _simulate(
         config, model, batch, StepSignal(tau_from, tau_to, t_step), n_steps=n_steps, dt=dt,
-        n_scenarios=len(batch), record=("tau", "tau_ref", "current", "alpha") if record else (),
+        n_scenarios=len(batch), record=_step_channels(config) if record else (),
         step=StepSpec(t_step, tau_from, tau_to), progress=progress,
     )  # fmt: skip
     return _step_result(sim, names, tau_from, tau_to, t_step, model, batch, config)
+
+
+def _step_channels(config: Config) -> tuple[str, ...]:
+    """Channels a step study records: the physical torque and deflection, and with the sensors
+    on also the torque the controller read (``tau_sensed``)."""
+    base = ("tau", "tau_ref", "current", "alpha")
+    return (*base, "tau_sensed") if config.sensors.on else base
 
 
 def _step_result(sim, names, tau_from, tau_to, t_step, model, batch, config) -> StepStudy:

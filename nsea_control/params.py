@@ -33,6 +33,7 @@ __all__ = [
     "LoadParams",
     "ProfileParams",
     "ScheduleParams",
+    "SensorsParams",
     "SimulationParams",
     "StepParams",
     "TrackingParams",
@@ -336,6 +337,52 @@ class LoadParams(_Params):
             if getattr(self, name) != 0.0:
                 self._fail(name, f"{getattr(self, name):g} acts on a load, but J_L = inf "
                            "(the output is fixed)", "0 unless load.J_L is finite")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SensorsParams(_Params):
+    """What the controller reads (SPEC section 7): motor and output encoders in counts per
+    revolution, Gaussian noise on the torque reading (seeded), and a delay of every reading in
+    whole controller samples. Off (exact sensing, the paper's model) while every field but
+    ``noise_seed`` is 0. Noise and delay act at controller samples: they need
+    ``controller.sampled = true``; the encoders must resolve the deflection range (a deflection
+    step ``2 pi/(n motor_cpr) + 2 pi/output_cpr`` at most 1/20 of the profile's ``alpha_max``)."""
+
+    SECTION: ClassVar[str] = "sensors"
+
+    motor_cpr: int = _param(
+        0, "int", lo=0, hi=1e9, unit="counts/rev",
+        doc="motor encoder counts per motor revolution (0: the motor angle is read exactly)",
+    )  # fmt: skip
+    """Motor encoder resolution [counts per motor revolution]; 0 reads the angle exactly."""
+    output_cpr: int = _param(
+        0, "int", lo=0, hi=1e9, unit="counts/rev",
+        doc="output encoder counts per output revolution (0: the output angle is read exactly)",
+    )  # fmt: skip
+    """Output encoder resolution [counts per output revolution]; 0 reads the angle exactly."""
+    torque_noise_Nm: float = _param(
+        0.0, lo=0, hi=100, unit="Nm",
+        doc="standard deviation of the Gaussian noise on the torque reading at every controller "
+        "sample (needs controller.sampled = true)",
+    )  # fmt: skip
+    """Standard deviation of the torque-reading noise [Nm]."""
+    noise_seed: int = _param(
+        0, "int", lo=0, hi=2**32 - 1,
+        doc="seed of the noise (a run is reproducible; each scenario of a batch draws its own)",
+    )  # fmt: skip
+    """Seed of the torque noise [-]."""
+    delay_samples: int = _param(
+        0, "int", lo=0, hi=4, unit="samples",
+        doc="delay of every reading in whole controller samples (needs controller.sampled = "
+        "true)",
+    )  # fmt: skip
+    """Delay of the sensed signals [controller samples]."""
+
+    @property
+    def on(self) -> bool:
+        """Whether the sensors differ from exact sensing."""
+        return bool(self.motor_cpr or self.output_cpr or self.torque_noise_Nm > 0
+                    or self.delay_samples)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -886,6 +933,7 @@ SECTIONS: dict[str, tuple[str, type[_Params]]] = {
     "actuator": ("actuator", ActuatorParams),
     "friction": ("friction", FrictionParams),
     "load": ("load", LoadParams),
+    "sensors": ("sensors", SensorsParams),
     "lqr": ("lqr", LQRParams),
     "schedule": ("schedule", ScheduleParams),
     "profile": ("profile", ProfileParams),
@@ -914,6 +962,8 @@ class Config:
     """Motor-side Coulomb and Stribeck friction (off by default)."""
     load: LoadParams = field(default_factory=LoadParams)
     """Load on the output (off by default: the output is fixed)."""
+    sensors: SensorsParams = field(default_factory=SensorsParams)
+    """Encoders, torque noise and delay (off by default: exact sensing)."""
     lqr: LQRParams = field(default_factory=LQRParams)
     """LQR weights and engine."""
     schedule: ScheduleParams = field(default_factory=ScheduleParams)

@@ -52,6 +52,8 @@ def run(args: argparse.Namespace) -> int:
     for j, name in enumerate(study.controller):
         key = f"tau_{name}_{study.tau_from[j]:g}_{study.tau_to[j]:g}_Nm"
         columns[key] = sim.tau[j]
+        if "tau_sensed" in sim.records:  # the sensors are on: what the controller read
+            columns[key.replace("tau_", "tau_sensed_", 1)] = sim.records["tau_sensed"][j]
     with output_dir(args) as out:
         out.write_text("step.csv", csv_text(columns))
         save_figure(out, "step.png", study.plot())

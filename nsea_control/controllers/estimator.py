@@ -12,6 +12,9 @@ estimate ``k_hat = k(alpha)``. The torque-rate estimate is
   sensed deflection rate: the sampled state ``[tau, tau_dot]`` that a sampled-data (discrete
   LQR) design feeds back.
 
+At a sample the torque reading carries the torque sensor's noise (``D_TAU_NOISE``, set by the
+integrator from the plant's sensors); the rate estimates see it through the difference.
+
 When the belief is the plant's spring and the sensing is exact (``CF_SAME_SPRING``), the
 continuous estimates are the plant's own torque and stiffness at that deflection, evaluated once.
 """
@@ -33,6 +36,7 @@ from .layout import (
     CF_SPRING_OFF,
     CF_TS,
     D_RATE,
+    D_TAU_NOISE,
     D_TAU_PREV,
 )
 
@@ -68,8 +72,12 @@ def start_sampled_estimate(c, blob, y, d):
 
 @njit_inline
 def sampled_estimate(c, blob, y, d):
-    """``(tau_hat, k_hat, tau_hat_dot, d_next)`` at a sample; ``d`` the sampled states."""
+    """``(tau_hat, k_hat, tau_hat_dot, d_next)`` at a sample; ``d`` the sampled states.
+
+    The torque reading is the belief at the sensed deflection plus the sensor noise of this
+    sample ``d[D_TAU_NOISE]`` (0 under exact sensing); the stiffness estimate has no noise."""
     tau_hat, k_hat = belief(c, blob, y[Y_ALPHA])
+    tau_hat = tau_hat + d[D_TAU_NOISE]
     if c[CF_RATE_SENSED] > 0.0:
         rate = k_hat * y[Y_ALPHA_DOT]
     else:

@@ -6,7 +6,10 @@ in the shared blob. The header is common; each law writes its block from ``CF_LA
 States: a continuous law's own state (PID integrator, DOB filter) is the second-to-last entry of
 the stacked state tuple the integrator advances (the last is spare); a sampled controller's
 states form a separate tuple of ``N_D`` floats advanced at its samples: the filtered torque-rate
-estimate ``D_RATE``, the previous torque estimate ``D_TAU_PREV``, then the law's state ``D_LAW``.
+estimate ``D_RATE``, the previous torque estimate ``D_TAU_PREV`` (after a sample: the torque
+the controller read), the law's state ``D_LAW``, then ``D_TAU_NOISE``: the torque-sensor noise
+[Nm] that the integrator's sensors (:func:`~nsea_control.model.sensors.sensor_sample`) add to this
+sample's torque reading (0 under exact sensing).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ __all__ = [
     "CF_TS",
     "D_LAW",
     "D_RATE",
+    "D_TAU_NOISE",
     "D_TAU_PREV",
     "KIND_DOB",
     "KIND_LQR",
@@ -57,4 +61,5 @@ N_CF = 48
 D_RATE = 0
 D_TAU_PREV = 1
 D_LAW = 2
+D_TAU_NOISE = 3
 N_D = 8

@@ -7,7 +7,7 @@ from .friction import StribeckFriction, ViscousFriction
 from .gearbox import Gearbox
 from .motor import IdealCurrentSource, Motor
 from .output import FixedOutput, ImposedMotion, Load
-from .sensors import ExactSensing
+from .sensors import ExactSensing, Sensors
 from .spring import SpringData, spring_data
 
 __all__ = [
@@ -23,6 +23,7 @@ __all__ = [
     "ImposedMotion",
     "Load",
     "Motor",
+    "Sensors",
     "SpringData",
     "StribeckFriction",
     "ViscousFriction",

@@ -65,7 +65,7 @@ from .layout import (
 )
 from .motor import IdealCurrentSource, Motor
 from .output import FixedOutput, ImposedMotion, Load
-from .sensors import ExactSensing
+from .sensors import ExactSensing, Sensors, exact_rows
 from .spring import pack_spring, spring_data, spring_eval
 
 __all__ = [
@@ -172,8 +172,8 @@ class ActuatorModel:
     """The elastic element's torque profile (the plant's true spring)."""
     output: FixedOutput | ImposedMotion | Load = field(default_factory=FixedOutput)
     """Output side."""
-    sensors: ExactSensing = field(default_factory=ExactSensing)
-    """What the controller reads."""
+    sensors: ExactSensing | Sensors = field(default_factory=ExactSensing)
+    """What the controller reads (exact, or encoders, torque noise and delay)."""
 
     @classmethod
     def paper(
@@ -256,8 +256,10 @@ class ActuatorModel:
         pf = self.pack(blob)
         return pf, blob.array()
 
-    def _eval(self, x, u: float, w) -> tuple[np.ndarray, np.ndarray]:
+    def _eval(self, x, u: float, w, *, exact: bool = False) -> tuple[np.ndarray, np.ndarray]:
         pf, blob = self._packed
+        if exact and self.sensors.quantises:
+            pf = exact_rows(pf)
         x = np.asarray(x, dtype=float)
         q, q_dot = (0.0, 0.0) if w is None else (float(w[0]), float(w[1]))
         dx, out = np.zeros(self.n_states), np.zeros(1 + N_Y)
@@ -330,7 +332,9 @@ class ActuatorModel:
         control.StateSpace
             States as :attr:`state_names`; inputs :data:`INPUT_NAMES` (current command [A],
             output angle [rad] and rate [rad/s]); outputs :data:`OUTPUT_NAMES` (spring torque
-            [Nm], then the sensed signals).
+            [Nm], then the sensed signals). The encoders linearise to identity (the mean gain of
+            a quantiser on signals large beside a count: the sensed outputs are the exact ones);
+            noise is zero-mean and a delay of the readings belongs to the sampled loop.
 
         Examples
         --------
@@ -346,7 +350,7 @@ class ActuatorModel:
         v0 = np.concatenate([x0, [u0], w0])
 
         def f(v):
-            dx, out = self._eval(v[:nx], v[nx], v[nx + 1 :])
+            dx, out = self._eval(v[:nx], v[nx], v[nx + 1 :], exact=True)
             return np.concatenate([dx, out])
 
         scale = np.concatenate([[self.gearbox.n * 1e-2, 1.0], [1e-2, 1.0][: nx - 2],

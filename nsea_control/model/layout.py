@@ -30,7 +30,8 @@ state, appended after the motor side's:
 
 Exogenous inputs ``w``: ``W_Q`` imposed output angle [rad], ``W_QD`` its rate [rad/s].
 
-Sensed signals ``y`` (what a controller may read; exact sensing passes the physical values):
+Sensed signals ``y`` (what a controller may read; exact sensing passes the physical values,
+:class:`~nsea_control.model.sensors.Sensors` the encoders' counts):
 ``Y_ALPHA`` deflection [rad] from the encoders, ``theta_enc/n - q_enc``; ``Y_ALPHA_DOT`` its rate
 [rad/s] (velocity sensing, used by continuous laws); ``Y_OMEGA`` motor speed [rad/s];
 ``Y_THETA`` motor angle [rad]; ``Y_Q`` output angle [rad]; ``Y_QD`` output speed [rad/s].
@@ -49,6 +50,7 @@ __all__ = [
     "PF_ALPHA_MAX",
     "PF_ALPHA_MIN",
     "PF_B_L",
+    "PF_DELAY",
     "PF_DRIVE_LIMIT",
     "PF_FRICTION",
     "PF_G_M",
@@ -58,10 +60,15 @@ __all__ = [
     "PF_INV_W_EPS",
     "PF_INV_W_S",
     "PF_K_ENV",
+    "PF_MOTOR_QUANTUM",
     "PF_N",
+    "PF_NOISE_SEED",
     "PF_N_X",
     "PF_OUTPUT",
+    "PF_OUTPUT_QUANTUM",
     "PF_R_M",
+    "PF_SCENARIO",
+    "PF_SENSORS",
     "PF_SPRING",
     "PF_SPRING_C0",
     "PF_SPRING_C1",
@@ -71,6 +78,7 @@ __all__ = [
     "PF_TAU_C",
     "PF_TAU_D",
     "PF_TAU_SC",
+    "PF_TORQUE_NOISE",
     "SPRING_SLOTS",
     "STATE_NAMES",
     "STATE_UNITS",
@@ -132,6 +140,14 @@ PF_INV_J_L = 21  # 1 / load inertia [1/(kg m^2)]
 PF_B_L = 22  # load damping [Nms/rad]
 PF_K_ENV = 23  # environment stiffness on the load [Nm/rad]
 PF_TAU_D = 24  # disturbance torque on the load [Nm]
+# sensors (38-47; :mod:`~nsea_control.model.sensors`)
+PF_SENSORS = 38  # 0 exact sensing, 1 encoders / torque noise / delay (the Sensors component)
+PF_MOTOR_QUANTUM = 39  # motor encoder step 2 pi / motor_cpr [rad] (0: exact)
+PF_OUTPUT_QUANTUM = 40  # output encoder step 2 pi / output_cpr [rad] (0: exact)
+PF_TORQUE_NOISE = 41  # standard deviation of the torque-reading noise [Nm]
+PF_NOISE_SEED = 42  # seed of the noise (an integer below 2**32, as a float)
+PF_DELAY = 43  # delay of the readings in whole controller samples
+PF_SCENARIO = 44  # index of the scenario in its batch (set per run; keys the noise)
 N_PF = 48
 
 SPRING_SLOTS = 6

@@ -13,13 +13,20 @@ CH_COMMAND = 5
 CH_Q = 6
 CH_Q_DOT = 7
 CH_OMEGA = 8
-N_CH = 9
+CH_TAU_SENSED = 9
+CH_ALPHA_SENSED = 10
+N_CH = 11
 
-CHANNELS = ("tau", "tau_ref", "current", "alpha", "tau_error", "command", "q", "q_dot", "omega")
+CHANNELS = ("tau", "tau_ref", "current", "alpha", "tau_error", "command", "q", "q_dot", "omega",
+            "tau_sensed", "alpha_sensed")  # fmt: skip
 """Channel names in code order: spring torque, reference [Nm], delivered current [A], deflection
 [rad], torque error ``tau - tau_ref`` [Nm], current command [A], output angle [rad] and rate
-[rad/s], motor speed [rad/s]."""
-CHANNEL_UNITS = ("Nm", "Nm", "A", "rad", "Nm", "A", "rad", "rad/s", "rad/s")
+[rad/s], motor speed [rad/s] (all physical), then what the controller read: the torque [Nm]
+(a sampled controller's reading at its last sample, sensor noise and delay included; a
+continuous one's estimate from the sensed deflection) and the sensed deflection [rad] (the
+encoders' ``theta_enc/n - q_enc``). Under exact sensing the readings are the belief of the
+controller at the physical deflection."""
+CHANNEL_UNITS = ("Nm", "Nm", "A", "rad", "Nm", "A", "rad", "rad/s", "rad/s", "Nm", "rad")
 """Unit of each channel."""
 
 

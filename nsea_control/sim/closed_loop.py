@@ -26,7 +26,7 @@ from .._jit import (
 from ..controllers.kernels import control_output
 from ..model.actuator import plant_dynamics, plant_spring
 from ..model.output import output_motion
-from ..model.sensors import sense
+from ..model.sensors import exact_rows, sense
 
 __all__ = ["closed_loop_batch", "closed_loop_derivative", "closed_loop_rows"]
 
@@ -96,11 +96,14 @@ def closed_loop_scenarios(pf, cf, blob, X, signals, template, DS):
 
 def closed_loop_rows(model, controller, X, Z, signals, *, held=None):
     """Closed-loop derivatives ``(DS, OUT)`` at the rows ``X`` (see :func:`closed_loop_batch`);
-    ``held``: the held command of a sampled controller (``None``: its continuous law runs)."""
+    ``held``: the held command of a sampled controller (``None``: its continuous law runs).
+
+    The encoders are read exactly here (the linearised loop and the rest state: quantisation
+    linearises to identity)."""
     from ..model import Blob
 
     blob = Blob()
-    pf = model.pack(blob)
+    pf = exact_rows(model.pack(blob))
     cf = (controller if held is not None else controller.continuous).pack(blob)
     X = np.ascontiguousarray(X, dtype=float)
     m = X.shape[0]

@@ -38,15 +38,19 @@ from .._jit import (
     tables_address,
     tuple_setitem,
 )
+from ..controllers.estimator import belief
 from ..controllers.kernels import control_sample, control_start
-from ..controllers.layout import CF_LIMIT
-from ..model.layout import PF_ALPHA_MAX, PF_ALPHA_MIN, PF_N_X, X_OMEGA, Y_ALPHA
+from ..controllers.layout import CF_LIMIT, CF_SAME_SPRING, D_TAU_NOISE, D_TAU_PREV
+from ..model.gearbox import deflection
+from ..model.layout import PF_ALPHA_MAX, PF_ALPHA_MIN, PF_N_X, X_DELTA, X_OMEGA, Y_ALPHA
 from ..model.output import output_motion
-from ..model.sensors import sense
+from ..model.sensors import BUFFER_ZERO, sense, sensor_sample, sensor_start
 from .channels import (
     CH_ALPHA,
+    CH_ALPHA_SENSED,
     CH_COMMAND,
     CH_TAU,
+    CH_TAU_SENSED,
 )
 from .closed_loop import closed_loop_derivative
 from .online import FUND_START, STEP_START, fundamental_update, step_update
@@ -112,8 +116,24 @@ class Outputs(NamedTuple):
 
 
 @njit_inline
-def _channels(tau, r, i, u, y, q, q_dot, omega):
-    return (tau, r, i, y[Y_ALPHA], tau - r, u, q, q_dot, omega)
+def _channels(tau, r, i, u, y, q, q_dot, omega, alpha):
+    """The channel values (:data:`~nsea_control.sim.channels.CHANNELS`): ``alpha`` the
+    physical deflection, ``y`` the sensed signals; the torque reading is set by
+    :func:`_reading`."""
+    return (tau, r, i, alpha, tau - r, u, q, q_dot, omega, 0.0, y[Y_ALPHA])
+
+
+@njit_inline
+def _reading(c, blob, ch, sampled, d):
+    """``ch`` with the torque the controller read: at the last sample (sampled: noise and delay
+    included), else its estimate from the sensed deflection now."""
+    if sampled:
+        v = d[D_TAU_PREV]
+    elif c[CF_SAME_SPRING] > 0.0:
+        v = ch[CH_TAU]
+    else:
+        v = belief(c, blob, ch[CH_ALPHA_SENSED])[0]
+    return tuple_setitem(ch, CH_TAU_SENSED, v)
 
 
 @njit_inline
@@ -122,7 +142,7 @@ def _stage(p, c, blob, sig, s, t, hold):
     r = reference_value(sig, blob, t)
     q, q_dot = motion_value(sig, t)
     ds, tau, i, u, y, q, q_dot = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
-    return ds, _channels(tau, r, i, u, y, q, q_dot, s[X_OMEGA])
+    return ds, _channels(tau, r, i, u, y, q, q_dot, s[X_OMEGA], deflection(p, s[X_DELTA]))
 
 
 @njit_inline
@@ -178,6 +198,15 @@ def _store(out, b, fl, stop, step, fund):
             out.fund_acc[b, c, k] = acc[k]
 
 
+@njit
+def _wants(rec_ch, fund_ch, code):
+    """Whether the channel ``code`` is recorded or analysed."""
+    want = fund_ch[2] > 0 and (fund_ch[0] == code or fund_ch[1] == code)
+    for kk in range(rec_ch.size):
+        want = want or rec_ch[kk] == code
+    return want
+
+
 @njit_inline
 def _rec_index(j, every, n_steps):
     """Record slot of step ``j`` (-1: not recorded)."""
@@ -196,7 +225,8 @@ def _finite(s):
 
 @njit
 def _start(bt, b, state):
-    """Tuples of a scenario: parameters, signals, initial state, controller states."""
+    """Tuples of a scenario: parameters, signals, initial state, controller states, the
+    sensors' delay line."""
     p, c, sig = row_tuple(bt.pf[b], ROW48), row_tuple(bt.cf[b], ROW48), row_tuple(bt.sf[b], ROW16)
     s = padded_tuple(bt.x0[b], int(p[PF_N_X]), state)
     q0, qd0 = motion_value(sig, 0.0)
@@ -204,26 +234,31 @@ def _start(bt, b, state):
     y = sense(p, s, q0, qd0)
     tables = tables_address(bt.blob)
     z, d = control_start(c, tables, y, reference_value(sig, tables, 0.0))
-    return p, c, sig, tuple_setitem(s, len(s) - 2, z), d
+    return p, c, sig, tuple_setitem(s, len(s) - 2, z), d, sensor_start(p, y, BUFFER_ZERO)
 
 
 @njit
-def _sample(p, c, blob, sig, s, t, d):
-    """A sampled controller's sample at ``t``: ``(held command, next sampled states)``."""
+def _sample(p, c, blob, sig, s, t, d, buf, k):
+    """A sampled controller's sample ``k`` at ``t``: ``(held command, next sampled states, next
+    delay line)``; the controller reads through the sensors
+    (:func:`~nsea_control.model.sensors.sensor_sample`)."""
     q, q_dot = motion_value(sig, t)
     q, q_dot = output_motion(p, s, q, q_dot)
-    y = sense(p, s, q, q_dot)
-    return control_sample(c, blob, y, reference_value(sig, blob, t), d)
+    y, noise, buf = sensor_sample(p, sense(p, s, q, q_dot), k, buf)
+    d = tuple_setitem(d, D_TAU_NOISE, noise)
+    u, d = control_sample(c, blob, y, reference_value(sig, blob, t), d)
+    return u, d, buf
 
 
 @njit
 def _run_one(bt, out, b, n_steps, state):
-    p, c, sig, s, d = _start(bt, b, state)
+    p, c, sig, s, d, buf = _start(bt, b, state)
     blob, dt, every = tables_address(bt.blob), bt.dt[b], bt.sample_every[b]
     sampled = every > 0
     limit = c[CF_LIMIT]
     has_step, spec, fund_ch = _specs(out, b)
     rec, rec_ch, rec_every = out.rec, out.rec_channels, out.record_every
+    want_reading = _wants(rec_ch, fund_ch, CH_TAU_SENSED)
     fl = (0.0, np.nan, 0.0, np.inf, -np.inf)
     stop = -1.0
     step, fund = STEP_START, (FUND_START, FUND_START)
@@ -232,11 +267,11 @@ def _run_one(bt, out, b, n_steps, state):
     for j in range(n_steps + 1):
         t = j * dt
         if sampled and j % every == 0:
-            held, d = _sample(p, c, blob, sig, s, t, d)
+            held, d, buf = _sample(p, c, blob, sig, s, t, d, buf, j // every)
         hold = (sampled, held)
         k1, k2, k3 = s, s, s
         s_new = s
-        ch1 = _channels(0.0, 0.0, 0.0, 0.0, (0.0,) * 6, 0.0, 0.0, 0.0)
+        ch1 = _channels(0.0, 0.0, 0.0, 0.0, (0.0,) * 6, 0.0, 0.0, 0.0, 0.0)
         # the four stages share one call site of the (inlined) closed loop
         for m in range(1 if j == n_steps else 4):
             if m == 0:
@@ -256,6 +291,8 @@ def _run_one(bt, out, b, n_steps, state):
                 k3 = k
             else:
                 s_new = rk4_combine(s, h6, k1, k2, k3, k)
+        if want_reading:
+            ch1 = _reading(c, blob, ch1, sampled, d)
         fl = _flags(fl, ch1, t, p, limit)
         r = _rec_index(j, rec_every, n_steps)
         for kk in range(rec_ch.size if r >= 0 else 0):

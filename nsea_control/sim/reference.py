@@ -17,11 +17,12 @@ from scipy.integrate import solve_ivp
 
 from .._jit import state_template
 from ..controllers.kernels import control_sample_eval, control_start_eval
-from ..controllers.layout import N_D
+from ..controllers.layout import D_TAU_NOISE, D_TAU_PREV, N_D
 from ..metrics import fundamental, step_metrics
 from ..model import Blob
 from ..model.actuator import plant_eval
-from ..model.layout import N_Y
+from ..model.layout import N_Y, PF_SCENARIO
+from ..model.sensors import BUFFER_ZERO, exact_rows, sensor_sample, sensor_start
 from .channels import CHANNELS, N_CH
 from .closed_loop import closed_loop_batch
 from .equilibrium import equilibrium_state
@@ -42,6 +43,10 @@ class _Scenario:
     def __init__(self, model, ctrl, tau_ref, motion, b: int, B: int) -> None:
         blob = Blob()
         self.pf = model.pack(blob)
+        self.pf[PF_SCENARIO] = b
+        self.pf_exact = exact_rows(self.pf)
+        self.p = tuple(float(v) for v in self.pf)
+        self.buf = BUFFER_ZERO
         self.cf = ctrl.pack(blob)
         self.blob = blob.array()
         self.nx = model.n_states
@@ -67,9 +72,15 @@ class _Scenario:
                           (self.ctrl.sampled, self.held), self.template, ds, res)  # fmt: skip
         tau, i, u, q, qd = res[0]
         ds = ds[0]
-        out = np.zeros(1 + N_Y)
+        out, exact = np.zeros(1 + N_Y), np.zeros(1 + N_Y)
         plant_eval(self.pf, self.blob, x, 0.0, q, qd, self.template, np.zeros(self.nx), out)
-        ch = np.array([tau, r, i, out[1], tau - r, u, q, qd, v[1]])
+        plant_eval(self.pf_exact, self.blob, x, 0.0, q, qd, self.template, np.zeros(self.nx),
+                   exact)  # fmt: skip
+        if self.ctrl.sampled:
+            read = self.d[D_TAU_PREV]
+        else:
+            read = float(self.ctrl.profile.tau(out[1], extrapolate=True))
+        ch = np.array([tau, r, i, exact[1], tau - r, u, q, qd, v[1], read, out[1]])
         return ds[: self.nx + self.nz], ch
 
     def _sensed(self, t: float, v: np.ndarray) -> tuple[np.ndarray, float]:
@@ -84,6 +95,7 @@ class _Scenario:
         out = np.zeros(1 + N_D)
         control_start_eval(self.cf, self.blob, y, r, out)
         self.d = out[1:].copy()
+        self.buf = sensor_start(self.p, tuple(float(v) for v in y), BUFFER_ZERO)
         v = np.zeros(self.nx + self.nz)
         v[: self.nx] = x0
         if self.nz:
@@ -92,7 +104,10 @@ class _Scenario:
 
     def sample(self, t: float, v: np.ndarray) -> None:
         y, r = self._sensed(t, v)
-        self.held = float(control_sample_eval(self.cf, self.blob, y, r, self.d))
+        k = round(t * self.ctrl.rate_hz)
+        y, self.d[D_TAU_NOISE], self.buf = sensor_sample(self.p, tuple(float(v) for v in y), k,
+                                                         self.buf)  # fmt: skip
+        self.held = float(control_sample_eval(self.cf, self.blob, np.array(y), r, self.d))
 
 
 def _edges(sc: _Scenario, t_end: float, dt: float) -> list[float]:

@@ -17,9 +17,10 @@ import numpy as np
 from .._jit import state_template
 from ..controllers import Controller
 from ..controllers.layout import CF_SAME_SPRING
-from ..exceptions import SimulationError
+from ..exceptions import ConfigError, SimulationError
 from ..model import ActuatorModel, Blob, ExactSensing, Load
-from ..model.layout import N_X_MAX
+from ..model.layout import N_X_MAX, PF_SCENARIO
+from ..model.sensors import exact_rows
 from .channels import CHANNELS, channel_codes
 from .equilibrium import equilibrium_rows, equilibrium_state
 from .guard import RK4_STABLE_STEP, StepSizeError, fastest_poles
@@ -105,6 +106,15 @@ def _same_springs(models, ctrls) -> np.ndarray:
             cache[key] = same and isinstance(m.sensors, ExactSensing)
         out[j] = cache[key]
     return out
+
+
+def _check_sensors(models, ctrls) -> None:
+    """Torque noise and delay act at controller samples: refuse them with a continuous law."""
+    for m, c in zip(models, ctrls, strict=True):
+        if m.sensors.sampled_only and not c.sampled:
+            key = "torque_noise_Nm" if m.sensors.torque_noise > 0 else "delay_samples"
+            raise ConfigError(f"sensors.{key}", "acts at controller samples, but the controller "
+                              f"{c.name!r} is continuous", "controller.sampled = true")  # fmt: skip
 
 
 def _sample_every(ctrls: list[Controller], dt: np.ndarray) -> np.ndarray:
@@ -333,6 +343,7 @@ def simulate(
             "torque; an imposed motion needs the output side ImposedMotion"
         )
     record = tuple(record)
+    _check_sensors(models, ctrls)
     if method == "solve_ivp":
         from .reference import simulate_reference
 
@@ -354,12 +365,14 @@ def _pack_batch(models, ctrls, tau_ref: Signal, motion: Signal, dt: np.ndarray, 
     pf = _rows(models, blob)
     cf = _rows(ctrls, blob)
     cf[:, CF_SAME_SPRING] = _same_springs(models, ctrls)
+    pf[:, PF_SCENARIO] = np.arange(B)  # keys the sensors' noise: the same whatever the slicing
     sf = np.zeros((B, N_SF))
     tau_ref.pack(sf, SLOT_REF, blob)
     motion.pack(sf, SLOT_MOTION, blob)
     tables = blob.array()
     return Batch(pf=pf, cf=cf, sf=sf, blob=tables, dt=dt,
-                 x0=_initial_states(models, ctrls, tau_ref, motion, x0, (pf, cf, tables)),
+                 x0=_initial_states(models, ctrls, tau_ref, motion, x0,
+                                    (exact_rows(pf), cf, tables)),
                  sample_every=_sample_every(ctrls, dt))  # fmt: skip
 
 
