@@ -382,3 +382,57 @@ def test_the_component_checks_its_own_arguments():
         Sensors(torque_noise=float("nan"))
     assert Sensors(motor_cpr=4096).quantises
     assert not Sensors(torque_noise=1.0).quantises
+
+
+@pytest.mark.parametrize("delay", [1, 2])
+def test_the_sampled_loop_delays_every_reading_as_a_hand_built_delay_line(delay):
+    """The linearised sampled loop (``analysis.sampled_closed_loop``) with the sensors' delay of
+    N samples equals a loop built here: eq 7's small-signal plant held by ZOH (``expm`` of the
+    hand-derived matrices), a delay line of N samples on the sensed signals, the controller's
+    own linearisation; the same frequency response to 1e-6 relative, and a delay moves it by
+    far more than that."""
+    from scipy.linalg import expm
+
+    from nsea_control.analysis.loop import operating_point, sampled_closed_loop
+
+    tau_op = 3.0
+    ctrl = _sampled()
+    model = actuator_model(CFG).replace(sensors=Sensors(motor_cpr=4096, delay_samples=delay))
+    loop = sampled_closed_loop(model, ctrl, tau_op)
+    op = operating_point(model, ctrl, tau_op)
+    n, I_m, g_m, R_m = ACT.n, ACT.I_m, ACT.g_m, ACT.R_m
+    k = PROF.k0 * math.cosh(op.x[0] / n / PROF.lam)
+    A = np.array([[0.0, 1.0], [-k / (I_m * n * n), -R_m / I_m]])
+    B = np.array([[0.0], [g_m / I_m]])
+    Ts = 1.0 / RATE_HZ
+    M = expm(np.block([[A, B], [np.zeros((1, 3))]]) * Ts)
+    Ad, Bd = M[:2, :2], M[:2, 2:]
+    Cy = np.array([[1 / n, 0.0], [0.0, 1 / n], [0.0, 1.0], [1.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    c_tau = np.array([[k / n, 0.0]])
+    lin = ctrl.linearize(op.y, tau_op, ctrl.initial_state(op.y, tau_op))
+    Ac, Bc, Cc, Dc = (np.asarray(m) for m in (lin.A, lin.B, lin.C, lin.D))
+    nz, m = Ac.shape[0], 6
+    # closed-loop state [x (2), w (N x 6: the readings of 1..N samples ago), z (nz)]
+    N = 2 + m * delay + nz
+    Acl, Bcl = np.zeros((N, N)), np.zeros((N, 1))
+    w0, zc = 2, 2 + m * delay
+    last = slice(w0 + m * (delay - 1), w0 + m * delay)
+    Acl[:2, :2] = Ad
+    Acl[:2, zc:] = Bd @ Cc
+    Acl[:2, last] = Bd @ Dc[:, 1:]
+    Bcl[:2] = Bd * Dc[0, 0]
+    Acl[w0 : w0 + m, :2] = Cy  # the reading taken now enters the line
+    for j in range(1, delay):
+        Acl[w0 + m * j : w0 + m * (j + 1), w0 + m * (j - 1) : w0 + m * j] = np.eye(m)
+    Acl[zc:, zc:] = Ac
+    Acl[zc:, last] = Bc[:, 1:]
+    Bcl[zc:, 0] = Bc[:, 0]
+    Ccl = np.zeros((1, N))
+    Ccl[0, :2] = c_tau
+    hand = ct.ss(Acl, Bcl, Ccl, [[0.0]], Ts)
+    w = np.array([0.0, 1.0, 10.0, 60.0, 300.0])  # [rad/s], below Nyquist (628 rad/s)
+    got = ct.frequency_response(loop, w).complex.ravel()
+    want = ct.frequency_response(hand, w).complex.ravel()
+    np.testing.assert_allclose(got, want, rtol=1e-6)
+    undelayed = sampled_closed_loop(actuator_model(CFG), ctrl, tau_op)
+    assert np.max(np.abs(ct.frequency_response(undelayed, w).complex.ravel() - want)) > 1e-2

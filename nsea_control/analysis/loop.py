@@ -17,7 +17,7 @@ import control as ct
 import numpy as np
 
 from ..controllers import Controller
-from ..model import ActuatorModel
+from ..model import SENSED_NAMES, ActuatorModel
 from ..model.layout import N_W, W_QD
 from ..sim.equilibrium import equilibrium_state
 
@@ -62,7 +62,7 @@ def operating_point(model: ActuatorModel, controller: Controller, tau_ref: float
     :func:`~nsea_control.sim.equilibrium.equilibrium_state`), current limit ignored."""
     law = _unlimited(controller.continuous)
     x = equilibrium_state(model, law, float(tau_ref))
-    y = model.outputs(x)[1:]
+    y = model.outputs(x, exact=True)[1:]  # the encoders linearise to identity
     z = law.initial_state(y, float(tau_ref))
     u, _ = law.output(y, float(tau_ref), z)
     return OperatingPoint(float(tau_ref), x, y, float(u), z)
@@ -140,6 +140,10 @@ def sampled_closed_loop(
         A sampled controller (its period is the loop's ``dt``).
     delay_samples : int
         Whole samples between a sample and the command it produces taking effect.
+
+    The model's sensors delay every reading by their ``delay_samples`` (a delay line on each
+    sensed signal between the plant and the controller; the reference is not delayed); their
+    encoders linearise to identity and their noise is zero-mean.
     """
     op = operating_point(model, controller, tau_op)
     controller = _unlimited(controller)
@@ -149,6 +153,9 @@ def sampled_closed_loop(
     z0 = controller.initial_state(y0, op.tau_ref)
     ctrl = controller.linearize(y0, op.tau_ref, z0)
     systems = [plant, ctrl]
+    n_read = getattr(model.sensors, "delay_samples", 0)
+    if n_read:
+        systems.append(_reading_delay(plant, n_read, Ts))
     if delay_samples:
         ctrl.output_labels = ["u_cmd"]
         delay = ct.ss(np.eye(delay_samples, k=-1), np.eye(delay_samples, 1),
@@ -160,6 +167,20 @@ def sampled_closed_loop(
     return ct.interconnect(systems, inplist=list(inputs), outlist=list(outputs),
                            inputs=list(inputs), outputs=list(outputs), check_unused=False,
                            name=f"{controller.name}_sampled_loop")  # fmt: skip
+
+
+def _reading_delay(plant: ct.StateSpace, n: int, Ts: float) -> ct.StateSpace:
+    """``n`` samples of delay on every sensed signal: the plant's sensed outputs are renamed
+    ``<name>_now`` and the block outputs them ``n`` samples later under their own names."""
+    m = len(SENSED_NAMES)
+    plant.output_labels = [lab if lab not in SENSED_NAMES else f"{lab}_now"
+                           for lab in plant.output_labels]  # fmt: skip
+    eye = np.eye(m)
+    A = np.kron(np.eye(n, k=-1), eye)
+    B = np.kron(np.eye(n, 1), eye)
+    C = np.kron(np.eye(1, n, n - 1), eye)
+    return ct.ss(A, B, C, np.zeros((m, m)), Ts, inputs=[f"{s}_now" for s in SENSED_NAMES],
+                 outputs=list(SENSED_NAMES), name="reading_delay")  # fmt: skip
 
 
 def loop_poles(model: ActuatorModel, controller: Controller, tau_op: float) -> np.ndarray:

@@ -280,9 +280,10 @@ class ActuatorModel:
         """
         return self._eval(x, u, w)[0]
 
-    def outputs(self, x, w=None) -> np.ndarray:
-        """``[tau, *sensed]`` (see :data:`OUTPUT_NAMES`) at state ``x``."""
-        return self._eval(x, 0.0, w)[1]
+    def outputs(self, x, w=None, *, exact: bool = False) -> np.ndarray:
+        """``[tau, *sensed]`` (see :data:`OUTPUT_NAMES`) at state ``x``: the sensed signals as
+        the sensors read them (encoder counts), or as exact sensing reads them (``exact``)."""
+        return self._eval(x, 0.0, w, exact=exact)[1]
 
     def state_at_rest(self, tau: float, q: float = 0.0, q_dot: float = 0.0) -> np.ndarray:
         """State at which the spring carries ``tau`` [Nm], moving with the output.

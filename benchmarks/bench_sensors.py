@@ -1,0 +1,85 @@
+"""What the sensors of the actuator as built (issue 9) cost when they are on.
+
+The 1,000-scenario step batch of ``bench_components`` (paper_sim, 334 levels over 0-9 Nm, +1 Nm
+steps, gs/low/high, 0.6 s at dt 1e-4), with the controllers continuous and sampled at 200 Hz,
+each with exact sensing and with the sensors on: encoders (motor 4096 counts/rev, output 2^14),
+and for the sampled controllers also torque noise (0.01 Nm) and a one-sample delay. Repeats
+interleaved, medians; the step study (``step_study(..., record=False)``) and the compiled
+integrator alone on the packed batch. Ratios are against exact sensing with the same controllers.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import statistics
+import time
+from pathlib import Path
+
+REPEATS = 3
+ENCODERS = ["sensors.motor_cpr=4096", "sensors.output_cpr=16384"]
+SAMPLED = ["controller.sampled=true", "controller.rate_hz=200"]
+ALL = [*ENCODERS, "sensors.torque_noise_Nm=0.01", "sensors.noise_seed=1",
+       "sensors.delay_samples=1"]  # fmt: skip
+CASES = {
+    "continuous, exact sensing": ([], None),
+    "continuous + encoders": (ENCODERS, "continuous, exact sensing"),
+    "sampled 200 Hz, exact sensing": (SAMPLED, None),
+    "sampled + encoders": (SAMPLED + ENCODERS, "sampled 200 Hz, exact sensing"),
+    "sampled + encoders + noise + 1-sample delay": (SAMPLED + ALL, "sampled 200 Hz, exact sensing"),
+}
+
+
+def _components():
+    path = Path(__file__).with_name("bench_components.py")
+    spec = importlib.util.spec_from_file_location("bench_components", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def main() -> int:
+    from nsea_control import load_config, step_study
+    from nsea_control.sim.integrator import integrate
+
+    bc = _components()
+    lv = bc._levels()
+    configs = {name: load_config("paper_sim", over) for name, (over, _) in CASES.items()}
+    packed = {name: bc._prepare(cfg, lv) for name, cfg in configs.items()}
+    for cfg in configs.values():  # warm: compile, fill the caches
+        step_study(cfg, levels=lv[:4], record=False, progress=False)
+    study_t: dict[str, list[float]] = {n: [] for n in CASES}
+    integ_t: dict[str, list[float]] = {n: [] for n in CASES}
+    statuses: dict[str, str] = {}
+    for _ in range(REPEATS):
+        for name, cfg in configs.items():
+            t0 = time.perf_counter()
+            study = step_study(cfg, levels=lv, record=False, progress=False)
+            study_t[name].append(time.perf_counter() - t0)
+            values = sorted(set(study.status))
+            statuses[name] = ", ".join(f"{v} {study.status.count(v)}" for v in values)
+            bt, size, outputs = packed[name]
+            out = outputs()
+            t0 = time.perf_counter()
+            integrate(bt, out, bc.N_STEPS, size)
+            integ_t[name].append(time.perf_counter() - t0)
+    med_s = {n: statistics.median(v) for n, v in study_t.items()}
+    med_i = {n: statistics.median(v) for n, v in integ_t.items()}
+    print("Command: `.venv/bin/python benchmarks/run.py sensors`\n")
+    print(f"{3 * bc.N_LEVELS} step scenarios (paper_sim, 0.6 s at dt 1e-4, gs/low/high), medians "
+          f"of {REPEATS} interleaved repeats, one run.\n")  # fmt: skip
+    print("| composition | step study [s] | ratio | integrator alone [s] | ratio | statuses |")
+    print("|---|---:|---:|---:|---:|---|")
+    ratios = {}
+    for name, (_, base) in CASES.items():
+        b = base or name
+        ratios[name] = (med_s[name] / med_s[b], med_i[name] / med_i[b])
+        print(f"| {name} | {med_s[name]:.3f} | {ratios[name][0]:.2f}x | {med_i[name]:.3f} | "
+              f"{ratios[name][1]:.2f}x | {statuses[name]} |")  # fmt: skip
+    print(json.dumps({n: {"study": round(r[0], 3), "integrator": round(r[1], 3)}
+                      for n, r in ratios.items()}))  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
