@@ -341,7 +341,9 @@ class LoadParams(_Params):
 
 @dataclass(frozen=True)
 class SensorsParams(_Params):
-    """What the controller reads (SPEC section 7): motor and output encoders in counts per
+    """Encoders, torque-sensor noise and delay between the actuator and its controller.
+
+    What the controller reads (SPEC section 7): motor and output encoders in counts per
     revolution, Gaussian noise on the torque reading (seeded), and a delay of every reading in
     whole controller samples. Off (exact sensing, the paper's model) while every field but
     ``noise_seed`` is 0. Noise and delay act at controller samples: they need

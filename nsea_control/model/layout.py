@@ -56,7 +56,9 @@ __all__ = [
     "PF_G_M",
     "PF_INV_I_M",
     "PF_INV_J_L",
+    "PF_INV_MOTOR_QUANTUM",
     "PF_INV_N",
+    "PF_INV_OUTPUT_QUANTUM",
     "PF_INV_W_EPS",
     "PF_INV_W_S",
     "PF_K_ENV",
@@ -148,6 +150,8 @@ PF_TORQUE_NOISE = 41  # standard deviation of the torque-reading noise [Nm]
 PF_NOISE_SEED = 42  # seed of the noise (an integer below 2**32, as a float)
 PF_DELAY = 43  # delay of the readings in whole controller samples
 PF_SCENARIO = 44  # index of the scenario in its batch (set per run; keys the noise)
+PF_INV_MOTOR_QUANTUM = 45  # motor_cpr / (2 pi) [1/rad]
+PF_INV_OUTPUT_QUANTUM = 46  # output_cpr / (2 pi) [1/rad]
 N_PF = 48
 
 SPRING_SLOTS = 6

@@ -41,7 +41,9 @@ from .gearbox import deflection
 from .layout import (
     N_Y,
     PF_DELAY,
+    PF_INV_MOTOR_QUANTUM,
     PF_INV_N,
+    PF_INV_OUTPUT_QUANTUM,
     PF_MOTOR_QUANTUM,
     PF_N,
     PF_NOISE_SEED,
@@ -165,6 +167,8 @@ class Sensors:
         pf[PF_SENSORS] = 1.0
         pf[PF_MOTOR_QUANTUM] = 2.0 * math.pi / self.motor_cpr if self.motor_cpr else 0.0
         pf[PF_OUTPUT_QUANTUM] = 2.0 * math.pi / self.output_cpr if self.output_cpr else 0.0
+        pf[PF_INV_MOTOR_QUANTUM] = self.motor_cpr / (2.0 * math.pi)
+        pf[PF_INV_OUTPUT_QUANTUM] = self.output_cpr / (2.0 * math.pi)
         pf[PF_TORQUE_NOISE] = self.torque_noise
         pf[PF_NOISE_SEED] = float(self.noise_seed)
         pf[PF_DELAY] = float(self.delay_samples)
@@ -181,11 +185,11 @@ def exact_rows(pf: np.ndarray) -> np.ndarray:
 
 
 @njit_inline
-def quantise(x, step):
-    """``x`` [rad] read by an encoder of step ``step`` [rad]: the nearest count, halves rounded
-    up (``step = 0``: exact)."""
+def quantise(x, step, inv_step):
+    """``x`` [rad] read by an encoder of step ``step`` [rad] (``inv_step = 1/step``): the
+    nearest count, halves rounded up (``step = 0``: exact)."""
     if step > 0.0:
-        return math.floor(x / step + 0.5) * step
+        return math.floor(x * inv_step + 0.5) * step
     return x
 
 
@@ -198,8 +202,8 @@ def sense(p, s, q, q_dot):
     alpha = deflection(p, s[X_DELTA])
     mq, oq = p[PF_MOTOR_QUANTUM], p[PF_OUTPUT_QUANTUM]
     if mq > 0.0 or oq > 0.0:  # the encoders' counts
-        theta = quantise(theta, mq)
-        q = quantise(q, oq)
+        theta = quantise(theta, mq, p[PF_INV_MOTOR_QUANTUM])
+        q = quantise(q, oq, p[PF_INV_OUTPUT_QUANTUM])
         alpha = theta * p[PF_INV_N] - q
     return (alpha, omega * p[PF_INV_N] - q_dot, omega, theta, q, q_dot)
 

@@ -49,6 +49,8 @@ from .channels import (
     CH_ALPHA,
     CH_ALPHA_SENSED,
     CH_COMMAND,
+    CH_Q,
+    CH_Q_DOT,
     CH_TAU,
     CH_TAU_SENSED,
 )
@@ -116,24 +118,26 @@ class Outputs(NamedTuple):
 
 
 @njit_inline
-def _channels(tau, r, i, u, y, q, q_dot, omega, alpha):
-    """The channel values (:data:`~nsea_control.sim.channels.CHANNELS`): ``alpha`` the
-    physical deflection, ``y`` the sensed signals; the torque reading is set by
-    :func:`_reading`."""
-    return (tau, r, i, alpha, tau - r, u, q, q_dot, omega, 0.0, y[Y_ALPHA])
+def _channels(tau, r, i, u, q, q_dot, omega, alpha):
+    """The channel values (:data:`~nsea_control.sim.channels.CHANNELS`), ``alpha`` the
+    physical deflection; the readings are set by :func:`_readings` when asked for."""
+    return (tau, r, i, alpha, tau - r, u, q, q_dot, omega, 0.0, 0.0)
 
 
 @njit_inline
-def _reading(c, blob, ch, sampled, d):
-    """``ch`` with the torque the controller read: at the last sample (sampled: noise and delay
-    included), else its estimate from the sensed deflection now."""
+def _readings(p, c, blob, ch, s, sampled, d):
+    """``ch`` with what the controller read: the sensed deflection now, and the torque at the
+    last sample (sampled: noise and delay included), else its estimate from the sensed
+    deflection now. (Only at recorded instants: a held command does not need the sensors
+    between samples.)"""
+    alpha = sense(p, s, ch[CH_Q], ch[CH_Q_DOT])[Y_ALPHA]
     if sampled:
         v = d[D_TAU_PREV]
     elif c[CF_SAME_SPRING] > 0.0:
         v = ch[CH_TAU]
     else:
-        v = belief(c, blob, ch[CH_ALPHA_SENSED])[0]
-    return tuple_setitem(ch, CH_TAU_SENSED, v)
+        v = belief(c, blob, alpha)[0]
+    return tuple_setitem(tuple_setitem(ch, CH_TAU_SENSED, v), CH_ALPHA_SENSED, alpha)
 
 
 @njit_inline
@@ -141,8 +145,8 @@ def _stage(p, c, blob, sig, s, t, hold):
     """``(ds, channels)`` of the closed loop at time ``t``."""
     r = reference_value(sig, blob, t)
     q, q_dot = motion_value(sig, t)
-    ds, tau, i, u, y, q, q_dot = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
-    return ds, _channels(tau, r, i, u, y, q, q_dot, s[X_OMEGA], deflection(p, s[X_DELTA]))
+    ds, tau, i, u, _, q, q_dot = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
+    return ds, _channels(tau, r, i, u, q, q_dot, s[X_OMEGA], deflection(p, s[X_DELTA]))
 
 
 @njit_inline
@@ -258,7 +262,8 @@ def _run_one(bt, out, b, n_steps, state):
     limit = c[CF_LIMIT]
     has_step, spec, fund_ch = _specs(out, b)
     rec, rec_ch, rec_every = out.rec, out.rec_channels, out.record_every
-    want_reading = _wants(rec_ch, fund_ch, CH_TAU_SENSED)
+    want_reading = _wants(rec_ch, fund_ch, CH_TAU_SENSED) or _wants(rec_ch, fund_ch,
+                                                                     CH_ALPHA_SENSED)  # fmt: skip
     fl = (0.0, np.nan, 0.0, np.inf, -np.inf)
     stop = -1.0
     step, fund = STEP_START, (FUND_START, FUND_START)
@@ -271,7 +276,7 @@ def _run_one(bt, out, b, n_steps, state):
         hold = (sampled, held)
         k1, k2, k3 = s, s, s
         s_new = s
-        ch1 = _channels(0.0, 0.0, 0.0, 0.0, (0.0,) * 6, 0.0, 0.0, 0.0, 0.0)
+        ch1 = _channels(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         # the four stages share one call site of the (inlined) closed loop
         for m in range(1 if j == n_steps else 4):
             if m == 0:
@@ -292,7 +297,7 @@ def _run_one(bt, out, b, n_steps, state):
             else:
                 s_new = rk4_combine(s, h6, k1, k2, k3, k)
         if want_reading:
-            ch1 = _reading(c, blob, ch1, sampled, d)
+            ch1 = _readings(p, c, blob, ch1, s, sampled, d)
         fl = _flags(fl, ch1, t, p, limit)
         r = _rec_index(j, rec_every, n_steps)
         for kk in range(rec_ch.size if r >= 0 else 0):
