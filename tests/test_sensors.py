@@ -321,7 +321,7 @@ def test_the_step_study_records_the_torque_the_controller_read():
     study = step_study(cfg, levels=[(0.0, 1.0)], controllers=["gs"])
     sim = study.simulation
     assert set(sim.records) >= {"tau", "tau_sensed"}
-    assert np.max(np.abs(sim.records["tau_sensed"] - sim.tau)) > 0.05
+    assert np.max(np.abs(sim.tau_sensed - sim.tau)) > 0.05
 
 
 # --- bad input ---------------------------------------------------------------------------------

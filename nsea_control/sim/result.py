@@ -83,8 +83,14 @@ class SimulationResult:
 
     @property
     def alpha(self) -> np.ndarray:
-        """Deflection [rad], shape (n_scenarios, n_samples)."""
+        """Deflection [rad] (physical), shape (n_scenarios, n_samples)."""
         return self._channel("alpha")
+
+    @property
+    def tau_sensed(self) -> np.ndarray:
+        """Torque the controller read [Nm] (sensors' noise and delay included), shape
+        (n_scenarios, n_samples); record ``"tau_sensed"`` to have it."""
+        return self._channel("tau_sensed")
 
     @property
     def success(self) -> bool:
