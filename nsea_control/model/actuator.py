@@ -67,7 +67,7 @@ from .layout import (
 )
 from .motor import CurrentLoopDrive, IdealCurrentSource, Motor
 from .output import FixedOutput, ImposedMotion, Load
-from .sensors import ExactSensing
+from .sensors import ExactSensing, Sensors, exact_rows
 from .spring import pack_spring, spring_data, spring_eval
 
 __all__ = [
@@ -178,8 +178,8 @@ class ActuatorModel:
     """The elastic element's torque profile (the plant's true spring)."""
     output: FixedOutput | ImposedMotion | Load = field(default_factory=FixedOutput)
     """Output side."""
-    sensors: ExactSensing = field(default_factory=ExactSensing)
-    """What the controller reads."""
+    sensors: ExactSensing | Sensors = field(default_factory=ExactSensing)
+    """What the controller reads (exact, or encoders, torque noise and delay)."""
 
     @classmethod
     def paper(
@@ -270,8 +270,10 @@ class ActuatorModel:
         pf = self.pack(blob)
         return pf, blob.array()
 
-    def _eval(self, x, u: float, w) -> tuple[np.ndarray, np.ndarray]:
+    def _eval(self, x, u: float, w, *, exact: bool = False) -> tuple[np.ndarray, np.ndarray]:
         pf, blob = self._packed
+        if exact and self.sensors.quantises:
+            pf = exact_rows(pf)
         x = np.asarray(x, dtype=float)
         q, q_dot = (0.0, 0.0) if w is None else (float(w[0]), float(w[1]))
         dx, out = np.zeros(self.n_states), np.zeros(1 + N_Y)
@@ -292,9 +294,10 @@ class ActuatorModel:
         """
         return self._eval(x, u, w)[0]
 
-    def outputs(self, x, w=None) -> np.ndarray:
-        """``[tau, *sensed]`` (see :data:`OUTPUT_NAMES`) at state ``x``."""
-        return self._eval(x, 0.0, w)[1]
+    def outputs(self, x, w=None, *, exact: bool = False) -> np.ndarray:
+        """``[tau, *sensed]`` (see :data:`OUTPUT_NAMES`) at state ``x``: the sensed signals as
+        the sensors read them (encoder counts), or as exact sensing reads them (``exact``)."""
+        return self._eval(x, 0.0, w, exact=exact)[1]
 
     def state_at_rest(self, tau: float, q: float = 0.0, q_dot: float = 0.0) -> np.ndarray:
         """State at which the spring carries ``tau`` [Nm], moving with the output.
@@ -354,7 +357,9 @@ class ActuatorModel:
         control.StateSpace
             States as :attr:`state_names`; inputs :data:`INPUT_NAMES` (current command [A],
             output angle [rad] and rate [rad/s]); outputs :data:`OUTPUT_NAMES` (spring torque
-            [Nm], then the sensed signals).
+            [Nm], then the sensed signals). The encoders linearise to identity (the mean gain of
+            a quantiser on signals large beside a count: the sensed outputs are the exact ones);
+            noise is zero-mean and a delay of the readings belongs to the sampled loop.
 
         Examples
         --------
@@ -370,7 +375,7 @@ class ActuatorModel:
         v0 = np.concatenate([x0, [u0], w0])
 
         def f(v):
-            dx, out = self._eval(v[:nx], v[nx], v[nx + 1 :])
+            dx, out = self._eval(v[:nx], v[nx], v[nx + 1 :], exact=True)
             return np.concatenate([dx, out])
 
         step = {"delta": self.gearbox.n * 1e-2, "q": 1e-2, "i": 1e-2, "xi": 1e-2}

@@ -42,7 +42,8 @@ n+1   ``xi``       integral part of the current loop's voltage [V]
 
 Exogenous inputs ``w``: ``W_Q`` imposed output angle [rad], ``W_QD`` its rate [rad/s].
 
-Sensed signals ``y`` (what a controller may read; exact sensing passes the physical values):
+Sensed signals ``y`` (what a controller may read; exact sensing passes the physical values,
+:class:`~nsea_control.model.sensors.Sensors` the encoders' counts):
 ``Y_ALPHA`` deflection [rad] from the encoders, ``theta_enc/n - q_enc``; ``Y_ALPHA_DOT`` its rate
 [rad/s] (velocity sensing, used by continuous laws); ``Y_OMEGA`` motor speed [rad/s];
 ``Y_THETA`` motor angle [rad]; ``Y_Q`` output angle [rad]; ``Y_QD`` output speed [rad/s].
@@ -64,6 +65,7 @@ __all__ = [
     "PF_ALPHA_MIN",
     "PF_BACKLASH_HALF",
     "PF_B_L",
+    "PF_DELAY",
     "PF_DRIVE",
     "PF_DRIVE_LIMIT",
     "PF_DRIVE_TS",
@@ -75,18 +77,25 @@ __all__ = [
     "PF_INV_I_M",
     "PF_INV_J_L",
     "PF_INV_L",
+    "PF_INV_MOTOR_QUANTUM",
     "PF_INV_N",
+    "PF_INV_OUTPUT_QUANTUM",
     "PF_INV_W_EPS",
     "PF_INV_W_S",
     "PF_KI",
     "PF_KP",
     "PF_K_E",
     "PF_K_ENV",
+    "PF_MOTOR_QUANTUM",
     "PF_N",
+    "PF_NOISE_SEED",
     "PF_N_X",
     "PF_OUTPUT",
+    "PF_OUTPUT_QUANTUM",
     "PF_R_M",
     "PF_R_W",
+    "PF_SCENARIO",
+    "PF_SENSORS",
     "PF_SPRING",
     "PF_SPRING_C0",
     "PF_SPRING_C1",
@@ -96,6 +105,7 @@ __all__ = [
     "PF_TAU_C",
     "PF_TAU_D",
     "PF_TAU_SC",
+    "PF_TORQUE_NOISE",
     "PF_V_BUS",
     "PF_X_I",
     "SPRING_SLOTS",
@@ -175,6 +185,15 @@ PF_GEAR_LOSS_2 = 35  # gearbox efficiency: (1/eta + eta)/2 - 1, the even part [-
 PF_GEAR_INV_W_EPS = 36  # 1 / speed scale of the power-flow regularisation [s/rad]
 PF_BACKLASH_HALF = 37  # half the backlash, output side [rad] (0: none)
 # 38-47: sensors
+PF_SENSORS = 38  # 0 exact sensing, 1 encoders / torque noise / delay (the Sensors component)
+PF_MOTOR_QUANTUM = 39  # motor encoder step 2 pi / motor_cpr [rad] (0: exact)
+PF_OUTPUT_QUANTUM = 40  # output encoder step 2 pi / output_cpr [rad] (0: exact)
+PF_TORQUE_NOISE = 41  # standard deviation of the torque-reading noise [Nm]
+PF_NOISE_SEED = 42  # seed of the noise (an integer below 2**32, as a float)
+PF_DELAY = 43  # delay of the readings in whole controller samples
+PF_SCENARIO = 44  # index of the scenario in its batch (set per run; keys the noise)
+PF_INV_MOTOR_QUANTUM = 45  # motor_cpr / (2 pi) [1/rad]
+PF_INV_OUTPUT_QUANTUM = 46  # output_cpr / (2 pi) [1/rad]
 N_PF = 48
 
 SPRING_SLOTS = 6

@@ -27,7 +27,7 @@ from ..controllers.kernels import control_output
 from ..model.actuator import plant_dynamics, plant_spring
 from ..model.motor import drive_sample
 from ..model.output import output_motion
-from ..model.sensors import sense
+from ..model.sensors import exact_rows, sense
 
 __all__ = [
     "closed_loop_batch",
@@ -74,9 +74,9 @@ def closed_loop_batch(pf, cf, blob, X, Z, signals, hold, template, DS, OUT):
     """Array form for Python callers, one closed-loop evaluation per row.
 
     Parameters: the rows ``pf``, ``cf``, the blob, plant states ``X`` (m, n_x), law states ``Z``
-    (m,), ``signals`` (m, 3) = ``(tau_ref, q, q_dot)``, ``hold = (sampled, held command)``, the
-    state template; fills ``DS`` (m, n_x + 1) with ``[dx, dz]`` and ``OUT`` (m, 6) with
-    ``(tau, i, u, q, q_dot, v)``.
+    (m,), ``signals`` (m, 3) = ``(tau_ref, q, q_dot)``, ``hold = (sampled, held command, drive
+    sampled, held voltage)``, the state template; fills ``DS`` (m, n_x + 1) with ``[dx, dz]``
+    and ``OUT`` (m, 6) with ``(tau, i, u, q, q_dot, v)``.
     """
     blob = tables_address(blob)
     p, c = row_tuple(pf, ROW48), row_tuple(cf, ROW48)
@@ -128,11 +128,14 @@ def drive_sample_row(pf, cf, blob, x, z, signals, hold, template, out):
 
 def closed_loop_rows(model, controller, X, Z, signals, *, held=None):
     """Closed-loop derivatives ``(DS, OUT)`` at the rows ``X`` (see :func:`closed_loop_batch`);
-    ``held``: the held command of a sampled controller (``None``: its continuous law runs)."""
+    ``held``: the held command of a sampled controller (``None``: its continuous law runs).
+
+    The encoders are read exactly here (the linearised loop and the rest state: quantisation
+    linearises to identity)."""
     from ..model import Blob
 
     blob = Blob()
-    pf = model.pack(blob)
+    pf = exact_rows(model.pack(blob))
     cf = (controller if held is not None else controller.continuous).pack(blob)
     X = np.ascontiguousarray(X, dtype=float)
     m = X.shape[0]

@@ -40,24 +40,31 @@ from .._jit import (
     tables_address,
     tuple_setitem,
 )
+from ..controllers.estimator import belief
 from ..controllers.kernels import control_sample, control_start
-from ..controllers.layout import CF_LIMIT
+from ..controllers.layout import CF_LIMIT, CF_SAME_SPRING, D_TAU_NOISE, D_TAU_PREV
+from ..model.gearbox import deflection
 from ..model.layout import (
     PF_ALPHA_MAX,
     PF_ALPHA_MIN,
     PF_DRIVE_LIMIT,
     PF_N_X,
     PF_V_BUS,
+    X_DELTA,
     X_OMEGA,
     Y_ALPHA,
 )
 from ..model.motor import drive_sample
 from ..model.output import output_motion
-from ..model.sensors import sense
+from ..model.sensors import BUFFER_ZERO, sense, sensor_sample, sensor_start
 from .channels import (
     CH_ALPHA,
+    CH_ALPHA_SENSED,
     CH_COMMAND,
+    CH_Q,
+    CH_Q_DOT,
     CH_TAU,
+    CH_TAU_SENSED,
     CH_VOLTAGE,
 )
 from .closed_loop import closed_loop_derivative, loop_command
@@ -130,8 +137,27 @@ class Outputs(NamedTuple):
 
 
 @njit_inline
-def _channels(tau, r, i, u, y, q, q_dot, omega, v):
-    return (tau, r, i, y[Y_ALPHA], tau - r, u, q, q_dot, omega, v)
+def _channels(tau, r, i, u, q, q_dot, omega, alpha, v):
+    """The channel values (:data:`~nsea_control.sim.channels.CHANNELS`), ``alpha`` the
+    physical deflection, ``v`` the winding voltage; the readings are set by :func:`_readings`
+    when asked for."""
+    return (tau, r, i, alpha, tau - r, u, q, q_dot, omega, 0.0, 0.0, v)
+
+
+@njit_inline
+def _readings(p, c, blob, ch, s, sampled, d):
+    """``ch`` with what the controller read: the sensed deflection now, and the torque at the
+    last sample (sampled: noise and delay included), else its estimate from the sensed
+    deflection now. (Only at recorded instants: a held command does not need the sensors
+    between samples.)"""
+    alpha = sense(p, s, ch[CH_Q], ch[CH_Q_DOT])[Y_ALPHA]
+    if sampled:
+        v = d[D_TAU_PREV]
+    elif c[CF_SAME_SPRING] > 0.0:
+        v = ch[CH_TAU]
+    else:
+        v = belief(c, blob, alpha)[0]
+    return tuple_setitem(tuple_setitem(ch, CH_TAU_SENSED, v), CH_ALPHA_SENSED, alpha)
 
 
 @njit_inline
@@ -139,8 +165,8 @@ def _stage(p, c, blob, sig, s, t, hold):
     """``(ds, channels)`` of the closed loop at time ``t``."""
     r = reference_value(sig, blob, t)
     q, q_dot = motion_value(sig, t)
-    ds, tau, i, u, y, q, q_dot, v = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
-    return ds, _channels(tau, r, i, u, y, q, q_dot, s[X_OMEGA], v)
+    ds, tau, i, u, _, q, q_dot, v = closed_loop_derivative(p, c, blob, s, r, q, q_dot, hold)
+    return ds, _channels(tau, r, i, u, q, q_dot, s[X_OMEGA], deflection(p, s[X_DELTA]), v)
 
 
 @njit_inline
@@ -201,6 +227,15 @@ def _store(out, b, fl, stop, step, fund):
             out.fund_acc[b, c, k] = acc[k]
 
 
+@njit
+def _wants(rec_ch, fund_ch, code):
+    """Whether the channel ``code`` is recorded or analysed."""
+    want = fund_ch[2] > 0 and (fund_ch[0] == code or fund_ch[1] == code)
+    for kk in range(rec_ch.size):
+        want = want or rec_ch[kk] == code
+    return want
+
+
 @njit_inline
 def _rec_index(j, every, n_steps):
     """Record slot of step ``j`` (-1: not recorded)."""
@@ -219,7 +254,8 @@ def _finite(s):
 
 @njit
 def _start(bt, b, state):
-    """Tuples of a scenario: parameters, signals, initial state, controller states."""
+    """Tuples of a scenario: parameters, signals, initial state, controller states, the
+    sensors' delay line."""
     p, c, sig = row_tuple(bt.pf[b], ROW48), row_tuple(bt.cf[b], ROW48), row_tuple(bt.sf[b], ROW16)
     s = padded_tuple(bt.x0[b], int(p[PF_N_X]), state)
     q0, qd0 = motion_value(sig, 0.0)
@@ -227,16 +263,20 @@ def _start(bt, b, state):
     y = sense(p, s, q0, qd0)
     tables = tables_address(bt.blob)
     z, d = control_start(c, tables, y, reference_value(sig, tables, 0.0))
-    return p, c, sig, tuple_setitem(s, len(s) - 2, z), d
+    return p, c, sig, tuple_setitem(s, len(s) - 2, z), d, sensor_start(p, y, BUFFER_ZERO)
 
 
 @njit
-def _sample(p, c, blob, sig, s, t, d):
-    """A sampled controller's sample at ``t``: ``(held command, next sampled states)``."""
+def _sample(p, c, blob, sig, s, t, d, buf, k):
+    """A sampled controller's sample ``k`` at ``t``: ``(held command, next sampled states, next
+    delay line)``; the controller reads through the sensors
+    (:func:`~nsea_control.model.sensors.sensor_sample`)."""
     q, q_dot = motion_value(sig, t)
     q, q_dot = output_motion(p, s, q, q_dot)
-    y = sense(p, s, q, q_dot)
-    return control_sample(c, blob, y, reference_value(sig, blob, t), d)
+    y, noise, buf = sensor_sample(p, sense(p, s, q, q_dot), k, buf)
+    d = tuple_setitem(d, D_TAU_NOISE, noise)
+    u, d = control_sample(c, blob, y, reference_value(sig, blob, t), d)
+    return u, d, buf
 
 
 @njit
@@ -250,13 +290,15 @@ def _drive_sample(p, c, blob, sig, s, t, hold):
 
 @njit
 def _run_one(bt, out, b, n_steps, state):
-    p, c, sig, s, d = _start(bt, b, state)
+    p, c, sig, s, d, buf = _start(bt, b, state)
     blob, dt, every = tables_address(bt.blob), bt.dt[b], bt.sample_every[b]
     sampled = every > 0
     drive_every = bt.drive_every[b]
     limit = c[CF_LIMIT]
     has_step, spec, fund_ch = _specs(out, b)
     rec, rec_ch, rec_every = out.rec, out.rec_channels, out.record_every
+    want_reading = _wants(rec_ch, fund_ch, CH_TAU_SENSED) or _wants(rec_ch, fund_ch,
+                                                                     CH_ALPHA_SENSED)  # fmt: skip
     fl = (0.0, np.nan, 0.0, np.inf, -np.inf, 0.0, 0.0)
     stop = -1.0
     step, fund = STEP_START, (FUND_START, FUND_START)
@@ -265,13 +307,13 @@ def _run_one(bt, out, b, n_steps, state):
     for j in range(n_steps + 1):
         t = j * dt
         if sampled and j % every == 0:
-            held, d = _sample(p, c, blob, sig, s, t, d)
+            held, d, buf = _sample(p, c, blob, sig, s, t, d, buf, j // every)
         if drive_every > 0 and j % drive_every == 0:
             volts, s = _drive_sample(p, c, blob, sig, s, t, (sampled, held, False, 0.0))
         hold = (sampled, held, drive_every > 0, volts)
         k1, k2, k3 = s, s, s
         s_new = s
-        ch1 = _channels(0.0, 0.0, 0.0, 0.0, (0.0,) * 6, 0.0, 0.0, 0.0, 0.0)
+        ch1 = _channels(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         # the four stages share one call site of the (inlined) closed loop
         for m in range(1 if j == n_steps else 4):
             if m == 0:
@@ -291,6 +333,8 @@ def _run_one(bt, out, b, n_steps, state):
                 k3 = k
             else:
                 s_new = rk4_combine(s, h6, k1, k2, k3, k)
+        if want_reading:
+            ch1 = _readings(p, c, blob, ch1, s, sampled, d)
         fl = _flags(fl, ch1, t, p, limit)
         r = _rec_index(j, rec_every, n_steps)
         for kk in range(rec_ch.size if r >= 0 else 0):

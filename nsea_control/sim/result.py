@@ -87,7 +87,7 @@ class SimulationResult:
 
     @property
     def alpha(self) -> np.ndarray:
-        """Deflection [rad], shape (n_scenarios, n_samples)."""
+        """Deflection [rad] (physical), shape (n_scenarios, n_samples)."""
         return self._channel("alpha")
 
     @property
@@ -96,6 +96,12 @@ class SimulationResult:
         if self.voltage_limited is None:
             return np.zeros(self.n_scenarios, dtype=bool)
         return np.asarray(self.voltage_limited, dtype=bool)
+
+    @property
+    def tau_sensed(self) -> np.ndarray:
+        """Torque the controller read [Nm] (sensors' noise and delay included), shape
+        (n_scenarios, n_samples); record ``"tau_sensed"`` to have it."""
+        return self._channel("tau_sensed")
 
     @property
     def success(self) -> bool:

@@ -31,7 +31,14 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 COMMANDS = ("gains", "step", "bode", "transparency")
-CONFIGS = ("paper_sim", "prototype_box", "arc_r40", "arc_r63", "prototype_mismatch")
+CONFIGS = (
+    "paper_sim",
+    "prototype_box",
+    "arc_r40",
+    "arc_r63",
+    "prototype_mismatch",
+    "prototype_200hz",
+)
 VARIANTS = {
     "paper_sim-sampled": ("paper_sim", ["controller.sampled=true"]),
     "paper_sim-sampled-limit": (
