@@ -11,10 +11,10 @@ which the numerics need, take seconds to import): ``nsea_control.load_config`` i
 
 from __future__ import annotations
 
-import importlib
 import types
 from typing import TYPE_CHECKING, Any
 
+from ._lazy import lazy_exports
 from ._version import __version__
 
 _EXPORTS: dict[str, str] = {
@@ -198,17 +198,7 @@ __all__ = [
 """Every public name: the keys of ``_EXPORTS`` and ``__version__`` (a test checks they agree)."""
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
 
 
 class _Package(types.ModuleType):

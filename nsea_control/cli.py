@@ -89,14 +89,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the ``nsea`` command line; returns the exit status."""
+def _headless() -> None:
+    """Draw with Agg (files only, no display): after parsing, so ``--help`` skips matplotlib."""
     import matplotlib
 
     matplotlib.use("Agg")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``nsea`` command line; returns the exit status."""
     with signals_raise():
         try:
             args = build_parser().parse_args(argv)
+            _headless()
             return int(args._run(args))
         except NseaError as exc:
             print(f"error: {exc}", file=sys.stderr)

@@ -42,7 +42,6 @@ from typing import Any
 
 import numpy as np
 
-from . import experiments
 from ._version import __version__
 from .config import dump_config
 from .exceptions import ConfigError, NseaError
@@ -567,16 +566,18 @@ def _study_element(config: Config) -> dict[str, Any]:
 K_MARGIN = math.radians(0.5)
 """Stiffness is shown up to ``alpha_max - K_MARGIN`` [rad]: it is unbounded at contact (SPEC 2)."""
 
-_SIM_APIS = {
-    "step": (experiments.step_study, "Step metrics per torque level and controller"),
-    "bode": (experiments.tracking_study, "Torque tracking: -3 dB bandwidth per plant and offset"),
-    "transparency": (experiments.transparency_study, "Transparency: torque error amplitude"),
+_SIM_APIS = {  # function of :mod:`nsea_control.experiments` (imported when a study runs), title
+    "step": ("step_study", "Step metrics per torque level and controller"),
+    "bode": ("tracking_study", "Torque tracking: -3 dB bandwidth per plant and offset"),
+    "transparency": ("transparency_study", "Transparency: torque error amplitude"),
 }
 
 
 def _study_sim(name: str, config: Config, progress: bool) -> dict[str, Any]:
+    from . import experiments
+
     func, title = _SIM_APIS[name]
-    result = func(config, progress=progress)
+    result = getattr(experiments, func)(config, progress=progress)
     d = result.to_dict()
     records = list(d.get("results", []))
     summary = _plain_summary(d)

@@ -1,9 +1,11 @@
 """Import layers (DESIGN.md): the import-linter contract holds, fails on a new upward import or
-cycle, numerics never import `config`/`build`, and `import nsea_control` stays fast."""
+cycle, numerics never import `config`/`build`, and `import nsea_control` and `nsea --help` stay
+fast."""
 
 from __future__ import annotations
 
 import importlib
+import json
 import shutil
 import subprocess
 import sys
@@ -13,6 +15,7 @@ from pathlib import Path
 import pytest
 
 import nsea_control
+from nsea_control import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 LINT = shutil.which("lint-imports", path=str(Path(sys.executable).parent)) or shutil.which(
@@ -103,6 +106,30 @@ def test_import_nsea_control_loads_no_numerics_and_takes_well_under_a_second():
     seconds, heavy = out.stdout.split()[0], out.stdout.split()[1:]
     assert heavy == [], heavy
     assert float(seconds) < 0.5
+
+
+HEAVY = ("control", "scipy", "matplotlib", "numba", "cvxpy")
+"""Modules that take seconds to import: none of them is needed to print a help text."""
+
+
+def test_help_of_nsea_and_of_every_command_imports_no_numerics():
+    # one process for every help text; what each one loaded is checked on its own
+    code = (
+        "import contextlib, importlib, io, json, sys\n"
+        "from nsea_control.cli import COMMANDS, main\n"
+        "names = [importlib.import_module(f'nsea_control.commands.{c}').NAME for c in COMMANDS]\n"
+        "out = {}\n"
+        "for argv in [[], *([n] for n in names)]:\n"
+        "    with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):\n"
+        "        main([*argv, '--help'])\n"
+        f"    heavy = [m for m in {HEAVY!r} if m in sys.modules]\n"
+        "    out[' '.join(['nsea', *argv, '--help'])] = heavy\n"
+        "print(json.dumps(out))\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    loaded = json.loads(run.stdout)
+    assert len(loaded) == 1 + len(cli.COMMANDS)
+    assert {argv: heavy for argv, heavy in loaded.items() if heavy} == {}
 
 
 def test_every_public_name_resolves_and_all_agrees_with_the_lazy_table():

@@ -10,27 +10,42 @@ stiffness; :func:`nsea_control.studies.certify_study` puts them together for a c
 (``nsea certify``).
 :func:`paper_family` adapts the paper's plant (eq 7) and LQR laws; a new controller plugs in by
 building an :class:`LPVFamily`.
+
+The names are imported from their modules on first use (PEP 562): python-control, scipy and
+the LMI solvers are not imported by ``import nsea_control.analysis``.
 """
 
-from .certificate import (
-    SOLVERS,
-    UNIFORM,
-    RateCertificate,
-    RateShape,
-    certify_at,
-    rate_certificate,
-)
-from .frozen import FrozenVerdict, frozen_verdict
-from .loop import (
-    OperatingPoint,
-    closed_loop,
-    loop_poles,
-    loop_stable,
-    operating_point,
-    sampled_closed_loop,
-)
-from .lpv import CONTROLLERS, LPVFamily, N2Law, n2_law, paper_family
-from .rates import PhysicalRate, default_speed_bounds, physical_rate
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .._lazy import lazy_exports
+
+_EXPORTS: dict[str, str] = {
+    "CONTROLLERS": "lpv",
+    "SOLVERS": "certificate",
+    "UNIFORM": "certificate",
+    "FrozenVerdict": "frozen",
+    "LPVFamily": "lpv",
+    "N2Law": "lpv",
+    "OperatingPoint": "loop",
+    "PhysicalRate": "rates",
+    "RateCertificate": "certificate",
+    "RateShape": "certificate",
+    "certify_at": "certificate",
+    "closed_loop": "loop",
+    "default_speed_bounds": "rates",
+    "frozen_verdict": "frozen",
+    "loop_poles": "loop",
+    "loop_stable": "loop",
+    "n2_law": "lpv",
+    "operating_point": "loop",
+    "paper_family": "lpv",
+    "physical_rate": "rates",
+    "rate_certificate": "certificate",
+    "sampled_closed_loop": "loop",
+}
+"""Public name -> module of the package that defines it (imported on first use)."""
 
 __all__ = [
     "CONTROLLERS",
@@ -56,3 +71,26 @@ __all__ = [
     "rate_certificate",
     "sampled_closed_loop",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .certificate import (
+        SOLVERS,
+        UNIFORM,
+        RateCertificate,
+        RateShape,
+        certify_at,
+        rate_certificate,
+    )
+    from .frozen import FrozenVerdict, frozen_verdict
+    from .loop import (
+        OperatingPoint,
+        closed_loop,
+        loop_poles,
+        loop_stable,
+        operating_point,
+        sampled_closed_loop,
+    )
+    from .lpv import CONTROLLERS, LPVFamily, N2Law, n2_law, paper_family
+    from .rates import PhysicalRate, default_speed_bounds, physical_rate

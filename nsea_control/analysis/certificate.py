@@ -46,6 +46,7 @@ from scipy.ndimage import maximum_filter1d
 
 from ._lmi import ENGINES, Programme, assemble, solve
 from ._numerics import Coordinates, cone_max, coordinates, spectral_norm
+from .options import SOLVERS
 
 __all__ = [
     "SOLVERS",
@@ -56,8 +57,6 @@ __all__ = [
     "rate_certificate",
 ]
 
-SOLVERS = ("CLARABEL", "SCS")
-"""SDP solvers tried in order (both ship as wheels with cvxpy)."""
 INSTALL_HINT = "pip install 'cvxpy>=1.5' clarabel scs"
 _T_TOL = 1e-7
 

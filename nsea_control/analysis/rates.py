@@ -33,6 +33,7 @@ import numpy as np
 
 from ..exceptions import ConfigError
 from .certificate import RateShape
+from .options import EXAMPLE_SUPPLY_V
 
 __all__ = [
     "EXAMPLE_SUPPLY_V",
@@ -41,8 +42,6 @@ __all__ = [
     "physical_rate",
 ]
 
-EXAMPLE_SUPPLY_V = 24.0
-"""Example supply voltage [V] behind the default motor-speed bound (``V / g_m``)."""
 _N_BINS = 4096
 
 

@@ -8,7 +8,6 @@ import time
 import numpy as np
 
 from .._io import csv_text
-from ..experiments import tracking_study
 from ._common import (
     add_config_arguments,
     config_from_args,
@@ -44,6 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..experiments import tracking_study
+
     started = time.perf_counter()
     config = config_from_args(args)
     study = tracking_study(config)

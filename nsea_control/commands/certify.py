@@ -8,11 +8,9 @@ import time
 import numpy as np
 
 from .._io import OutputDir, csv_text
-from ..analysis.certificate import SOLVERS
 from ..analysis.lpv import CONTROLLERS
-from ..analysis.rates import EXAMPLE_SUPPLY_V
+from ..analysis.options import EXAMPLE_SUPPLY_V, SOLVERS
 from ..exceptions import ConfigError
-from ..studies.certify import certify_study, check_controller_names
 from ._common import (
     add_config_arguments,
     config_from_args,
@@ -107,11 +105,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _controllers(text: str) -> list[str]:
+    from ..studies.certify import check_controller_names
+
     names = [c.strip() for c in text.split(",") if c.strip()]
     return check_controller_names(names, "--controllers", "")
 
 
 def _study(args, config):
+    from ..studies.certify import certify_study
+
     if args.grid < 3:
         raise ConfigError("--grid", f"{args.grid} is too small", "integer >= 3")
     first = args.solver.upper()

@@ -8,7 +8,6 @@ import time
 from pathlib import Path
 
 from .._io import csv_text
-from ..build import element_profile_from_config
 from ..exceptions import ConfigError
 from ._common import (
     add_config_arguments,
@@ -116,6 +115,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(
             str(args.degree), "is not a positive odd number", "1, 3, 5, ...", "--degree"
         )
+    from ..build import element_profile_from_config
     from ..plotting import plot_element
 
     profile = element_profile_from_config(config, use_cache=not args.no_cache)

@@ -8,19 +8,7 @@ import time
 import numpy as np
 
 from .._io import csv_text, json_text, mat_bytes
-from ..build import discrete_method, discrete_schedule_design, schedule_design
-from ..design.export import (
-    discrete_gains_table,
-    discrete_gains_variables,
-    discrete_schedule_header,
-    discrete_schedule_json,
-    gains_table,
-    gains_variables,
-    schedule_header,
-    schedule_json,
-)
-from ..design.lqr import ENGINES, lqr_sweep
-from ..design.schedule import FORMS, GAIN_FORMS
+from ..design.options import ENGINES, FORMS, GAIN_FORMS
 from ..exceptions import ConfigError
 from ._common import (
     add_config_arguments,
@@ -115,6 +103,9 @@ def run(args: argparse.Namespace) -> int:
         args.out = "results/gains_discrete" if args.discrete else "results/gains"
     if args.discrete:
         return _run_discrete(args)
+    from ..build import schedule_design
+    from ..design.export import gains_table, gains_variables, schedule_header, schedule_json
+
     started = time.perf_counter()
     config = config_from_args(args)
     design = schedule_design(config, engine=args.engine, form=args.fit)
@@ -157,6 +148,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_discrete(args: argparse.Namespace) -> int:
+    from ..build import discrete_method, discrete_schedule_design
+    from ..design.export import (
+        discrete_gains_table,
+        discrete_gains_variables,
+        discrete_schedule_header,
+        discrete_schedule_json,
+    )
+    from ..design.lqr import lqr_sweep
+
     started = time.perf_counter()
     config = config_from_args(args)
     if args.fit is not None and args.fit not in GAIN_FORMS:

@@ -6,7 +6,6 @@ import argparse
 import time
 
 from .._io import csv_text
-from ..experiments import step_study
 from ._common import (
     add_config_arguments,
     config_from_args,
@@ -43,6 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..experiments import step_study
+
     started = time.perf_counter()
     config = config_from_args(args)
     study = step_study(config)

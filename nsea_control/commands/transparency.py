@@ -8,7 +8,6 @@ import time
 import numpy as np
 
 from .._io import csv_text
-from ..experiments import transparency_study
 from ._common import (
     add_config_arguments,
     config_from_args,
@@ -42,6 +41,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..experiments import transparency_study
+
     started = time.perf_counter()
     config = config_from_args(args)
     study = transparency_study(config)

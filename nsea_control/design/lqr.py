@@ -26,10 +26,9 @@ from .._version import __version__
 from ..exceptions import ConfigError, DesignError
 from ..params import ActuatorParams, Config, LQRParams, require_config
 from ..plant import linear_coefficients, linear_plant
+from .options import ENGINES
 
 __all__ = ["ENGINES", "LQRSweep", "lqr_gains", "lqr_sweep"]
-
-ENGINES = ("closed-form", "python-control")
 
 
 def _sqrt_minus(x, y):

@@ -35,6 +35,7 @@ from ..exceptions import ConfigError, DesignError
 from ..params import Config, require_config
 from ..plant import linear_coefficients
 from .lqr import LQRSweep, _validated_grid, lqr_gains
+from .options import FORMS, GAIN_FORMS
 
 __all__ = [
     "FORMS",
@@ -49,7 +50,6 @@ __all__ = [
     "schedule_design",
 ]
 
-FORMS = ("power", "rational", "rational2", "exact", "lut")
 _N_DENSE = 2001
 
 
@@ -430,8 +430,6 @@ def schedule_design(
 # ---------------------------------------------------------------------------------------------
 # generic gain laws: the same forms and error report for any scheduled gain (N1d, N2d, ...)
 
-GAIN_FORMS = ("power", "rational", "rational2", "lut")
-"""Forms :func:`fit_gain` offers (``"exact"`` is the continuous N2 law only)."""
 _NUMERATOR = {"power": (0, 1), "rational": (0, 1), "rational2": (0, 1, 2)}
 
 
