@@ -6,6 +6,8 @@ failure is a verdict."""
 from __future__ import annotations
 
 import dataclasses
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -263,14 +265,34 @@ def test_solver_failure_is_a_verdict(families, monkeypatch):
     assert "RuntimeError: boom" in cert.verdict
 
 
-def test_missing_solver_is_named_with_its_install_command(families, monkeypatch):
+@pytest.mark.parametrize("engine", ["direct", "cvxpy"])
+def test_missing_solver_is_named_with_its_install_command(families, monkeypatch, engine):
+    import importlib.util
+
     import cvxpy
 
+    from nsea_control.analysis import certificate
+
     monkeypatch.setattr(cvxpy, "installed_solvers", lambda: ["OSQP"])
-    cert = rate_certificate(families["low/continuous"])
+    find_spec = importlib.util.find_spec
+    monkeypatch.setattr(
+        certificate.importlib.util,
+        "find_spec",
+        lambda name, *a: None if name in ("clarabel", "scs") else find_spec(name, *a),
+    )
+    cert = rate_certificate(families["low/continuous"], engine=engine)
     assert cert.status == "solver missing"
     assert not cert.certified
     assert "pip install 'cvxpy>=1.5' clarabel scs" in cert.verdict
+
+
+def test_the_direct_engine_finds_its_solvers_without_importing_cvxpy():
+    code = (
+        "import sys; from nsea_control.analysis.certificate import installed_solvers; "
+        "print(installed_solvers(), 'cvxpy' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["('CLARABEL',", "'SCS')", "False"]
 
 
 def test_a_lying_solver_is_caught_by_the_numpy_recheck(families, monkeypatch):

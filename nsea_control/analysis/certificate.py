@@ -34,6 +34,7 @@ every cell: the verdict covers the interval, not the grid.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import time
 import weakref
@@ -54,6 +55,7 @@ __all__ = [
     "RateCertificate",
     "RateShape",
     "certify_at",
+    "installed_solvers",
     "rate_certificate",
 ]
 
@@ -424,12 +426,29 @@ def _search(run, s_start: float, rel_tol: float, cap: float, lo: float = 0.0):
     return lo, best, False
 
 
-def _solver_problem(solvers) -> str | None:
-    try:
+_SOLVER_MODULES = {"CLARABEL": "clarabel", "SCS": "scs"}
+"""The Python module of each solver in :data:`SOLVERS` (what the direct engine imports)."""
+
+
+def installed_solvers(engine: str = "direct") -> tuple[str, ...]:
+    """The SDP solvers of :data:`SOLVERS` that ``engine`` can call.
+
+    The direct engine looks for the solvers' modules without importing them (or cvxpy, which
+    takes a second to import and probes every solver it knows); ``"cvxpy"`` asks cvxpy.
+    """
+    if engine == "cvxpy":
         import cvxpy as cp
+
+        return tuple(s for s in SOLVERS if s in cp.installed_solvers())
+    return tuple(s for s in SOLVERS if importlib.util.find_spec(_SOLVER_MODULES[s]) is not None)
+
+
+def _solver_problem(solvers, engine: str) -> str | None:
+    try:
+        installed = installed_solvers(engine)
     except ImportError:
         return f"cvxpy is not installed ({INSTALL_HINT})"
-    if not [s for s in solvers if s in cp.installed_solvers()]:
+    if not [s for s in solvers if s in installed]:
         return f"no SDP solver among {', '.join(solvers)} is installed ({INSTALL_HINT})"
     return None
 
@@ -528,7 +547,7 @@ def rate_certificate(
         from ..exceptions import ConfigError
 
         raise ConfigError("engine", f"unknown engine {engine!r}", ", ".join(ENGINES), "argument")
-    problem = _solver_problem(solvers)
+    problem = _solver_problem(solvers, engine)
     if problem is not None:
         return _missing_solver(family, shape, target, problem, started)
     grid_set = _LazyGrids.of(family, int(n_grid), int(refine))
@@ -615,7 +634,7 @@ def certify_at(
         ``reason``, and (when solved) ``recheck_max_eig``, ``gap_bound``, ``P_min_eig_bound``,
         ``n_fine``.
     """
-    problem = _solver_problem(solvers)
+    problem = _solver_problem(solvers, engine)
     if problem is not None:
         return {"degree": degree, "scale": float(scale), "solver": "",
                 "status": "solver missing", "margin": None, "verified": False,
