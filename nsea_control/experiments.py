@@ -38,6 +38,7 @@ from .analysis.loop import bandwidth_rad_s, closed_loop, frequency_response, loo
 from .build import (
     actuator_model,
     controllers_from_config,
+    discrete_scheduled_controller,
     fixed_gain_controller,
     linear_profile,
     profile_from_config,
@@ -69,6 +70,7 @@ __all__ = [
     "TrackingStudy",
     "TransparencyStudy",
     "comparison_plants",
+    "discrete_comparison",
     "linearised_closed_loop",
     "scenario_status",
     "step_study",
@@ -83,7 +85,8 @@ class ComparisonPlant:
     """A plant of the frequency studies with its controller."""
 
     name: str
-    """``"nonlinear"`` or ``"linear_k<k>"``."""
+    """``"nonlinear"`` or ``"linear_k<k>"`` (``"nonlinear_<controller>"`` in a comparison of
+    controllers on the non-linear plant)."""
     model: ActuatorModel
     """The actuator model (its spring is the plant's profile)."""
     controller: Controller
@@ -122,6 +125,40 @@ def comparison_plants(config: Config, profile: Profile | None = None) -> list[Co
         ctrl = fixed_gain_controller(config, k, name=name, profile=lin)
         plants.append(ComparisonPlant(name, actuator_model(config, spring=lin), ctrl))
     return plants
+
+
+def discrete_comparison(config: Config, profile: Profile | None = None) -> list[Controller]:
+    """The continuous design run sampled against the discrete design, at the controller rate.
+
+    ``gs``: the continuous LQR schedule of eq 8 evaluated at ``[controller] rate_hz`` with
+    zero-order hold (:func:`~nsea_control.build.scheduled_controller`, ``sampled=True``);
+    ``gs_d``: the sampled-data LQR designed at that rate (``[controller] design``; ``lqrd``
+    when it is ``"continuous"``), :func:`~nsea_control.build.discrete_scheduled_controller`.
+    Both use ``[controller] schedule`` and the same derivative filter and current limit.
+
+    Parameters
+    ----------
+    config : Config
+    profile : Profile, optional
+        The controllers' model of the spring; default ``profile_from_config(config)``.
+
+    Returns
+    -------
+    list of Controller
+        ``[gs, gs_d]``, both sampled at ``[controller] rate_hz``.
+
+    Examples
+    --------
+    >>> from nsea_control import Config
+    >>> [(c.name, c.rate_hz) for c in discrete_comparison(Config())]
+    [('gs', 200.0), ('gs_d', 200.0)]
+    """
+    config = as_config(config)
+    profile = profile if profile is not None else profile_from_config(config)
+    return [
+        scheduled_controller(config, profile=profile, sampled=True),
+        discrete_scheduled_controller(config, profile=profile, name="gs_d"),
+    ]
 
 
 def linearised_closed_loop(
@@ -666,6 +703,7 @@ def tracking_study(
     offsets: Sequence[float] | None = None,
     freqs_hz: Sequence[float] | None = None,
     profile: Profile | None = None,
+    controllers: Sequence[Controller] | None = None,
     progress: bool = True,
 ) -> TrackingStudy:
     """Stepped-sine torque-tracking frequency response of the three compared plants.
@@ -680,6 +718,10 @@ def tracking_study(
         Increasing test frequencies [Hz].
     profile : Profile, optional
         Non-linear profile; default ``profile_from_config(config)``.
+    controllers : sequence of Controller, optional
+        Compare these controllers on the non-linear plant instead (plants
+        ``nonlinear_<name>``, no linear SEAs), e.g. :func:`discrete_comparison`. The
+        linearised columns are those of each controller's continuous law.
     progress : bool
         Progress bar on a terminal.
 
@@ -708,7 +750,11 @@ def tracking_study(
     f_key, f_src = ("freqs_hz", "argument") if freqs_hz is not None else (
         "experiments.tracking", config.source)  # fmt: skip
     freqs = _check_freqs(tp.freqs() if freqs_hz is None else freqs_hz, f_key, f_src)
-    plants = comparison_plants(config, profile)
+    if controllers is None:
+        plants = comparison_plants(config, profile)
+    else:
+        model = actuator_model(config, spring=profile)
+        plants = [ComparisonPlant(f"nonlinear_{c.name}", model, c) for c in controllers]
     sim, phasor, shape = _run_sines(
         config, plants, offsets, freqs, tracking=True, amplitude=tp.amplitude_Nm,
         progress=progress, f_key="experiments.tracking.f_min_hz",

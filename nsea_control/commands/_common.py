@@ -57,6 +57,29 @@ def add_out_argument(parser: argparse.ArgumentParser, default_out: str) -> None:
     )
 
 
+COMPARE_DISCRETE_HELP = (
+    "compare, at [controller] rate_hz, the continuous design run sampled (gs) against the "
+    "sampled-data design (gs_d, [controller] design; lqrd when 'continuous'), instead of the "
+    "default comparison"
+)
+
+
+def add_compare_discrete_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--compare-discrete`` (``nsea step`` and ``nsea bode``)."""
+    parser.add_argument("--compare-discrete", action="store_true", help=COMPARE_DISCRETE_HELP)
+
+
+def compare_discrete_summary(config: Config) -> dict[str, Any]:
+    """What ``summary.json`` records of a ``--compare-discrete`` run."""
+    c = config.controller
+    return {
+        "rate_hz": c.rate_hz,
+        "schedule": c.schedule,
+        "gs": "continuous LQR schedule, sampled with zero-order hold",
+        "gs_d": f"sampled-data LQR schedule ({'lqrd' if c.design == 'continuous' else c.design})",
+    }
+
+
 def config_from_args(args: argparse.Namespace) -> Config:
     """Load the config named on the command line with its ``--set`` overrides.
 

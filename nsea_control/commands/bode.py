@@ -9,7 +9,9 @@ import numpy as np
 
 from .._io import csv_text
 from ._common import (
+    add_compare_discrete_argument,
     add_config_arguments,
+    compare_discrete_summary,
     config_from_args,
     format_table,
     output_dir,
@@ -35,19 +37,27 @@ the fundamental of the steady-state torque, and write into DIR:
                  frequency diverged; else bandwidth_hz is null), hit_range_limit, nonfinite
   bode.csv       plant,offset_Nm,freq_hz,gain_db,phase_deg,linearised_gain_db,linearised_phase_deg
   bode.png       Bode magnitude and phase
+--compare-discrete runs the non-linear plant with two controllers instead, both at
+[controller] rate_hz (plants nonlinear_gs and nonlinear_gs_d, no linear SEAs): gs, the
+continuous LQR schedule sampled with zero-order hold, and gs_d, the sampled-data LQR schedule
+designed at that rate ([controller] design; lqrd when it is "continuous"). The linearised
+columns are then those of each controller's continuous law (the sampling is not in them);
+summary.json has compare_discrete (rate_hz, schedule, what each controller is).
 """
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser, default_out="results/bode")
+    add_compare_discrete_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..experiments import tracking_study
+    from ..experiments import discrete_comparison, tracking_study
 
     started = time.perf_counter()
     config = config_from_args(args)
-    study = tracking_study(config)
+    compared = discrete_comparison(config) if args.compare_discrete else None
+    study = tracking_study(config, controllers=compared)
     data = study.to_dict()
     n_p, n_o, n_f = study.response.shape
     lin = study.linearised_response
@@ -66,6 +76,8 @@ def run(args: argparse.Namespace) -> int:
         save_figure(out, "bode.png", study.plot())
         summary = summary_header(config, NAME, started)
         summary.update({k: v for k, v in data.items() if k not in ("config", "gain", "phase_deg")})
+        if compared is not None:
+            summary["compare_discrete"] = compare_discrete_summary(config)
         write_summary(out, summary)
     rows = [
         (

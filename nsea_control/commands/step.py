@@ -7,7 +7,9 @@ import time
 
 from .._io import csv_text
 from ._common import (
+    add_compare_discrete_argument,
     add_config_arguments,
+    compare_discrete_summary,
     config_from_args,
     format_table,
     output_dir,
@@ -34,19 +36,25 @@ into DIR:
 A failed scenario is reported in its row, not as an error: status "range limit" (magnets
 touched), "diverged" (NaN/inf), "current limit" (saturated, not settled), "not settled", or
 "unstable" (the loop linearised at the level is unstable).
+--compare-discrete runs two controllers instead, both at [controller] rate_hz: gs, the
+continuous LQR schedule sampled with zero-order hold, and gs_d, the sampled-data LQR schedule
+designed at that rate ([controller] design; lqrd when it is "continuous"); summary.json then
+has compare_discrete (rate_hz, schedule, what each controller is).
 """
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser, default_out="results/step")
+    add_compare_discrete_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..experiments import step_study
+    from ..experiments import discrete_comparison, step_study
 
     started = time.perf_counter()
     config = config_from_args(args)
-    study = step_study(config)
+    compared = discrete_comparison(config) if args.compare_discrete else None
+    study = step_study(config, controllers=compared)
     data = study.to_dict()
     sim = study.simulation
     columns = {"t_s": sim.t[0]}
@@ -58,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
         save_figure(out, "step.png", study.plot())
         summary = summary_header(config, NAME, started)
         summary.update({k: v for k, v in data.items() if k != "config"})
+        if compared is not None:
+            summary["compare_discrete"] = compare_discrete_summary(config)
         write_summary(out, summary)
     rows = [
         (

@@ -98,6 +98,8 @@ def _plant_label(plant: str) -> str:
         "nonlinear": "non-linear, GS",
         "linear_k30": "linear SEA k = 30",
         "linear_k300": "linear SEA k = 300",
+        "nonlinear_gs": "non-linear, GS continuous design, sampled",
+        "nonlinear_gs_d": "non-linear, GS discrete design",
     }.get(plant, plant)
 
 
