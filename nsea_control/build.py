@@ -546,7 +546,9 @@ def extensions_text(config: Config | str | Path) -> str:
     for name, fields in ext.items():
         kind = fields.get("kind")
         if name == "controller":
-            parts.append(f"sampled controller at {fields['rate_hz']:g} Hz ({fields['design']} design)")
+            parts.append(
+                f"sampled controller at {fields['rate_hz']:g} Hz ({fields['design']} design)"
+            )
         elif name == "drive":
             parts.append(f"current loop at {fields['rate_hz']:g} Hz, {fields['bandwidth_hz']:g}"
                          " Hz bandwidth")  # fmt: skip

@@ -42,12 +42,23 @@ from typing import Any
 
 import numpy as np
 
-from . import experiments
 from ._version import __version__
-from .build import extensions, extensions_text
 from .config import dump_config
 from .exceptions import ConfigError, NseaError
 from .params import Config
+
+
+def _extensions(config: Config) -> dict:
+    from .build import extensions
+
+    return extensions(config)
+
+
+def _extensions_text(config: Config) -> str:
+    from .build import extensions_text
+
+    return extensions_text(config)
+
 
 __all__ = [
     "STUDIES",
@@ -189,7 +200,7 @@ class Report:
             "command": "report",
             "config": self.config.source,
             "config_name": self.config.name,
-            "extensions": extensions(self.config),
+            "extensions": _extensions(self.config),
             "version": self.version,
             "created_utc": self.created_utc,
             "runtime_s": round(self.runtime_s, 4),
@@ -570,16 +581,18 @@ def _study_element(config: Config) -> dict[str, Any]:
 K_MARGIN = math.radians(0.5)
 """Stiffness is shown up to ``alpha_max - K_MARGIN`` [rad]: it is unbounded at contact (SPEC 2)."""
 
-_SIM_APIS = {
-    "step": (experiments.step_study, "Step metrics per torque level and controller"),
-    "bode": (experiments.tracking_study, "Torque tracking: -3 dB bandwidth per plant and offset"),
-    "transparency": (experiments.transparency_study, "Transparency: torque error amplitude"),
+_SIM_APIS = {  # function of :mod:`nsea_control.experiments` (imported when a study runs), title
+    "step": ("step_study", "Step metrics per torque level and controller"),
+    "bode": ("tracking_study", "Torque tracking: -3 dB bandwidth per plant and offset"),
+    "transparency": ("transparency_study", "Transparency: torque error amplitude"),
 }
 
 
 def _study_sim(name: str, config: Config, progress: bool) -> dict[str, Any]:
+    from . import experiments
+
     func, title = _SIM_APIS[name]
-    result = func(config, progress=progress)
+    result = getattr(experiments, func)(config, progress=progress)
     d = result.to_dict()
     records = list(d.get("results", []))
     summary = _plain_summary(d)
@@ -924,7 +937,7 @@ def report_html(report: Report, figures: Mapping[str, Sequence[bytes]]) -> str:
         f"<h1>nsea-control report: {esc(cfg.name)}</h1>",
         '<table class="meta"><tbody>',
         f"<tr><th>config</th><td>{esc(cfg.name)} ({esc(cfg.source)})</td></tr>",
-        f"<tr><th>model</th><td>{esc(extensions_text(cfg))}</td></tr>",
+        f"<tr><th>model</th><td>{esc(_extensions_text(cfg))}</td></tr>",
         f"<tr><th>nsea-control version</th><td>{esc(report.version)}</td></tr>",
         f"<tr><th>created (UTC)</th><td>{esc(report.created_utc)}</td></tr>",
         f"<tr><th>run time</th><td>{report.runtime_s:.2f} s (all studies)</td></tr>",
