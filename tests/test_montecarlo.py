@@ -12,10 +12,16 @@ import numpy as np
 import pytest
 
 from nsea_control import ConfigError, load_config, step_study
-from nsea_control.build import controllers_from_config
+from nsea_control.build import actuator_model, controllers_from_config, profile_from_config
 from nsea_control.cli import main
+from nsea_control.model import CurrentLoopDrive, StribeckFriction
 from nsea_control.studies.executor import parse_scheduler
-from nsea_control.studies.montecarlo import METRICS, draw_factors, montecarlo_study
+from nsea_control.studies.montecarlo import (
+    METRICS,
+    draw_factors,
+    montecarlo_study,
+    sample_models,
+)
 
 SHORT = ["experiments.step.duration_s=0.3", "experiments.step.levels_Nm=[[0, 1], [9, 10]]"]
 
@@ -138,10 +144,31 @@ def test_a_spread_that_reaches_zero_or_below_is_refused_naming_the_field(overrid
         load_config("paper_sim", overrides=overrides)
 
 
-def test_a_spring_spread_on_a_table_profile_is_refused_before_running():
-    cfg = load_config("prototype_box", overrides=["uncertainty.profile_scale_rel=0.1"])
-    with pytest.raises(ConfigError, match=r"uncertainty\.profile_scale_rel: .*sinh or polynomial"):
-        montecarlo_study(cfg, 2)
+def test_each_sample_is_the_configs_whole_actuator_with_its_factors():
+    """The samples keep every component the config turns on (a current loop, Stribeck friction,
+    a mismatched plant spring) and scale I_m, R_m, g_m (and the back-EMF constant) and the
+    plant's spring torque, whatever its profile type."""
+    cfg = load_config(
+        "paper_sim",
+        [
+            "drive.kind='current_loop'",
+            "friction.tau_s_Nm=0.03",
+            "plant.profile='scaled'",
+            "plant.stiffness_scale=0.6",
+        ],
+    )
+    base = actuator_model(cfg)
+    (m,) = sample_models(cfg, np.array([[1.1, 0.8, 0.9, 1.25]]))
+    assert isinstance(m.drive, CurrentLoopDrive)
+    assert isinstance(m.friction, StribeckFriction)
+    assert m.motor.I_m == pytest.approx(1.1 * base.motor.I_m)
+    assert m.friction.R_m == pytest.approx(0.8 * base.friction.R_m)
+    assert m.motor.g_m == pytest.approx(0.9 * base.motor.g_m)
+    assert m.drive.k_e == pytest.approx(0.9 * base.drive.k_e)
+    alpha = np.linspace(-0.1, 0.1, 7)
+    np.testing.assert_allclose(m.spring.tau(alpha), 1.25 * base.spring.tau(alpha), rtol=1e-12)
+    np.testing.assert_allclose(base.spring.tau(alpha), 0.6 * profile_from_config(cfg).tau(alpha),
+                               rtol=1e-12)  # fmt: skip
 
 
 @pytest.mark.parametrize("text", ["cluster", "local:0", "local:x", "tcp://", "udp://h:1"])

@@ -26,13 +26,12 @@ from typing import Any
 
 import numpy as np
 
-from ..build import controllers_from_config, profile_from_config
+from ..build import actuator_model, controllers_from_config, plant_profile, profile_from_config
 from ..config import as_config
 from ..exceptions import ConfigError
 from ..experiments import _step_grid
-from ..model import ActuatorModel
 from ..params import Config
-from ..profile import PolynomialProfile, Profile, SinhProfile
+from ..profile import Profile, scaled_profile
 from ..sim import StepSignal, StepSpec, simulate
 from .executor import Scheduler, parse_scheduler, run_chunks
 
@@ -42,6 +41,7 @@ __all__ = [
     "MonteCarloStudy",
     "draw_factors",
     "montecarlo_study",
+    "sample_models",
     "sample_step_metrics",
 ]
 
@@ -77,17 +77,32 @@ def draw_factors(config: Config, n_samples: int, seed: int) -> np.ndarray:
     return 1.0 + rel * z
 
 
-def _scaled(profile: Profile, scale: float, config: Config) -> Profile:
-    if scale == 1.0:
-        return profile
-    if isinstance(profile, SinhProfile):
-        return SinhProfile(profile.k0 * scale, profile.lam, profile.alpha_max)
-    if isinstance(profile, PolynomialProfile):
-        return PolynomialProfile(profile.coeffs * scale, profile.alpha_max)
-    key = "uncertainty.profile_scale_rel"
-    problem = f"a spread of the spring torque needs a sinh or polynomial profile, not " \
-        f"{type(profile).__name__}"  # fmt: skip
-    raise ConfigError(key, problem, "0 for this profile", config.origin(key))
+def sample_models(config: Config, factors: np.ndarray, profile: Profile | None = None):
+    """The actuator of each sample: the config's whole composition (drive, friction, gearbox,
+    load, sensors, the ``[plant]`` spring) with ``I_m``, ``R_m``, ``g_m`` (and a current loop's
+    back-EMF constant, which is ``g_m``) and the spring torque scaled by the sample's factors.
+
+    Examples
+    --------
+    >>> from nsea_control import load_config
+    >>> cfg = load_config("paper_sim", ["friction.tau_s_Nm=0.03"])
+    >>> m = sample_models(cfg, np.array([[1.1, 1.0, 0.9, 1.2]]))[0]
+    >>> type(m.friction).__name__, round(m.motor.g_m / cfg.actuator.g_m, 6)
+    ('StribeckFriction', 0.9)
+    """
+    profile = profile if profile is not None else profile_from_config(config)
+    base = actuator_model(config, spring=plant_profile(config, profile))
+    models = []
+    for f in np.asarray(factors, dtype=float):
+        drive = base.drive
+        if hasattr(drive, "k_e"):
+            drive = dataclasses.replace(drive, k_e=drive.k_e * f[2])
+        models.append(base.replace(
+            motor=dataclasses.replace(base.motor, I_m=base.motor.I_m * f[0],
+                                      g_m=base.motor.g_m * f[2]),
+            friction=dataclasses.replace(base.friction, R_m=base.friction.R_m * f[1]),
+            drive=drive, spring=scaled_profile(base.spring, float(f[3]))))  # fmt: skip
+    return models
 
 
 def sample_step_metrics(config: Config, factors: np.ndarray) -> np.ndarray:
@@ -101,14 +116,7 @@ def sample_step_metrics(config: Config, factors: np.ndarray) -> np.ndarray:
     ctrls = list(controllers_from_config(config, config.step.controllers, profile=profile).values())
     lv = np.asarray(config.step.levels_Nm, dtype=float)
     n, S = factors.shape[0], len(ctrls) * lv.shape[0]
-    act = config.actuator
-    models = [
-        ActuatorModel.paper(
-            dataclasses.replace(act, I_m=act.I_m * f[0], R_m=act.R_m * f[1], g_m=act.g_m * f[2]),
-            _scaled(profile, float(f[3]), config),
-        )
-        for f in factors
-    ]
+    models = sample_models(config, factors, profile)
     batch_ctrls = [c for c in ctrls for _ in range(lv.shape[0])]
     dt, n_steps, t_step = _step_grid(config, batch_ctrls)
     tau_from, tau_to = np.tile(lv[:, 0], n * len(ctrls)), np.tile(lv[:, 1], n * len(ctrls))
@@ -348,8 +356,7 @@ def montecarlo_study(
                           "argument")  # fmt: skip
     sched = scheduler if isinstance(scheduler, Scheduler) else parse_scheduler(scheduler)
     factors = draw_factors(config, int(n_samples), seed)
-    profile = profile_from_config(config)
-    _scaled(profile, 1.0 + config.uncertainty.profile_scale_rel, config)  # refuse before running
+    sample_models(config, factors[:1])  # refuse a composition that cannot run, before running
     size = config.uncertainty.chunk_samples
     edges = [*range(0, n_samples, size), n_samples]
     chunks = [(config, factors[a:b]) for a, b in itertools.pairwise(edges)]
