@@ -93,7 +93,7 @@ def sample_models(config: Config, factors: np.ndarray, profile: Profile | None =
     profile = profile if profile is not None else profile_from_config(config)
     base = actuator_model(config, spring=plant_profile(config, profile))
     models = []
-    for f in np.asarray(factors, dtype=float):
+    for f in np.asarray(factors, dtype=float).tolist():
         drive = base.drive
         if hasattr(drive, "k_e"):
             drive = dataclasses.replace(drive, k_e=drive.k_e * f[2])
@@ -101,7 +101,7 @@ def sample_models(config: Config, factors: np.ndarray, profile: Profile | None =
             motor=dataclasses.replace(base.motor, I_m=base.motor.I_m * f[0],
                                       g_m=base.motor.g_m * f[2]),
             friction=dataclasses.replace(base.friction, R_m=base.friction.R_m * f[1]),
-            drive=drive, spring=scaled_profile(base.spring, float(f[3]))))  # fmt: skip
+            drive=drive, spring=scaled_profile(base.spring, f[3])))  # fmt: skip
     return models
 
 
