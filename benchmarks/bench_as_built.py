@@ -86,7 +86,7 @@ def main() -> int:
         for s in study.status:
             counts[s] = counts.get(s, 0) + 1
         ratios[k] = t_s / base_s
-        print(f"| {k}: {extensions_text(cfg)} | {t_s:.3f} | {t_s / base_s:.2f}x | {t_i:.3f} | "
+        print(f"| {extensions_text(cfg)} | {t_s:.3f} | {t_s / base_s:.2f}x | {t_i:.3f} | "
               f"{t_i / base_i:.2f}x | {json.dumps(counts)} |")  # fmt: skip
     met = ratios["all extensions on"] <= TARGET
     print(f"\ntarget <= {TARGET:g}x on the step study: {'met' if met else 'NOT met'}")

@@ -70,6 +70,7 @@ def _prepare(cfg, lv):
 
 def main() -> int:
     from nsea_control import load_config, step_study
+    from nsea_control.build import actuator_model
     from nsea_control.sim.integrator import integrate
 
     lv = _levels()
@@ -103,7 +104,7 @@ def main() -> int:
           "statuses |")  # fmt: skip
     print("|---|---:|---:|---:|---:|---:|---|")
     for name in CASES:
-        n_x = configs[name].load.on * 2 + 2
+        n_x = actuator_model(configs[name]).n_states
         st = ", ".join(f"{k} {v}" for k, v in statuses[name].items())
         print(f"| {name} | {n_x} | {med_s[name]:.3f} | {med_s[name] / med_s[base]:.2f}x | "
               f"{med_i[name]:.3f} | {med_i[name] / med_i[base]:.2f}x | {st} |")  # fmt: skip
