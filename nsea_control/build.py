@@ -38,6 +38,7 @@ from .model import (
     StribeckFriction,
 )
 from .params import Config, check_hardware
+from .plant import linear_coefficients
 from .profile import PolynomialProfile, Profile, SinhProfile, TableProfile, scaled_profile
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -629,10 +630,48 @@ def sensors_from_config(config: Config | str | Path, spring: Profile | None = No
     return sensors
 
 
+def design_bandwidth_hz(config: Config | str | Path, k=None) -> np.ndarray:
+    """-3 dB bandwidth [Hz] of the continuous LQR torque loop of eq 8 at stiffnesses ``k``
+    [Nm/rad] (default the schedule's stiffest point, ``schedule.k_max``).
+
+    The loop ``tau/tau_ref = b N_FF / (s^2 + (c + b N2) s + (a + b N1))`` is second order, so
+    its bandwidth is closed form: ``w_n sqrt(1 - 2 z^2 + sqrt((1 - 2 z^2)^2 + 1))``.
+
+    Examples
+    --------
+    >>> from nsea_control import load_config
+    >>> round(float(design_bandwidth_hz(load_config("paper_sim"))[0]), 2)
+    16.94
+    """
+    config = as_config(config)
+    k = np.atleast_1d(np.asarray(config.schedule.k_max if k is None else k, dtype=float))
+    sweep = lqr_sweep(config, k=k)
+    a, c, b = linear_coefficients(config.actuator, sweep.k, input=sweep.input)
+    wn2 = a + b * sweep.N1
+    two_zw = c + b * sweep.N2
+    x = 1.0 - 2.0 * (two_zw * two_zw / (4.0 * wn2))
+    return np.sqrt(wn2 * (x + np.sqrt(x * x + 1.0))) / (2.0 * np.pi)
+
+
+def check_controller_rate(config: Config) -> None:
+    """Refuse a sampled controller slower than twice the loop's bandwidth (at the schedule's
+    stiffest point, where the loop is fastest): the sampled loop would not be the designed one.
+    One :class:`ConfigError` naming ``controller.rate_hz`` and the bound."""
+    c = config.controller
+    f_bw = float(design_bandwidth_hz(config)[0])
+    if c.rate_hz < 2.0 * f_bw:
+        key = "controller.rate_hz"
+        raise ConfigError(key, f"{c.rate_hz:g} Hz is below twice the torque loop's bandwidth "
+                          f"({f_bw:.4g} Hz at the stiffest grid point k = "
+                          f"{config.schedule.k_max:g} Nm/rad)", f"rate_hz >= {2 * f_bw:.4g} Hz",
+                          config.origin(key))  # fmt: skip
+
+
 def _finish(config: Config, law: Controller, sampled: bool | None) -> Controller:
     c = config.controller
     law = law.with_options(current_limit_A=c.current_limit_A)
     if c.sampled if sampled is None else sampled:
+        check_controller_rate(config)
         return law.sampled_at(c.rate_hz, c.derivative_filter_hz)
     return law
 

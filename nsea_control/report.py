@@ -48,6 +48,20 @@ from .exceptions import ConfigError, NseaError
 from .params import Config
 
 
+def _failures(summary: Mapping[str, Any], records: Sequence[Mapping[str, Any]]) -> str:
+    """What did not succeed: the study's message, else its records that are not "ok"."""
+    if summary.get("message"):
+        return str(summary["message"])
+    bad = []
+    for r in records:
+        if r.get("status", "ok") != "ok":
+            who = r.get("plant", r.get("controller", "?"))
+            level = r.get("offset_Nm", r.get("tau_ref_Nm"))
+            at = f" at {level:g} Nm" if isinstance(level, int | float) else ""
+            bad.append(f"{who}{at}: {r['status']}")
+    return "; ".join(bad) or "see the table"
+
+
 def _extensions(config: Config) -> dict:
     from .build import extensions
 
@@ -605,7 +619,7 @@ def _study_sim(name: str, config: Config, progress: bool) -> dict[str, Any]:
     success = d.get("success", True)
     headline = _sim_headline(name, records)
     if success is False:
-        headline = f"not all scenarios succeeded ({d.get('message', '')}); " + headline
+        headline = f"not all scenarios succeeded ({_failures(d, records)}); " + headline
     return {
         "headline": headline,
         "result": result,

@@ -480,7 +480,10 @@ def test_gains_equal_python_control_dlqr_for_random_actuators_and_weights(
     s = discrete_lqr_sweep(act, weights, [k], Ts=Ts, method=method, delay=delay)
     plant = linear_plant(act, k)
     zoh = ct.c2d(plant, Ts, "zoh")
-    np.testing.assert_allclose(s.Ad[0], zoh.A, rtol=1e-10, atol=1e-13 * np.abs(zoh.A).max())
+    # expm's error is absolute on the scale of one sample's decay (an entry that has decayed to
+    # 1e-14 is known to ~1e-16 absolute only), so the floor is absolute, not the result's size
+    np.testing.assert_allclose(s.Ad[0], zoh.A, rtol=1e-10,
+                               atol=1e-13 * max(1.0, np.abs(zoh.A).max()))  # fmt: skip
     if method == "lqrd":
         W_ref = _lqrd_weights(plant.A, plant.B, weights.Q_matrix, R, Ts)
     else:

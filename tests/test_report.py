@@ -431,3 +431,17 @@ def test_page_renders_in_headless_browser(tmp_path, quick_report, quick_page):
     assert len(rows) == n_tables
     assert min(rows) > 0
     assert 'data-loaded="0"' not in proc.stdout
+
+
+def test_a_failed_sine_study_headline_names_its_failed_scenarios():
+    """Frequency studies have no message of their own: the headline lists the records that are
+    not "ok" (it said "not all scenarios succeeded ()" before)."""
+    from nsea_control.report import _failures
+
+    records = [{"plant": "nonlinear", "offset_Nm": 9.0, "status": "current limit"},
+               {"plant": "linear_k30", "offset_Nm": 0.0, "status": "ok"},
+               {"plant": "linear_k300", "tau_ref_Nm": 0.0, "status": "unstable"}]  # fmt: skip
+    assert (
+        _failures({}, records) == "nonlinear at 9 Nm: current limit; linear_k300 at 0 Nm: unstable"
+    )
+    assert _failures({"message": "gs 0->1 Nm: range limit"}, records) == "gs 0->1 Nm: range limit"
