@@ -68,20 +68,20 @@ def _prepare(cfg, lv):
     return bt, size, lambda: _outputs(len(batch), N_STEPS, (), 1, None, None, bt.dt)
 
 
-def main() -> int:
-    from nsea_control import load_config, step_study
-    from nsea_control.build import actuator_model
+def measure(configs: dict, lv: np.ndarray, repeats: int):
+    """Medians over ``repeats`` interleaved rounds of the step study and of the integrator alone
+    per config, and the study's status counts: ``(study [s], integrator [s], statuses)``, each a
+    dict by config name (shared by bench_gearbox and bench_sensors)."""
+    from nsea_control import step_study
     from nsea_control.sim.integrator import integrate
 
-    lv = _levels()
-    configs = {name: load_config("paper_sim", over) for name, over in CASES.items()}
     packed = {name: _prepare(cfg, lv) for name, cfg in configs.items()}
     for cfg in configs.values():  # warm: compile every state size, fill the caches
         step_study(cfg, levels=lv[:4], record=False, progress=False)
-    study_t: dict[str, list[float]] = {n: [] for n in CASES}
-    integ_t: dict[str, list[float]] = {n: [] for n in CASES}
+    study_t: dict[str, list[float]] = {n: [] for n in configs}
+    integ_t: dict[str, list[float]] = {n: [] for n in configs}
     statuses: dict[str, dict[str, int]] = {}
-    for _ in range(REPEATS):
+    for _ in range(repeats):
         for name, cfg in configs.items():
             t0 = time.perf_counter()
             study = step_study(cfg, levels=lv, record=False, progress=False)
@@ -95,6 +95,16 @@ def main() -> int:
             integ_t[name].append(time.perf_counter() - t0)
     med_s = {n: statistics.median(v) for n, v in study_t.items()}
     med_i = {n: statistics.median(v) for n, v in integ_t.items()}
+    return med_s, med_i, statuses
+
+
+def main() -> int:
+    from nsea_control import load_config
+    from nsea_control.build import actuator_model
+
+    lv = _levels()
+    configs = {name: load_config("paper_sim", over) for name, over in CASES.items()}
+    med_s, med_i, statuses = measure(configs, lv, REPEATS)
     base = next(iter(CASES))
     n_sc = 3 * N_LEVELS
     print("Command: `.venv/bin/python benchmarks/run.py components`\n")

@@ -18,11 +18,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import statistics
-import time
 from pathlib import Path
-
-import numpy as np
 
 _spec = importlib.util.spec_from_file_location(
     "bench_components", Path(__file__).with_name("bench_components.py")
@@ -42,31 +38,11 @@ CASES = {
 
 
 def main() -> int:
-    from nsea_control import load_config, step_study
-    from nsea_control.sim.integrator import integrate
+    from nsea_control import load_config
 
     lv = _components._levels()
     configs = {name: load_config("paper_sim", over) for name, over in CASES.items()}
-    packed = {name: _components._prepare(cfg, lv) for name, cfg in configs.items()}
-    for cfg in configs.values():  # warm: compile, fill the caches
-        step_study(cfg, levels=lv[:4], record=False, progress=False)
-    study_t: dict[str, list[float]] = {n: [] for n in CASES}
-    integ_t: dict[str, list[float]] = {n: [] for n in CASES}
-    statuses: dict[str, dict[str, int]] = {}
-    for _ in range(REPEATS):
-        for name, cfg in configs.items():
-            t0 = time.perf_counter()
-            study = step_study(cfg, levels=lv, record=False, progress=False)
-            study_t[name].append(time.perf_counter() - t0)
-            values, counts = np.unique(study.status, return_counts=True)
-            statuses[name] = dict(zip(values.tolist(), counts.tolist(), strict=True))
-            bt, size, outputs = packed[name]
-            out = outputs()
-            t0 = time.perf_counter()
-            integrate(bt, out, _components.N_STEPS, size)
-            integ_t[name].append(time.perf_counter() - t0)
-    med_s = {n: statistics.median(v) for n, v in study_t.items()}
-    med_i = {n: statistics.median(v) for n, v in integ_t.items()}
+    med_s, med_i, statuses = _components.measure(configs, lv, REPEATS)
     base = next(iter(CASES))
     print("Command: `.venv/bin/python benchmarks/run.py gearbox`\n")
     print(f"{3 * _components.N_LEVELS} step scenarios (paper_sim, 0.6 s at dt 1e-4, gs/low/high), "

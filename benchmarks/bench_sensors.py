@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import statistics
-import time
 from pathlib import Path
 
 REPEATS = 3
@@ -43,32 +41,12 @@ def _components():
 
 
 def main() -> int:
-    from nsea_control import load_config, step_study
-    from nsea_control.sim.integrator import integrate
+    from nsea_control import load_config
 
     bc = _components()
     lv = bc._levels()
     configs = {name: load_config("paper_sim", over) for name, (over, _) in CASES.items()}
-    packed = {name: bc._prepare(cfg, lv) for name, cfg in configs.items()}
-    for cfg in configs.values():  # warm: compile, fill the caches
-        step_study(cfg, levels=lv[:4], record=False, progress=False)
-    study_t: dict[str, list[float]] = {n: [] for n in CASES}
-    integ_t: dict[str, list[float]] = {n: [] for n in CASES}
-    statuses: dict[str, str] = {}
-    for _ in range(REPEATS):
-        for name, cfg in configs.items():
-            t0 = time.perf_counter()
-            study = step_study(cfg, levels=lv, record=False, progress=False)
-            study_t[name].append(time.perf_counter() - t0)
-            values = sorted(set(study.status))
-            statuses[name] = ", ".join(f"{v} {study.status.count(v)}" for v in values)
-            bt, size, outputs = packed[name]
-            out = outputs()
-            t0 = time.perf_counter()
-            integrate(bt, out, bc.N_STEPS, size)
-            integ_t[name].append(time.perf_counter() - t0)
-    med_s = {n: statistics.median(v) for n, v in study_t.items()}
-    med_i = {n: statistics.median(v) for n, v in integ_t.items()}
+    med_s, med_i, statuses = bc.measure(configs, lv, REPEATS)
     print("Command: `.venv/bin/python benchmarks/run.py sensors`\n")
     print(f"{3 * bc.N_LEVELS} step scenarios (paper_sim, 0.6 s at dt 1e-4, gs/low/high), medians "
           f"of {REPEATS} interleaved repeats, one run.\n")  # fmt: skip
@@ -78,8 +56,9 @@ def main() -> int:
     for name, (_, base) in CASES.items():
         b = base or name
         ratios[name] = (med_s[name] / med_s[b], med_i[name] / med_i[b])
+        st = ", ".join(f"{k} {v}" for k, v in statuses[name].items())
         print(f"| {name} | {med_s[name]:.3f} | {ratios[name][0]:.2f}x | {med_i[name]:.3f} | "
-              f"{ratios[name][1]:.2f}x | {statuses[name]} |")  # fmt: skip
+              f"{ratios[name][1]:.2f}x | {st} |")  # fmt: skip
     print(json.dumps({n: {"study": round(r[0], 3), "integrator": round(r[1], 3)}
                       for n, r in ratios.items()}))  # fmt: skip
     return 0

@@ -121,37 +121,34 @@ def _check_sensors(models, ctrls) -> None:
                               f"{c.name!r} is continuous", "controller.sampled = true")  # fmt: skip
 
 
-def _sample_every(ctrls: list[Controller], dt: np.ndarray) -> np.ndarray:
+def _steps_per_sample(rates_hz, dt: np.ndarray, what: str) -> np.ndarray:
+    """Integration steps per sample of each scenario's loop at ``rates_hz`` (``None``: not
+    sampled, 0); a step that does not divide the period is refused naming ``what``."""
     every = np.zeros(dt.size, dtype=np.int64)
-    for j, c in enumerate(ctrls):
-        if not c.sampled:
+    for j, rate in enumerate(rates_hz):
+        if rate is None:
             continue
-        Ts = 1.0 / c.rate_hz
+        Ts = 1.0 / rate
         m = round(Ts / dt[j])
         if m < 1 or abs(m * dt[j] - Ts) > 1e-6 * Ts:
             raise SimulationError(
-                f"sampled controller at {c.rate_hz:g} Hz needs an integration step that "
-                f"divides its period {Ts:g} s, got dt = {dt[j]:g} s"
+                f"{what} at {rate:g} Hz needs an integration step that divides its period "
+                f"{Ts:g} s, got dt = {dt[j]:g} s"
             )
         every[j] = m
     return every
 
 
+def _sample_every(ctrls: list[Controller], dt: np.ndarray) -> np.ndarray:
+    """Integration steps per controller sample (0: continuous)."""
+    rates = [c.rate_hz if c.sampled else None for c in ctrls]
+    return _steps_per_sample(rates, dt, "sampled controller")
+
+
 def _drive_every(models: list[ActuatorModel], dt: np.ndarray) -> np.ndarray:
     """Integration steps per sample of each scenario's current loop (0: none)."""
-    every = np.zeros(dt.size, dtype=np.int64)
-    for j, m in enumerate(models):
-        if not isinstance(m.drive, CurrentLoopDrive):
-            continue
-        Ts = m.drive.Ts
-        n = round(Ts / dt[j])
-        if n < 1 or abs(n * dt[j] - Ts) > 1e-6 * Ts:
-            raise SimulationError(
-                f"a current loop at {m.drive.rate_hz:g} Hz needs an integration step that "
-                f"divides its period {Ts:g} s, got dt = {dt[j]:g} s"
-            )
-        every[j] = n
-    return every
+    rates = [m.drive.rate_hz if isinstance(m.drive, CurrentLoopDrive) else None for m in models]
+    return _steps_per_sample(rates, dt, "a current loop")
 
 
 def _initial_states(models, ctrls, tau_ref: Signal, motion: Signal, x0, rows) -> np.ndarray:
