@@ -538,23 +538,43 @@ def extensions(config: Config | str | Path) -> dict[str, dict]:
 
 
 def extensions_text(config: Config | str | Path) -> str:
-    """One line naming what :func:`extensions` turns on, for tables and reports."""
+    """One line naming what :func:`extensions` turns on, for tables and reports.
+
+    Examples
+    --------
+    >>> from nsea_control import load_config
+    >>> extensions_text(load_config("paper_sim", ["sensors.motor_cpr=4096"]))
+    'extensions on: encoders 4096/0 counts/rev'
+    """
     ext = extensions(config)
     if not ext:
         return "paper's plant (ideal current source, viscous friction, fixed output, exact " \
             "sensing), continuous controller"  # fmt: skip
     parts = []
-    for name, fields in ext.items():
-        kind = fields.get("kind")
+    for name, f in ext.items():
         if name == "controller":
-            parts.append(
-                f"sampled controller at {fields['rate_hz']:g} Hz ({fields['design']} design)"
-            )
+            parts.append(f"sampled controller at {f['rate_hz']:g} Hz ({f['design']} design)")
         elif name == "drive":
-            parts.append(f"current loop at {fields['rate_hz']:g} Hz, {fields['bandwidth_hz']:g}"
-                         " Hz bandwidth")  # fmt: skip
+            parts.append(f"current loop at {f['rate_hz']:g} Hz, {f['bandwidth_hz']:g} Hz "
+                         f"bandwidth, limit {f['current_limit_A']:g} A")  # fmt: skip
+        elif name == "sensors":
+            what = [f"encoders {f['motor_cpr']}/{f['output_cpr']} counts/rev"]
+            if f["torque_noise_Nm"]:
+                what.append(f"torque noise {f['torque_noise_Nm']:g} Nm")
+            if f["delay_samples"]:
+                what.append(f"delay {f['delay_samples']} samples")
+            parts.append(", ".join(what))
+        elif name == "gearbox":
+            parts.append(f"gearbox efficiency {f['efficiency']:g}, backlash "
+                         f"{f['backlash_deg']:g} deg")  # fmt: skip
+        elif name == "friction":
+            parts.append(f"Coulomb/Stribeck friction (tau_s {f['tau_s_Nm']:g} Nm)")
+        elif name == "load":
+            parts.append(f"load (J_L {f['J_L']:g} kg m^2)")
+        elif name == "plant":
+            parts.append(f"plant spring {f['profile']} (model mismatch)")
         else:
-            parts.append(f"{name} ({kind})" if isinstance(kind, str) else name)
+            parts.append(name)
     return "extensions on: " + ", ".join(parts)
 
 
