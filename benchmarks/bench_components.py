@@ -98,6 +98,45 @@ def measure(configs: dict, lv: np.ndarray, repeats: int):
     return med_s, med_i, statuses
 
 
+def print_table(
+    command: str,
+    med_s: dict,
+    med_i: dict,
+    statuses: dict,
+    *,
+    repeats: int,
+    bases: dict | None = None,
+    states: dict | None = None,
+) -> None:
+    """The Markdown table of :func:`measure`'s figures and the ratios as JSON; each row's ratio
+    is against ``bases[name]`` (default: the first row)."""
+    first = next(iter(med_s))
+    bases = bases or {}
+    print(f"Command: `.venv/bin/python benchmarks/run.py {command}`\n")
+    print(f"{3 * N_LEVELS} step scenarios (paper_sim, 0.6 s at dt 1e-4, gs/low/high), medians of "
+          f"{repeats} interleaved repeats, one run.\n")  # fmt: skip
+    col = " states |" if states else ""
+    print(f"| composition |{col} step study [s] | ratio | integrator alone [s] | ratio | "
+          "statuses |")  # fmt: skip
+    print("|---|" + ("---:|" if states else "") + "---:|---:|---:|---:|---|")
+    ratios = {}
+    for name in med_s:
+        b = bases.get(name) or first
+        ratios[name] = (med_s[name] / med_s[b], med_i[name] / med_i[b])
+        st = ", ".join(f"{k} {v}" for k, v in statuses[name].items())
+        cell = f" {states[name]} |" if states else ""
+        print(f"| {name} |{cell} {med_s[name]:.3f} | {ratios[name][0]:.2f}x | "
+              f"{med_i[name]:.3f} | {ratios[name][1]:.2f}x | {st} |")  # fmt: skip
+    print(
+        json.dumps(
+            {
+                "study_ratio": {n: round(r[0], 3) for n, r in ratios.items()},
+                "integrator_ratio": {n: round(r[1], 3) for n, r in ratios.items()},
+            }
+        )
+    )
+
+
 def main() -> int:
     from nsea_control import load_config
     from nsea_control.build import actuator_model
@@ -105,25 +144,6 @@ def main() -> int:
     lv = _levels()
     configs = {name: load_config("paper_sim", over) for name, over in CASES.items()}
     med_s, med_i, statuses = measure(configs, lv, REPEATS)
-    base = next(iter(CASES))
-    n_sc = 3 * N_LEVELS
-    print("Command: `.venv/bin/python benchmarks/run.py components`\n")
-    print(f"{n_sc} step scenarios (paper_sim, 0.6 s at dt 1e-4, gs/low/high), medians of "
-          f"{REPEATS} interleaved repeats, one run.\n")  # fmt: skip
-    print("| composition | states | step study [s] | ratio | integrator alone [s] | ratio | "
-          "statuses |")  # fmt: skip
-    print("|---|---:|---:|---:|---:|---:|---|")
-    for name in CASES:
-        n_x = actuator_model(configs[name]).n_states
-        st = ", ".join(f"{k} {v}" for k, v in statuses[name].items())
-        print(f"| {name} | {n_x} | {med_s[name]:.3f} | {med_s[name] / med_s[base]:.2f}x | "
-              f"{med_i[name]:.3f} | {med_i[name] / med_i[base]:.2f}x | {st} |")  # fmt: skip
-    print(
-        json.dumps(
-            {
-                "study_ratio": {n: round(med_s[n] / med_s[base], 3) for n in CASES},
-                "integrator_ratio": {n: round(med_i[n] / med_i[base], 3) for n in CASES},
-            }
-        )
-    )
+    states = {name: actuator_model(cfg).n_states for name, cfg in configs.items()}
+    print_table("components", med_s, med_i, statuses, repeats=REPEATS, states=states)
     return 0

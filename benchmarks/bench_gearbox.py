@@ -17,7 +17,6 @@ which is where its extra time goes, not the integrator.
 from __future__ import annotations
 
 import importlib.util
-import json
 from pathlib import Path
 
 _spec = importlib.util.spec_from_file_location(
@@ -43,22 +42,5 @@ def main() -> int:
     lv = _components._levels()
     configs = {name: load_config("paper_sim", over) for name, over in CASES.items()}
     med_s, med_i, statuses = _components.measure(configs, lv, REPEATS)
-    base = next(iter(CASES))
-    print("Command: `.venv/bin/python benchmarks/run.py gearbox`\n")
-    print(f"{3 * _components.N_LEVELS} step scenarios (paper_sim, 0.6 s at dt 1e-4, gs/low/high), "
-          f"medians of {REPEATS} interleaved repeats, one run.\n")  # fmt: skip
-    print("| composition | step study [s] | ratio | integrator alone [s] | ratio | statuses |")
-    print("|---|---:|---:|---:|---:|---|")
-    for name in CASES:
-        st = ", ".join(f"{k} {v}" for k, v in statuses[name].items())
-        print(f"| {name} | {med_s[name]:.3f} | {med_s[name] / med_s[base]:.2f}x | "
-              f"{med_i[name]:.3f} | {med_i[name] / med_i[base]:.2f}x | {st} |")  # fmt: skip
-    print(
-        json.dumps(
-            {
-                "study_ratio": {n: round(med_s[n] / med_s[base], 3) for n in CASES},
-                "integrator_ratio": {n: round(med_i[n] / med_i[base], 3) for n in CASES},
-            }
-        )
-    )
+    _components.print_table("gearbox", med_s, med_i, statuses, repeats=REPEATS)
     return 0

@@ -13,7 +13,6 @@ integrator alone on the packed batch. Ratios are against exact sensing with the 
 from __future__ import annotations
 
 import importlib.util
-import json
 from pathlib import Path
 
 REPEATS = 3
@@ -47,20 +46,8 @@ def main() -> int:
     lv = bc._levels()
     configs = {name: load_config("paper_sim", over) for name, (over, _) in CASES.items()}
     med_s, med_i, statuses = bc.measure(configs, lv, REPEATS)
-    print("Command: `.venv/bin/python benchmarks/run.py sensors`\n")
-    print(f"{3 * bc.N_LEVELS} step scenarios (paper_sim, 0.6 s at dt 1e-4, gs/low/high), medians "
-          f"of {REPEATS} interleaved repeats, one run.\n")  # fmt: skip
-    print("| composition | step study [s] | ratio | integrator alone [s] | ratio | statuses |")
-    print("|---|---:|---:|---:|---:|---|")
-    ratios = {}
-    for name, (_, base) in CASES.items():
-        b = base or name
-        ratios[name] = (med_s[name] / med_s[b], med_i[name] / med_i[b])
-        st = ", ".join(f"{k} {v}" for k, v in statuses[name].items())
-        print(f"| {name} | {med_s[name]:.3f} | {ratios[name][0]:.2f}x | {med_i[name]:.3f} | "
-              f"{ratios[name][1]:.2f}x | {st} |")  # fmt: skip
-    print(json.dumps({n: {"study": round(r[0], 3), "integrator": round(r[1], 3)}
-                      for n, r in ratios.items()}))  # fmt: skip
+    bases = {name: base for name, (_, base) in CASES.items() if base}
+    bc.print_table("sensors", med_s, med_i, statuses, bases=bases, repeats=REPEATS)
     return 0
 
 

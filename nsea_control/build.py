@@ -527,8 +527,8 @@ def extensions(config: Config | str | Path) -> dict[str, dict]:
     config = as_config(config)
     out: dict[str, dict] = {}
     for name in EXTENSION_SECTIONS:
-        section = getattr(config, name, None)
-        if section is not None and getattr(section, "on", False):
+        section = getattr(config, name)
+        if section.on:
             out[name] = section.to_dict()
     c = config.controller
     if c.sampled:

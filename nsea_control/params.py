@@ -1257,50 +1257,36 @@ def check_hardware(config: Config) -> None:
     ...
     nsea_control.exceptions.ConfigError: <defaults>: drive.current_limit_A: 100 A is above ...
     """
-    d, m = config.drive, config.motor
+    d, m, c = config.drive, config.motor, config.controller
     if not d.on:
         return
-    problems = []
+
+    def refuse(key: str, problem: str, allowed: str) -> None:
+        raise ConfigError(key, problem, allowed, config.source)
+
     if config.actuator.input != "current":
-        problems.append(
-            (
-                "actuator.input",
-                f"{config.actuator.input!r}: a current-loop drive takes a current command",
-                "'current' with drive.kind = 'current_loop'",
-            )
-        )
+        refuse("actuator.input",
+               f"{config.actuator.input!r}: a current-loop drive takes a current command",
+               "'current' with drive.kind = 'current_loop'")  # fmt: skip
     stall = m.V_bus / m.R_w
     if math.isfinite(d.current_limit_A) and d.current_limit_A > stall:
-        problems.append(
-            (
-                "drive.current_limit_A",
-                f"{d.current_limit_A:g} A is above what "
-                f"motor.V_bus / motor.R_w = {stall:.4g} A can drive",
-                f"current_limit_A <= {stall:.4g} A",
-            )
+        refuse(
+            "drive.current_limit_A",
+            f"{d.current_limit_A:g} A is above what motor.V_bus / "
+            f"motor.R_w = {stall:.4g} A can drive",
+            f"current_limit_A <= {stall:.4g} A",
         )
-    c = config.controller
-    if c.sampled and d.rate_hz < c.rate_hz:
-        problems.append(
-            (
-                "drive.rate_hz",
-                f"{d.rate_hz:g} Hz: the current loop is slower than "
-                f"the torque controller (controller.rate_hz = {c.rate_hz:g} Hz)",
-                f"rate_hz >= {c.rate_hz:g} Hz",
-            )
-        )
+    if not c.sampled:
+        return
+    if d.rate_hz < c.rate_hz:
+        refuse("drive.rate_hz", f"{d.rate_hz:g} Hz: the current loop is slower than the torque "
+               f"controller (controller.rate_hz = {c.rate_hz:g} Hz)",
+               f"rate_hz >= {c.rate_hz:g} Hz")  # fmt: skip
     ratio = d.rate_hz / c.rate_hz
-    if c.sampled and abs(ratio - round(ratio)) > 1e-9 * ratio:
-        problems.append(
-            (
-                "drive.rate_hz",
-                f"{d.rate_hz:g} Hz is not a whole multiple of controller.rate_hz = "
-                f"{c.rate_hz:g} Hz (the two loops share one clock)",
-                f"rate_hz = m x {c.rate_hz:g} Hz, m = 1, 2, ...",
-            )
-        )
-    for key, problem, allowed in problems[:1]:
-        raise ConfigError(key, problem, allowed, config.source)
+    if abs(ratio - round(ratio)) > 1e-9 * ratio:
+        refuse("drive.rate_hz", f"{d.rate_hz:g} Hz is not a whole multiple of controller.rate_hz "
+               f"= {c.rate_hz:g} Hz (the two loops share one clock)",
+               f"rate_hz = m x {c.rate_hz:g} Hz, m = 1, 2, ...")  # fmt: skip
 
 
 def require_config(config: Any, name: str = "config") -> Config:

@@ -64,11 +64,6 @@ class TorqueRatings:
         return dict(self.__dict__)
 
 
-def _efficiency(config: Config) -> float:
-    gearbox = getattr(config, "gearbox", None)
-    return float(getattr(gearbox, "efficiency", 1.0))
-
-
 def torque_ratings(config: Config) -> TorqueRatings:
     """The rated (continuous) and peak output torque of a config's actuator.
 
@@ -84,7 +79,7 @@ def torque_ratings(config: Config) -> TorqueRatings:
     i_peak = th.peak_current_A
     if not math.isfinite(i_peak):
         i_peak = min(config.drive.current_limit_A, m.V_bus / m.R_w)
-    eta = _efficiency(config)
+    eta = config.gearbox.efficiency
     scale = config.actuator.g_m * config.actuator.n * eta
     return TorqueRatings(continuous_current_A=i_c, peak_current_A=float(i_peak),
                          rated_torque_Nm=scale * i_c, peak_torque_Nm=scale * float(i_peak),
