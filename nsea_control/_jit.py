@@ -22,6 +22,7 @@ import os
 from pathlib import Path
 
 import numba
+from llvmlite import ir
 from numba import types
 from numba.cpython.unsafe.tuple import tuple_setitem
 from numba.extending import intrinsic
@@ -29,6 +30,7 @@ from numba.extending import intrinsic
 __all__ = [
     "axpy",
     "cache_dir",
+    "call_io_function",
     "njit",
     "njit_inline",
     "padded_tuple",
@@ -146,6 +148,22 @@ def _float_pointer(typingctx, address):
     return sig, codegen
 
 
+@intrinsic
+def call_io_function(typingctx, function, io):
+    """Call the C function ``double f(double *io)`` at the address ``function`` on the float64
+    buffer at the address ``io`` (both integers): a compiled C controller's hook, whose address
+    is data, so the calling code is cached like any other."""
+    sig = types.float64(function, io)
+
+    def codegen(context, builder, signature, args):
+        double = context.get_value_type(types.float64)
+        fnty = ir.FunctionType(double, [double.as_pointer()])
+        fn = builder.inttoptr(args[0], fnty.as_pointer())
+        return builder.call(fn, [builder.inttoptr(args[1], double.as_pointer())])
+
+    return sig, codegen
+
+
 @njit_inline
 def table_get(tables, i):
     """Entry ``i`` of the shared tables at the address ``tables`` (see :func:`tables_address`).
@@ -171,6 +189,12 @@ if numba.config.DISABLE_JIT:  # interpreted (tests of the Python semantics): tab
 
     def tables_address(blob):
         return blob
+
+    def call_io_function(function, io):
+        import ctypes
+
+        proto = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.POINTER(ctypes.c_double))
+        return proto(int(function))(ctypes.cast(int(io), ctypes.POINTER(ctypes.c_double)))
 
 
 ROW16 = (0.0,) * 16

@@ -30,6 +30,8 @@ COMMANDS = (
     "transparency",
     "certify",
     "montecarlo",
+    "codegen",
+    "sil",
     "report",
     "config_cmd",
 )

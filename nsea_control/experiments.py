@@ -26,7 +26,7 @@ memory) is refused naming the field that makes it large.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -82,6 +82,10 @@ __all__ = [
 
 
 # --- shared ----------------------------------------------------------------------------------
+Deploy = Callable[[Controller], Controller]
+"""A replacement of every controller of a study (``controller -> controller``)."""
+
+
 @dataclass(frozen=True)
 class ComparisonPlant:
     """A plant of the frequency studies with its controller."""
@@ -102,7 +106,9 @@ class ComparisonPlant:
         return self.model.spring
 
 
-def comparison_plants(config: Config, profile: Profile | None = None) -> list[ComparisonPlant]:
+def comparison_plants(
+    config: Config, profile: Profile | None = None, *, deploy: Deploy | None = None
+) -> list[ComparisonPlant]:
     """The non-linear plant with the scheduled controller and the two linear SEAs with own LQR.
 
     Parameters
@@ -112,6 +118,9 @@ def comparison_plants(config: Config, profile: Profile | None = None) -> list[Co
     profile : Profile, optional
         Non-linear profile the scheduled controller believes (the non-linear plant's too,
         unless ``[plant]`` replaces it); default ``profile_from_config(config)``.
+    deploy : callable, optional
+        Replaces each plant's controller by ``deploy(controller)`` (e.g. the generated C
+        controller of :mod:`nsea_control.codegen`).
 
     Returns
     -------
@@ -131,7 +140,13 @@ def comparison_plants(config: Config, profile: Profile | None = None) -> list[Co
         name = f"linear_k{k:g}"
         ctrl = fixed_gain_controller(config, k, name=name, profile=lin)
         plants.append(ComparisonPlant(name, actuator_model(config, spring=lin), ctrl))
-    return plants
+    return _deployed(plants, deploy)
+
+
+def _deployed(plants: list[ComparisonPlant], deploy: Deploy | None) -> list[ComparisonPlant]:
+    if deploy is None:
+        return plants
+    return [ComparisonPlant(p.name, p.model, deploy(p.controller)) for p in plants]
 
 
 def discrete_comparison(config: Config, profile: Profile | None = None) -> list[Controller]:
@@ -429,6 +444,7 @@ def step_study(
     profile: Profile | None = None,
     record: bool = True,
     progress: bool = True,
+    deploy: Deploy | None = None,
 ) -> StepStudy:
     """Step responses of the compared controllers at several torque levels.
 
@@ -448,6 +464,9 @@ def step_study(
         Keep the trajectories (``False``: figures only, for large batches).
     progress : bool
         Progress bar on a terminal.
+    deploy : callable, optional
+        Replaces each controller by ``deploy(controller)`` (same name), e.g. its generated C
+        controller (:mod:`nsea_control.codegen`).
 
     Returns
     -------
@@ -471,6 +490,8 @@ def step_study(
     profile = profile if profile is not None else profile_from_config(config)
     lv, _, _ = _step_levels(config, levels, profile)
     ctrls = controllers_from_config(config, controllers, profile=profile)
+    if deploy is not None:
+        ctrls = {n: deploy(c) for n, c in ctrls.items()}
     names = [n for n in ctrls for _ in range(lv.shape[0])]
     tau_from, tau_to = np.tile(lv[:, 0], len(ctrls)), np.tile(lv[:, 1], len(ctrls))
     batch = [ctrls[n] for n in names]
@@ -749,6 +770,7 @@ def tracking_study(
     profile: Profile | None = None,
     controllers: Sequence[Controller] | None = None,
     progress: bool = True,
+    deploy: Deploy | None = None,
 ) -> TrackingStudy:
     """Stepped-sine torque-tracking frequency response of the three compared plants.
 
@@ -769,6 +791,8 @@ def tracking_study(
         linearised columns are those of each controller's continuous law.
     progress : bool
         Progress bar on a terminal.
+    deploy : callable, optional
+        Replaces each plant's controller by ``deploy(controller)``.
 
     Returns
     -------
@@ -796,10 +820,11 @@ def tracking_study(
         "experiments.tracking", config.source)  # fmt: skip
     freqs = _check_freqs(tp.freqs() if freqs_hz is None else freqs_hz, f_key, f_src)
     if controllers is None:
-        plants = comparison_plants(config, profile)
+        plants = comparison_plants(config, profile, deploy=deploy)
     else:
         model = actuator_model(config, spring=plant_profile(config, profile))
         plants = [ComparisonPlant(f"nonlinear_{c.name}", model, c) for c in controllers]
+        plants = _deployed(plants, deploy)
     sim, phasor, shape = _run_sines(
         config, plants, offsets, freqs, tracking=True, amplitude=tp.amplitude_Nm,
         progress=progress, f_key="experiments.tracking.f_min_hz",
@@ -927,6 +952,7 @@ def transparency_study(
     freqs_hz: Sequence[float] | None = None,
     profile: Profile | None = None,
     progress: bool = True,
+    deploy: Deploy | None = None,
 ) -> TransparencyStudy:
     """Torque error of the three compared plants under a sinusoidal output-velocity sweep.
 
@@ -943,6 +969,8 @@ def transparency_study(
         unless ``[plant]`` replaces it); default ``profile_from_config(config)``.
     progress : bool
         Progress bar on a terminal.
+    deploy : callable, optional
+        Replaces each plant's controller by ``deploy(controller)``.
 
     Returns
     -------
@@ -968,7 +996,7 @@ def transparency_study(
     f_key, f_src = ("freqs_hz", "argument") if freqs_hz is not None else (
         "experiments.transparency", config.source)  # fmt: skip
     freqs = _check_freqs(tp.freqs() if freqs_hz is None else freqs_hz, f_key, f_src)
-    plants = comparison_plants(config, profile)
+    plants = comparison_plants(config, profile, deploy=deploy)
     A = tp.velocity_amplitude_rad_s
     sim, phasor, shape = _run_sines(
         config, plants, refs, freqs, tracking=False, amplitude=A, progress=progress,

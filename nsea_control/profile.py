@@ -8,8 +8,9 @@ valid on ``[alpha_min, alpha_max]`` only: a deflection or torque outside that ra
 
 Implementations: :class:`SinhProfile` (the paper's simulation model), :class:`PolynomialProfile`
 (odd polynomial, e.g. fitted to measurements), :class:`TableProfile` (measured or computed
-(alpha, tau) points, monotone cubic interpolation). Magnet-element profiles live in
-:mod:`nsea_control.element`; building the profile a config asks for is
+(alpha, tau) points, monotone cubic interpolation), :class:`HermiteProfile` (a cubic Hermite
+table of torques and stiffnesses: what a generated controller evaluates). Magnet-element
+profiles live in :mod:`nsea_control.element`; building the profile a config asks for is
 :func:`nsea_control.build.profile_from_config` (this module knows no config).
 
 Every profile is a spring: its stiffness is positive over its whole range (so its torque
@@ -26,12 +27,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
+from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 
 from .csvdata import read_numeric_csv
 from .exceptions import ConfigError, DesignFieldError, ProfileRangeError
 
 __all__ = [
+    "HermiteProfile",
     "MeasuredFit",
     "PolynomialProfile",
     "Profile",
@@ -408,6 +410,72 @@ class TableProfile(Profile):
         for _ in range(3):
             alpha = alpha - (self._interp(alpha) - tau) / self._deriv(alpha)
         return alpha
+
+
+class HermiteProfile(Profile):
+    """Cubic Hermite table: torques and stiffnesses at nodes, a cubic in between.
+
+    The form a generated C controller evaluates (:mod:`nsea_control.codegen`): no library call,
+    exact torque and stiffness at the nodes; beyond the end nodes the end cubics continue.
+
+    Parameters
+    ----------
+    alpha : array_like, shape (m,)
+        Nodes [rad], strictly increasing, m >= 2.
+    tau : array_like, shape (m,)
+        Torque at the nodes [Nm].
+    k : array_like, shape (m,)
+        Stiffness at the nodes [Nm/rad], positive.
+    source : str
+        What the table was made from (for :meth:`describe`).
+
+    Examples
+    --------
+    >>> base = SinhProfile(30.0, 0.0413, 0.17)
+    >>> p = HermiteProfile.tabulated(base, 257)
+    >>> p.alpha_points.size, abs(float(p.tau(0.1)) - float(base.tau(0.1))) < 1e-6
+    (257, True)
+    """
+
+    def __init__(self, alpha, tau, k, *, source: str = "argument") -> None:
+        a, t, s = (_float_array(name, v) for name, v in (("alpha", alpha), ("tau", tau), ("k", k)))
+        if not (a.size == t.size == s.size and a.size >= 2):
+            raise ConfigError("alpha, tau, k", f"need equal lengths >= 2, got {a.size}, {t.size}, "
+                              f"{s.size}", ">= 2 nodes", source)  # fmt: skip
+        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(t)) and np.all(np.isfinite(s))):
+            raise ConfigError("alpha, tau, k", "not all finite", "finite nodes", source)
+        if np.any(np.diff(a) <= 0):
+            raise ConfigError("alpha", "nodes not strictly increasing", "increasing", source)
+        if np.any(s <= 0):
+            raise DesignFieldError("k", "stiffness not positive at every node", "k > 0", source)
+        self.alpha_points, self.tau_points, self.k_points = a, t, s
+        self.alpha_min, self.alpha_max = float(a[0]), float(a[-1])
+        self.source = source
+        self._spline_tau = CubicHermiteSpline(a, t, s, extrapolate=True)
+        self._spline_k = self._spline_tau.derivative()
+
+    @classmethod
+    def tabulated(cls, base: Profile, n_points: int) -> HermiteProfile:
+        """``base`` on ``n_points`` evenly spaced nodes over its range (exact torque and
+        stiffness at the nodes)."""
+        if isinstance(n_points, bool) or not isinstance(n_points, int) or n_points < 2:
+            raise ConfigError("table_points", f"{n_points!r} is not an integer >= 2",
+                              "integer >= 2", "argument")  # fmt: skip
+        alpha = np.linspace(base.alpha_min, base.alpha_max, n_points)
+        described = base.describe().get("kind", type(base).__name__)
+        source = f"{described} on {n_points} nodes"
+        out = cls(alpha, base._tau(alpha), base._k(alpha), source=source)
+        out.k_peak_margin = base.k_peak_margin
+        return out
+
+    def describe(self) -> dict[str, Any]:
+        return {"kind": "hermite", "source": self.source, "n_points": int(self.alpha_points.size)}
+
+    def _tau(self, alpha: np.ndarray) -> np.ndarray:
+        return self._spline_tau(alpha)
+
+    def _k(self, alpha: np.ndarray) -> np.ndarray:
+        return self._spline_k(alpha)
 
 
 class ScaledProfile(Profile):

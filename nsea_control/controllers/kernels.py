@@ -2,23 +2,41 @@
 
 The integrator calls these with a controller's parameter row ``c`` (a tuple), the shared blob,
 the sensed signals ``y`` (a tuple, the ``Y_*`` order) and the reference ``r``; they dispatch on
-the law's ``KIND``. Registering a new law is one branch in each. The ``*_eval`` functions are
-their array forms for Python callers (the controller objects' ``output``, ``sample``,
-``initial_state`` and ``linearize``).
+the law's ``KIND``. Registering a new law is one branch in each. A compiled C controller
+(``KIND_C``, :mod:`nsea_control.codegen`) is called through its hooks' addresses instead. The
+``*_eval`` functions are their array forms for Python callers (the controller objects'
+``output``, ``sample``, ``initial_state`` and ``linearize``).
 """
 
 from __future__ import annotations
 
-from .._jit import ROW48, njit, njit_inline, row_tuple, tables_address, tuple_from, tuple_setitem
+import numpy as np
+
+from .._jit import (
+    ROW48,
+    call_io_function,
+    njit,
+    njit_inline,
+    row_tuple,
+    tables_address,
+    tuple_from,
+    tuple_setitem,
+)
 from .dob import dob_command, dob_compensation, dob_rate, dob_step
 from .estimator import continuous_estimate, sampled_estimate, start_sampled_estimate
 from .layout import (
+    C_IO_REF,
+    C_IO_SIZE,
+    C_IO_Y,
+    CF_C_SAMPLE,
+    CF_C_START,
     CF_KIND,
     CF_LIMIT,
     CF_SAME_SPRING,
     CF_SAMPLED,
     CF_TS,
     D_LAW,
+    KIND_C,
     KIND_DOB,
     KIND_LQR,
     KIND_PID,
@@ -50,9 +68,24 @@ def _saturate(c, u):
 
 
 @njit_inline
+def _call_c(function, y, r, d):
+    """A compiled C controller's hook on ``(y, r, d)``: ``(its return value, d after it)``."""
+    io = np.zeros(C_IO_SIZE)
+    for j in range(N_D):
+        io[j] = d[j]
+    for j in range(len(y)):
+        io[C_IO_Y + j] = y[j]
+    io[C_IO_REF] = r
+    u = call_io_function(int(function), io.ctypes.data)
+    return u, tuple_from(io, d)
+
+
+@njit_inline
 def control_start(c, blob, y, r):
     """``(z, d)``: the continuous law state and the sampled states at the start of a run."""
     d = D_ZERO
+    if c[CF_KIND] == KIND_C:
+        return 0.0, _call_c(c[CF_C_START], y, r, d)[1]
     if c[CF_SAMPLED] > 0.0:
         d = start_sampled_estimate(c, blob, y, d)
     z = 0.0
@@ -79,8 +112,10 @@ def control_output(c, blob, y, r, z, plant_tk):
 @njit_inline
 def control_sample(c, blob, y, r, d):
     """Sampled controller at a sample instant: ``(u [A], d_next)``, the command to hold."""
-    tau_hat, k_hat, rate, d = sampled_estimate(c, blob, y, d)
     kind = c[CF_KIND]
+    if kind == KIND_C:
+        return _call_c(c[CF_C_SAMPLE], y, r, d)
+    tau_hat, k_hat, rate, d = sampled_estimate(c, blob, y, d)
     if kind == KIND_LQR:
         return _saturate(c, lqr_current(c, blob, r, tau_hat, k_hat, rate)), d
     z = d[D_LAW]

@@ -10,11 +10,17 @@ estimate ``D_RATE``, the previous torque estimate ``D_TAU_PREV`` (after a sample
 the controller read), the law's state ``D_LAW``, then ``D_TAU_NOISE``: the torque-sensor noise
 [Nm] that the integrator's sensors (:func:`~nsea_control.model.sensors.sensor_sample`) add to this
 sample's torque reading (0 under exact sensing).
+
+A compiled C controller (``KIND_C``) keeps its state in the same ``N_D`` floats; its hooks take
+one buffer ``io`` of :data:`C_IO_SIZE` doubles: the sampled states ``io[0:N_D]`` (read and
+written back), the sensed signals ``io[C_IO_Y:C_IO_Y + 6]`` and the reference ``io[C_IO_REF]``.
 """
 
 from __future__ import annotations
 
 __all__ = [
+    "CF_C_SAMPLE",
+    "CF_C_START",
     "CF_FILTER",
     "CF_KIND",
     "CF_LAW",
@@ -30,10 +36,14 @@ __all__ = [
     "CF_SPRING_LEN",
     "CF_SPRING_OFF",
     "CF_TS",
+    "C_IO_REF",
+    "C_IO_SIZE",
+    "C_IO_Y",
     "D_LAW",
     "D_RATE",
     "D_TAU_NOISE",
     "D_TAU_PREV",
+    "KIND_C",
     "KIND_DOB",
     "KIND_LQR",
     "KIND_PID",
@@ -44,6 +54,7 @@ __all__ = [
 KIND_LQR = 0
 KIND_PID = 1
 KIND_DOB = 2
+KIND_C = 3  # a compiled C controller (nsea_control.codegen): its sample hook is a C function
 
 CF_KIND = 0  # the law's code
 CF_SAMPLED = 1  # 1.0 when sampled
@@ -56,6 +67,8 @@ CF_SAME_SPRING = 11  # 1.0: the belief is the plant's spring under exact sensing
 CF_N_LAW = 12  # states of the law itself (0 or 1)
 CF_RATE_SENSED = 13  # 1.0: a sampled law reads k_hat alpha_dot at the sample (no difference)
 CF_LAW = 14
+CF_C_SAMPLE = 46  # KIND_C: address of the C sample hook ``double f(double *io)``
+CF_C_START = 47  # KIND_C: address of the C start hook (same signature)
 N_CF = 48
 
 D_RATE = 0
@@ -63,3 +76,6 @@ D_TAU_PREV = 1
 D_LAW = 2
 D_TAU_NOISE = 3
 N_D = 8
+C_IO_Y = N_D
+C_IO_REF = N_D + 6
+C_IO_SIZE = N_D + 8

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import njit, njit_inline, table_get
-from ..profile import PolynomialProfile, Profile, SinhProfile, TableProfile
+from ..profile import HermiteProfile, PolynomialProfile, Profile, SinhProfile, TableProfile
 
 __all__ = [
     "SPRING_HERMITE",
@@ -86,6 +86,9 @@ def spring_data(profile: Profile) -> SpringData:
         return SpringData(SPRING_SINH, c, np.zeros(0), lo, hi)
     if isinstance(profile, PolynomialProfile):
         return SpringData(SPRING_POLY, (0.0, 0.0, 0.0), profile.coeffs.astype(float), lo, hi)
+    if isinstance(profile, HermiteProfile):
+        table = _hermite(profile.alpha_points, profile.tau_points, profile.k_points)
+        return SpringData(SPRING_HERMITE, (0.0, 0.0, 0.0), table, lo, hi)
     if isinstance(profile, TableProfile):
         x = profile.alpha_points
         table = _hermite(x, profile._interp(x), profile._deriv(x))
