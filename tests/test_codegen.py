@@ -29,7 +29,7 @@ from nsea_control.codegen import (
 )
 from nsea_control.codegen.check import check_generated
 from nsea_control.codegen.compiler import CompileError, compile_objects
-from nsea_control.codegen.vectors import vectors_header, vectors_test_program
+from nsea_control.codegen.vectors import vectors_csv, vectors_header, vectors_test_program
 from nsea_control.config import load_config
 from nsea_control.exceptions import ConfigError
 from nsea_control.profile import HermiteProfile, SinhProfile
@@ -262,3 +262,20 @@ def test_a_compiler_error_is_shown_not_swallowed(tmp_path):
     bad.write_text("int f(void) { return undefined_name; }\n")
     with pytest.raises(CompileError, match="undefined_name"):
         compile_objects([bad])
+
+
+def test_with_encoders_the_vectors_carry_counts_and_the_c_test_reads_them():
+    config = load_config("prototype_200hz")
+    enc = config_encoders(config)
+    twin = _twin("gs", config)
+    gen = c_controller(twin, encoders=enc)
+    v = golden_vectors(twin, gen, gear_ratio=config.actuator.n)
+    assert v.motor_counts is not None
+    assert np.array_equal(v.motor_counts, np.round(v.motor_counts))
+    header = vectors_header(v)
+    assert "#define NSEA_VECTORS_HAVE_COUNTS 1" in header
+    assert "motor_counts,output_counts" in vectors_csv(v)
+    checks = check_generated({"nsea_controller.h": gen.header, "nsea_controller.c": gen.source,
+                              "nsea_vectors.h": header,
+                              "test_nsea_controller.c": vectors_test_program()})  # fmt: skip
+    assert all(c.vectors_passed for c in checks)
