@@ -32,6 +32,7 @@ COMMANDS = (
     "montecarlo",
     "codegen",
     "sil",
+    "datasheet",
     "report",
     "config_cmd",
 )

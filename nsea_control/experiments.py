@@ -75,6 +75,7 @@ __all__ = [
     "discrete_comparison",
     "linearised_closed_loop",
     "scenario_status",
+    "sine_tracking",
     "step_study",
     "tracking_study",
     "transparency_study",
@@ -573,9 +574,10 @@ def _sine_grid(config: Config, freqs: np.ndarray, ctrls: Sequence[Controller]):
     return dt, int(n_steps), t_start
 
 
-def _run_sines(config, plants, levels, freqs, *, tracking: bool, amplitude: float, progress,
+def _run_sines(config, plants, levels, freqs, *, tracking: bool, amplitude, progress,
                f_key: str):  # fmt: skip
-    """One batch over plants x levels x freqs; returns the simulation and the phasors."""
+    """One batch over plants x levels x freqs; returns the simulation and the phasors.
+    ``amplitude``: one for every level, or one per level (shape (n_levels,))."""
     n_p, n_l, n_f = len(plants), len(levels), len(freqs)
     P, L, F = (a.ravel() for a in np.meshgrid(np.arange(n_p), np.arange(n_l), np.arange(n_f),
                                               indexing="ij"))  # fmt: skip
@@ -586,6 +588,7 @@ def _run_sines(config, plants, levels, freqs, *, tracking: bool, amplitude: floa
         models = [imposed[id(m)] for m in models]
     f = np.asarray(freqs)[F]
     lev = np.asarray(levels, dtype=float)[L]
+    amplitude = np.broadcast_to(np.asarray(amplitude, dtype=float), (n_l,))[L]
     dt, n_steps, t_start = _sine_grid(config, f, ctrls)
     _check_budget(config, P.size, n_steps, 0, f_key,
                   f"the lowest frequency {float(np.min(freqs)):g} Hz")  # fmt: skip
@@ -601,6 +604,42 @@ def _run_sines(config, plants, levels, freqs, *, tracking: bool, amplitude: floa
     _, phasor = sim.fundamentals[channel]
     shape = (n_p, n_l, n_f)
     return sim, phasor.reshape(shape), shape
+
+
+def sine_tracking(
+    config: Config,
+    plants: Sequence[ComparisonPlant],
+    levels,
+    amplitudes,
+    freqs_hz,
+    *,
+    progress: bool = True,
+):
+    """Torque tracking of sines ``level_j + amplitude_j sin(2 pi f t)`` for every plant, level
+    and frequency, in one batch (what the Bode study and the datasheet's torque-bandwidth map
+    run).
+
+    Parameters
+    ----------
+    config : Config
+    plants : sequence of ComparisonPlant
+    levels, amplitudes : array_like, shape (n_levels,)
+        Preloads [Nm] and their sine amplitudes [Nm].
+    freqs_hz : array_like, shape (n_freqs,)
+    progress : bool
+
+    Returns
+    -------
+    (SimulationResult, ndarray)
+        The simulation (flags per scenario, plant-major) and ``tau / tau_ref`` of the
+        fundamental, complex, shape (n_plants, n_levels, n_freqs).
+    """
+    amplitudes = np.asarray(amplitudes, dtype=float)
+    freqs = _check_freqs(freqs_hz, "freqs_hz", "argument")
+    sim, phasor, _ = _run_sines(config, list(plants), np.asarray(levels, dtype=float), freqs,
+                                tracking=True, amplitude=amplitudes, progress=progress,
+                                f_key="experiments.tracking.f_min_hz")  # fmt: skip
+    return sim, phasor / (-1j * amplitudes[None, :, None])
 
 
 def _periodic_start(config, plants, levels, freqs, index, tracking, amplitude):
@@ -619,12 +658,14 @@ def _periodic_start(config, plants, levels, freqs, index, tracking, amplitude):
     tau0 = np.asarray(levels, dtype=float)[L] + amplitude * G.imag
     n_x = max(pl.model.n_states for pl in plants) if tracking else 2
     x0 = np.zeros((P.size, n_x))
+    amplitude = np.broadcast_to(amplitude, (P.size,))
     for p in np.unique(P):
         sel = P == p
         prof = plants[p].profile
         alpha0 = prof.alpha_of_tau(tau0[sel], extrapolate=True)
         x0[sel, 0] = n * alpha0
-        x0[sel, 1] = n * amplitude * w[F[sel]] * G[sel].real / prof.k(alpha0, extrapolate=True)
+        x0[sel, 1] = (n * amplitude[sel] * w[F[sel]] * G[sel].real
+                      / prof.k(alpha0, extrapolate=True))  # fmt: skip
         if n_x > 2:  # a load starts where its environment holds the torque (quasi-static)
             x0[sel, 2:] = plants[p].model.states_at_rest(tau0[sel])[:, 2:]
     return x0

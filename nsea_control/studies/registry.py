@@ -1,0 +1,94 @@
+"""The studies as a registry: one module per study, each ``run(config) -> StudyResult``.
+
+A study module defines a :class:`StudyResult` subclass (``headline()``, ``tables()``,
+``figures()``, ``summary()``) and one :class:`Study` record named ``STUDY`` (its name, title,
+datasheet topic and ``run``). :func:`registry` imports the modules of :data:`MODULES` and
+returns their records by name, in that order: ``nsea datasheet`` (and the report's datasheet
+section) iterate it, so adding a study is its module, one entry in :data:`MODULES` and its tests.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..params import Config
+
+__all__ = ["MODULES", "Study", "StudyResult", "Table", "registry", "run_study"]
+
+MODULES = ("torque_bandwidth", "feasible", "impedance", "limits")
+"""Modules of :mod:`nsea_control.studies` that register a datasheet study, in page order."""
+
+
+@dataclass(frozen=True)
+class Table:
+    """One table of a study: a title, column headers (units in brackets) and plain rows."""
+
+    name: str
+    """File-name stem of its CSV."""
+    title: str
+    """Caption, with the conditions the numbers hold for."""
+    headers: tuple[str, ...]
+    rows: tuple[tuple[Any, ...], ...]
+
+    def columns(self) -> dict[str, list[Any]]:
+        """``{header: column values}``, for CSV export."""
+        return {h: [r[j] for r in self.rows] for j, h in enumerate(self.headers)}
+
+
+class StudyResult(ABC):
+    """What a study returns: a headline, tables, figures and a flat summary."""
+
+    @abstractmethod
+    def headline(self) -> str:
+        """The key result in one line, with units and conditions."""
+
+    @abstractmethod
+    def tables(self) -> list[Table]:
+        """The study's tables."""
+
+    @abstractmethod
+    def figures(self) -> list[Any]:
+        """The study's matplotlib figures (drawn when called)."""
+
+    @abstractmethod
+    def summary(self) -> dict[str, Any]:
+        """JSON-serialisable summary (what ``summary.json`` holds for the study)."""
+
+    def left_out(self) -> dict[str, str]:
+        """Entries the study could not compute for this config, with the reason."""
+        return {}
+
+
+@dataclass(frozen=True)
+class Study:
+    """A registered study."""
+
+    name: str
+    """Key (``torque_bandwidth``)."""
+    title: str
+    """Page title."""
+    run: Callable[..., StudyResult] = field(repr=False)
+    """``run(config, progress=True) -> StudyResult``."""
+    description: str = ""
+    """One paragraph: what it computes and under which conditions."""
+
+
+def registry() -> dict[str, Study]:
+    """The registered studies by name, in page order."""
+    out: dict[str, Study] = {}
+    for module in MODULES:
+        study = importlib.import_module(f".{module}", __package__).STUDY
+        out[study.name] = study
+    return out
+
+
+def run_study(name: str, config: Config, *, progress: bool = True) -> tuple[StudyResult, float]:
+    """Run the registered study ``name``: its result and wall time [s]."""
+    started = time.perf_counter()
+    result = registry()[name].run(config, progress=progress)
+    return result, time.perf_counter() - started
