@@ -33,6 +33,7 @@ COMMANDS = (
     "codegen",
     "sil",
     "datasheet",
+    "compare",
     "report",
     "config_cmd",
 )

@@ -201,3 +201,25 @@ def test_nsea_datasheet_refuses_an_unknown_topic_in_one_line(capsys):
     assert "--only" in err
     assert "torque_bandwidth, feasible" in err
     assert "\n" not in err
+
+
+def test_nsea_compare_puts_a_linear_sea_beside_the_progressive_one(tmp_path, capsys):
+    lin = tmp_path / "linear_k30.toml"
+    lin.write_text('[profile]\nkind = "polynomial"\ncoeffs = [30.0]\nalpha_max_deg = 20.0\n')
+    out = tmp_path / "cmp"
+    assert main(["compare", "paper_sim", str(lin), "--out", str(out), "--no-progress"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    m = s["metrics"]
+    assert s["designs"] == ["paper_sim", "linear_k30"]
+    assert m["peak stiffness"]["linear_k30"] == pytest.approx(30.0)
+    assert m["peak stiffness"]["paper_sim"] > 30 * m["peak stiffness"]["linear_k30"]
+    lo, hi = (m[f"small-signal bandwidth{x}"]["linear_k30"]
+              for x in (" at the preload nearest 0", ", highest"))  # fmt: skip
+    assert lo == pytest.approx(hi, rel=1e-9)  # a linear spring: one bandwidth at every preload
+    assert m["rated output torque"]["paper_sim"] is None  # no motor data: left out, not faked
+    assert {p.name for p in out.glob("compare_*.png")} == {f"compare_{i}.png" for i in (1, 2, 3)}
+
+
+def test_nsea_compare_needs_two_configs(capsys):
+    assert main(["compare", "paper_sim", "--out", "/tmp/never-written-nsea-compare"]) == 2
+    assert "two or more configs" in capsys.readouterr().err

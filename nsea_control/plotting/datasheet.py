@@ -8,7 +8,8 @@ from matplotlib.figure import Figure
 
 from .base import new_axes
 
-__all__ = ["plot_bandwidth_lines", "plot_bandwidth_map", "plot_feasible", "plot_impedance",
+__all__ = ["plot_bandwidth_lines", "plot_bandwidth_map", "plot_comparison", "plot_feasible",
+           "plot_impedance",
            "plot_limits"]  # fmt: skip
 
 
@@ -133,3 +134,40 @@ def plot_limits(lim, ax=None) -> Figure:
     a2.set_ylabel("stiffness [Nm/rad]")
     a2.set_title("stiffness vs torque", fontsize=9)
     return fig
+
+
+def plot_comparison(cmp) -> list[Figure]:
+    """Designs on shared axes: bandwidth vs preload (small-signal dashed, the map's smallest
+    amplitude solid), feasible amplitude vs frequency at the preload nearest 0, stiffness vs
+    torque."""
+    fig1, ax = new_axes(figsize=(7.5, 4.5))
+    fig2, ax2 = new_axes(figsize=(7.5, 4.5))
+    fig3, ax3 = new_axes(figsize=(7.5, 4.5))
+    for j, (name, res) in enumerate(zip(cmp.names, cmp.results, strict=True)):
+        c = f"C{j % 10}"
+        tb = res["torque_bandwidth"]
+        ax.plot(tb.preloads_Nm, tb.bandwidth_hz[:, 0], "o-", color=c, ms=3,
+                label=f"{name} (A = {tb.amplitudes_Nm[0]:.3g} Nm)")  # fmt: skip
+        ax.plot(tb.preloads_Nm, tb.linearised_hz, "--", color=c, lw=0.9)
+        fe = res["feasible"]
+        i = int(np.argmin(np.abs(fe.preloads_Nm)))
+        ax2.loglog(fe.freqs_hz, fe.feasible[i], color=c,
+                   label=f"{name} (preload {fe.preloads_Nm[i]:.3g} Nm)")  # fmt: skip
+        lim = res["limits"]
+        ax3.plot(lim.tau_Nm, lim.stiffness_Nm_per_rad, color=c, label=name)
+    ax.set_xlabel("preload [Nm]")
+    ax.set_ylabel("-3 dB torque bandwidth [Hz]")
+    ax.set_title("bandwidth vs preload (dashed: small-signal)", fontsize=10)
+    ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    ax2.set_xlabel("frequency [Hz]")
+    ax2.set_ylabel("feasible torque amplitude [Nm]")
+    ax2.set_title("feasible amplitude vs frequency", fontsize=10)
+    ax2.legend(fontsize=7)
+    ax2.grid(True, which="both", alpha=0.3)
+    ax3.set_xlabel("spring torque [Nm]")
+    ax3.set_ylabel("stiffness [Nm/rad]")
+    ax3.set_yscale("log")
+    ax3.set_title("stiffness vs torque", fontsize=10)
+    ax3.legend(fontsize=7)
+    return [fig1, fig2, fig3]
