@@ -133,7 +133,7 @@ def _conditions(config: Config) -> str:
     return ", ".join(parts)
 
 
-FREQ_GROUP_RATIO = 2.5
+FREQ_GROUP_RATIO = 1.5
 """Largest ratio of frequencies run in one batch: with a sampled controller or a current loop
 every scenario of a batch runs as long as its slowest one, so the map is run in bands."""
 
