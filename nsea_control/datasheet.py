@@ -102,10 +102,28 @@ def _figures(ds: Datasheet) -> dict[str, list[Any]]:
     return {p.name: p.result.figures() for p in ds.pages}
 
 
+PNG_DPI = 130
+"""Resolution of the figures, in the page and in the PDF (drawn once, embedded in both)."""
+
+
 def _png(fig: Any) -> bytes:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    fig.savefig(buf, format="png", dpi=PNG_DPI)
     return buf.getvalue()
+
+
+def _image_page(pdf, png: bytes) -> None:
+    """A PDF page holding a figure already drawn (no second drawing of the figure)."""
+    from matplotlib.figure import Figure
+    from matplotlib.image import imread
+
+    img = imread(io.BytesIO(png), format="png")
+    h, w = img.shape[:2]
+    fig = Figure(figsize=(w / PNG_DPI, h / PNG_DPI), dpi=PNG_DPI)
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.imshow(img, interpolation="none")
+    ax.set_axis_off()
+    pdf.savefig(fig)
 
 
 def _cell(v: Any) -> dict[str, Any]:
@@ -174,9 +192,9 @@ def _table_lines(t: Table) -> list[str]:
     return [*_wrap(t.title), fmt.format(*t.headers), *(fmt.format(*r) for r in cells), ""]
 
 
-def datasheet_pdf(ds: Datasheet, figures: dict[str, list[Any]]) -> bytes:
+def datasheet_pdf(ds: Datasheet, pngs: dict[str, list[bytes]]) -> bytes:
     """The printable PDF: a cover page with the headlines, then per topic a page of its
-    headline and tables followed by its figures."""
+    headline and tables followed by its figures (``pngs``: the drawn figures per topic)."""
     from matplotlib.backends.backend_pdf import PdfPages
 
     from .build import extensions_text
@@ -197,8 +215,8 @@ def datasheet_pdf(ds: Datasheet, figures: dict[str, list[Any]]) -> bytes:
             for t in p.result.tables():
                 lines += _table_lines(t)
             _text_page(pdf, p.title, lines)
-            for fig in figures.get(p.name, ()):
-                pdf.savefig(fig)
+            for png in pngs.get(p.name, ()):
+                _image_page(pdf, png)
     return buf.getvalue()
 
 
@@ -210,7 +228,7 @@ def write_datasheet(ds: Datasheet, out) -> None:
     figures = _figures(ds)
     pngs = {name: [_png(f) for f in figs] for name, figs in figures.items()}
     out.write_text("datasheet.html", datasheet_html(ds, pngs))
-    out.write_bytes("datasheet.pdf", datasheet_pdf(ds, figures))
+    out.write_bytes("datasheet.pdf", datasheet_pdf(ds, pngs))
     for p in ds.pages:
         for t in p.result.tables():
             out.write_text(f"{t.name}.csv", csv_text(t.columns()))

@@ -635,7 +635,9 @@ def sine_tracking(
         fundamental, complex, shape (n_plants, n_levels, n_freqs).
     """
     amplitudes = np.asarray(amplitudes, dtype=float)
-    freqs = _check_freqs(freqs_hz, "freqs_hz", "argument")
+    freqs = np.asarray(freqs_hz, dtype=float).ravel()
+    if freqs.size == 0 or not np.all(np.isfinite(freqs) & (freqs > 0)):
+        raise ConfigError("freqs_hz", "needs positive frequencies", "f > 0 [Hz]", "argument")
     sim, phasor, _ = _run_sines(config, list(plants), np.asarray(levels, dtype=float), freqs,
                                 tracking=True, amplitude=amplitudes, progress=progress,
                                 f_key="experiments.tracking.f_min_hz")  # fmt: skip
