@@ -81,7 +81,7 @@ def build_datasheet(
     """
     from .exceptions import ConfigError
 
-    studies = registry()
+    studies = registry("datasheet")
     names = list(studies) if only is None else list(only)
     bad = [n for n in names if n not in studies]
     if bad or not names:

@@ -40,26 +40,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ._version import __version__
 from .config import dump_config
 from .exceptions import ConfigError, NseaError
 from .params import Config
-
-
-def _failures(summary: Mapping[str, Any], records: Sequence[Mapping[str, Any]]) -> str:
-    """What did not succeed: the study's message, else its records that are not "ok"."""
-    if summary.get("message"):
-        return str(summary["message"])
-    bad = []
-    for r in records:
-        if r.get("status", "ok") != "ok":
-            who = r.get("plant", r.get("controller", "?"))
-            level = r.get("offset_Nm", r.get("tau_ref_Nm"))
-            at = f" at {level:g} Nm" if isinstance(level, int | float) else ""
-            bad.append(f"{who}{at}: {r['status']}")
-    return "; ".join(bad) or "see the table"
+from .studies._records import _failures, _records_tables, _sim_headline  # noqa: F401
+from .studies.registry import NotApplicable as _NotApplicable
+from .studies.registry import Table as ReportTable
 
 
 def _extensions(config: Config) -> dict:
@@ -105,24 +92,6 @@ STATUSES: tuple[str, ...] = ("ran", "skipped", "failed")
 # --------------------------------------------------------------------------------------------
 # result objects
 # --------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class ReportTable:
-    """One table of a study: a title, column headers and rows of plain values."""
-
-    name: str
-    """File-name stem of the table's CSV (``step``, ``gains_fit_errors``)."""
-    title: str
-    """Caption shown above the table."""
-    headers: tuple[str, ...]
-    """Column headers, units in brackets."""
-    rows: tuple[tuple[Any, ...], ...]
-    """Rows, each one value per header (float, int, str, bool or None)."""
-
-    def columns(self) -> dict[str, list[Any]]:
-        """``{header: column values}``, for CSV export."""
-        return {h: [r[j] for r in self.rows] for j, h in enumerate(self.headers)}
-
-
 @dataclass(frozen=True)
 class StudyOutcome:
     """What happened to one study of a report."""
@@ -245,388 +214,6 @@ class Report:
 # --------------------------------------------------------------------------------------------
 # studies
 # --------------------------------------------------------------------------------------------
-class _NotApplicable(Exception):
-    """The study does not apply to this config (the message says why)."""
-
-
-def _num(v: Any) -> Any:
-    """A table cell: numpy scalars to Python, other values unchanged."""
-    if isinstance(v, np.generic):
-        return v.item()
-    return v
-
-
-def _records_tables(name: str, title: str, records: Sequence[Mapping[str, Any]]) -> list:
-    """Tables of a list of flat records: the scalar fields one row per record, and the list
-    fields (same length, e.g. per frequency) pivoted into one row per list index."""
-    records = [dict(r) for r in records]
-    if not records:
-        return []
-    keys: list[str] = []
-    for r in records:
-        keys += [k for k in r if k not in keys]
-    list_keys = [k for k in keys if any(isinstance(r.get(k), list | tuple) for r in records)]
-    scalar_keys = [k for k in keys if k not in list_keys]
-    tables = [
-        ReportTable(
-            name,
-            title,
-            tuple(scalar_keys),
-            tuple(tuple(_num(r.get(k)) for k in scalar_keys) for r in records),
-        )
-    ]
-    if list_keys:
-        axis = next((k for k in list_keys if k.startswith(("freq", "f_", "omega"))), list_keys[0])
-        values = [k for k in list_keys if k != axis]
-        axes = [tuple(r.get(axis) or ()) for r in records]
-        if values and axes and all(np.allclose(a, axes[0]) for a in axes if len(a) == len(axes[0])):
-            labels = [_record_label(r, scalar_keys) or str(i) for i, r in enumerate(records)]
-            headers = [axis]
-            cols = []
-            for label, r in zip(labels, records, strict=True):
-                for v in values:
-                    seq = r.get(v)
-                    if isinstance(seq, list | tuple) and len(seq) == len(axes[0]):
-                        headers.append(f"{label}: {v}")
-                        cols.append(seq)
-            rows = tuple(
-                (_num(axes[0][i]), *(_num(c[i]) for c in cols)) for i in range(len(axes[0]))
-            )
-            if cols:
-                tables.append(
-                    ReportTable(
-                        f"{name}_{values[0]}", f"{title}: {', '.join(values)}", tuple(headers), rows
-                    )
-                )
-    return tables
-
-
-_NOT_ID = frozenset({"status", "message", "reason"})
-"""Text fields of a record that describe its outcome, not which scenario it is."""
-
-
-def _record_label(record: Mapping[str, Any], keys: Sequence[str]) -> str:
-    """``"nonlinear 9 Nm"``: the text fields and torque levels that identify a record."""
-    words = [str(record[k]) for k in keys if isinstance(record.get(k), str) and k not in _NOT_ID]
-    words += [
-        f"{record[k]:g} Nm"
-        for k in keys
-        if k.endswith("_Nm")
-        and isinstance(record.get(k), int | float)
-        and not isinstance(record.get(k), bool)
-    ]
-    return " ".join(words)
-
-
-def _grouped(records: Sequence[Mapping[str, Any]], group: str, value: Callable, unit: str) -> str:
-    """``"a 1/2 unit, b 3/4 unit"``: ``value(record)`` per record, grouped by ``record[group]``."""
-    groups: dict[str, list[str]] = {}
-    for r in records:
-        v = value(r)
-        text = "n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.3g}"
-        groups.setdefault(str(r.get(group)), []).append(text)
-    return ", ".join(f"{g} {'/'.join(v)} {unit}" for g, v in groups.items())
-
-
-def _value(key: str, scale: float = 1.0) -> Callable[[Mapping[str, Any]], float | None]:
-    """``record -> scale * record[key]``, None where missing or not a number; for lists the
-    largest finite entry."""
-
-    def get(record: Mapping[str, Any]) -> float | None:
-        v = record.get(key)
-        if isinstance(v, list | tuple):
-            finite = [x for x in v if isinstance(x, int | float) and math.isfinite(x)]
-            v = max(finite) if finite else None
-        if isinstance(v, bool) or not isinstance(v, int | float):
-            return None
-        return scale * float(v)
-
-    return get
-
-
-def _sim_headline(name: str, records: Sequence[Mapping[str, Any]]) -> str:
-    """One line of key numbers of a simulation study's records."""
-    if not records:
-        return ""
-    statuses = [r["status"] for r in records if isinstance(r.get("status"), str)]
-    flags = sum(bool(r.get("hit_range_limit")) for r in records)
-    bad = sum(bool(r.get("nonfinite")) or r.get("stable") is False for r in records)
-    if statuses:  # the study names each scenario's outcome itself
-        flags = bad = 0
-        counts = {st: statuses.count(st) for st in dict.fromkeys(statuses) if st != "ok"}
-    try:
-        if name == "step":
-            levels = "/".join(
-                dict.fromkeys(f"{r['tau_from_Nm']:g}->{r['tau_to_Nm']:g}" for r in records)
-            )
-            text = f"rise time (10-90 %) at {levels} Nm: " + _grouped(
-                records, "controller", _value("rise_time_s", 1e3), "ms"
-            )
-            text += "; overshoot " + _grouped(records, "controller", _value("overshoot_pct"), "%")
-        elif name == "bode":
-            offsets = "/".join(dict.fromkeys(f"{r['offset_Nm']:g}" for r in records))
-            text = f"-3 dB bandwidth at offsets {offsets} Nm: " + _grouped(
-                records, "plant", _value("bandwidth_hz"), "Hz"
-            )
-        else:
-            refs = "/".join(dict.fromkeys(f"{r['tau_ref_Nm']:g}" for r in records))
-            text = f"peak torque error at tau_ref {refs} Nm: " + _grouped(
-                records, "plant", _value("error_amp_Nm"), "Nm"
-            )
-    except (KeyError, TypeError, ValueError):
-        text = f"{len(records)} scenarios"
-    if statuses and counts:
-        text += "; not ok: " + ", ".join(f"{n} {st}" for st, n in counts.items())
-    if flags:
-        text += f"; {flags} scenario(s) reached the end of the spring's range"
-    if bad:
-        text += f"; {bad} scenario(s) unstable or non-finite"
-    return text
-
-
-def _bode_table(result: Any, records: Sequence[Mapping[str, Any]]) -> ReportTable | None:
-    """Gain [dB] and phase [deg] per frequency of every plant and offset, when available."""
-    try:
-        f = np.asarray(result.freqs_hz, dtype=float)
-        gain = np.asarray(result.gain, dtype=float).reshape(len(records), f.size)
-        phase = np.asarray(result.phase_deg, dtype=float).reshape(len(records), f.size)
-    except (AttributeError, TypeError, ValueError):
-        return None
-    keys = list(records[0])
-    labels = [_record_label(r, keys) for r in records]
-    headers = ["freq [Hz]"]
-    headers += [f"{lab}: gain [dB]" for lab in labels]
-    headers += [f"{lab}: phase [deg]" for lab in labels]
-    with np.errstate(divide="ignore"):
-        db = 20 * np.log10(gain)
-    rows = tuple(
-        (float(f[i]), *(float(v) for v in db[:, i]), *(float(v) for v in phase[:, i]))
-        for i in range(f.size)
-    )
-    return ReportTable(
-        "bode_response", "Closed-loop torque tracking response (fundamental)", tuple(headers), rows
-    )
-
-
-def _plain_summary(d: Mapping[str, Any]) -> dict[str, Any]:
-    """A study's ``to_dict()`` without its time series: keeps records and small values."""
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        if k == "config":  # the report's own config, shown once on the page
-            continue
-        if isinstance(v, np.ndarray):
-            v = v.tolist()
-        if isinstance(v, list) and len(v) > 200 and not isinstance(v[0], dict):
-            continue
-        out[k] = v
-    return out
-
-
-def _figures(obj: Any) -> list[Any]:
-    """The figure(s) a ``plot()`` returned, as a list."""
-    if obj is None:
-        return []
-    if isinstance(obj, Mapping):
-        return [f for v in obj.values() for f in _figures(v)]
-    if isinstance(obj, list | tuple):
-        return [f for v in obj for f in _figures(v)]
-    if hasattr(obj, "savefig"):
-        return [obj]
-    if hasattr(obj, "figure") and hasattr(obj.figure, "savefig"):  # an Axes
-        return [obj.figure]
-    return []
-
-
-def _study_gains(config: Config) -> dict[str, Any]:
-    from .build import schedule_design
-
-    design = schedule_design(config)
-    sweep, fits, fit, coverage = design.sweep, design.fits, design.fit, design.coverage
-    form, unit = fit.form, design.input_unit
-    summary = design.to_dict()
-    show = np.unique(np.linspace(0, sweep.k.size - 1, min(sweep.k.size, 8)).round().astype(int))
-    gains = ReportTable(
-        "gains",
-        f"LQR gains over stiffness ({sweep.engine} engine, {sweep.k.size} grid points; "
-        f"N_FF = {sweep.N_FF:.6g} {unit}/Nm)",
-        ("k [Nm/rad]", f"N1 [{unit}/Nm]", f"N2 [{unit} s/Nm]", f"N2 {form} fit [{unit} s/Nm]"),
-        tuple(
-            (float(sweep.k[j]), float(sweep.N1[j]), float(sweep.N2[j]), float(fit(sweep.k[j])))
-            for j in show
-        ),
-    )
-    errors = ReportTable(
-        "gains_laws",
-        "N2(k) laws: worst relative error over the grid (the exported law is marked)",
-        ("law", "max rel. error [%]", "at k [Nm/rad]", "exported"),
-        tuple(
-            (f, 100 * s.max_rel_error, s.k_worst, "yes" if f == form else "")
-            for f, s in fits.items()
-        ),
-    )
-    tables = [gains, errors]
-    if coverage is not None:
-        reach = coverage["tau_at_k_max_Nm"]
-        tables.append(
-            ReportTable(
-                "gains_coverage",
-                "Design range of the schedule on the element profile",
-                ("quantity", "value"),
-                (
-                    ("profile", str(coverage["profile"].get("kind", ""))),
-                    ("profile stiffness min [Nm/rad]", coverage["profile_k_min"]),
-                    ("profile stiffness max [Nm/rad]", coverage["profile_k_max"]),
-                    (
-                        "profile torque range [Nm]",
-                        " to ".join(f"{v:.4g}" for v in coverage["tau_range_Nm"]),
-                    ),
-                    ("|tau| where k reaches k_max [Nm]", "never" if reach is None else reach),
-                    ("schedule covers the profile", bool(coverage["covers_profile"])),
-                ),
-            )
-        )
-    headline = (
-        f"N1 = {summary['N1']:.4g} {unit}/Nm, N_FF = {sweep.N_FF:.4g} {unit}/Nm, N2 "
-        f"{sweep.N2[0]:.3g} to {sweep.N2[-1]:.3g} {unit} s/Nm over k = {sweep.k[0]:g} to "
-        f"{sweep.k[-1]:g} Nm/rad; {form} law within {100 * fit.max_rel_error:.2g} %"
-    )
-    return {
-        "headline": headline,
-        "result": sweep,
-        "summary": summary,
-        "tables": tuple(tables),
-        "plot": lambda: [sweep.plot(fit=fit)],
-    }
-
-
-def _element_summary(result: Any, profile: Any) -> dict[str, Any]:
-    for attr in ("summary", "to_dict"):
-        f = getattr(result, attr, None)
-        if callable(f):
-            d = f()
-            if isinstance(d, Mapping):
-                return _plain_summary(d)
-    alpha_max = float(profile.alpha_max)
-    a_peak = alpha_max - K_MARGIN
-    return {
-        "peak_torque_Nm": float(profile.tau_max),
-        "k0_Nm_per_rad": float(profile.k(0.0)),
-        "k_max_Nm_per_rad": float(profile.k(a_peak)),
-        "stiffness_ratio": float(profile.k(a_peak) / profile.k(0.0)),
-        "alpha_max_deg": math.degrees(alpha_max),
-    }
-
-
-def _study_element(config: Config) -> dict[str, Any]:
-    if config.element is None:
-        raise _NotApplicable("the config has no [element] section (no magnet element to design)")
-    from .build import element_profile_from_config
-
-    profile = element_profile_from_config(config)
-    metrics = getattr(profile, "metrics", None)
-    result = metrics() if callable(metrics) else profile
-    summary = _element_summary(result, profile)
-    rows = tuple((k, _num(v)) for k, v in summary.items() if not isinstance(v, Mapping | list))
-    tables = [
-        ReportTable(
-            "element", "Figures of merit of the magnet element", ("quantity", "value"), rows
-        )
-    ]
-    geometry = getattr(result, "geometry", None)
-    if isinstance(geometry, Mapping) and geometry:
-        tables.append(
-            ReportTable(
-                "element_geometry",
-                "Geometry of the magnet element (config units)",
-                ("quantity", "value"),
-                tuple(
-                    (k, _num(v))
-                    for k, v in geometry.items()
-                    if isinstance(v, int | float | str | bool | np.generic)
-                ),
-            )
-        )
-    a_end = float(profile.alpha_max) - K_MARGIN
-    alpha = np.linspace(0.0, a_end, 11)
-    tau, k = profile.tau(alpha), profile.k(alpha)
-    tables.append(
-        ReportTable(
-            "element_profile",
-            "Torque and stiffness over deflection (net antagonistic element, odd in alpha; "
-            "up to alpha_max - 0.5 deg: k is unbounded at contact)",
-            ("alpha [deg]", "tau [Nm]", "k [Nm/rad]"),
-            tuple(
-                (math.degrees(float(a)), float(t), float(s))
-                for a, t, s in zip(alpha, tau, k, strict=True)
-            ),
-        )
-    )
-
-    def plot() -> list[Any]:
-        p = getattr(result, "plot", None)
-        if callable(p):
-            try:
-                return _figures(p())
-            except ImportError:  # the element's figure is not in this build
-                pass
-        from .plotting.report import plot_profile
-
-        return [plot_profile(profile, title=f"Magnet element ({config.name})", k_margin=K_MARGIN)]
-
-    headline = ", ".join(
-        f"{label} {summary[key]:.4g} {unit}"
-        for key, label, unit in (
-            ("peak_torque_Nm", "peak torque", "Nm"),
-            ("k0_Nm_per_rad", "k0", "Nm/rad"),
-            ("k_max_Nm_per_rad", "k_max (alpha_max - 0.5 deg)", "Nm/rad"),
-            ("alpha_max_deg", "range", "deg"),
-        )
-        if isinstance(summary.get(key), int | float)
-    )
-    return {
-        "headline": headline,
-        "result": result,
-        "summary": summary,
-        "tables": tuple(tables),
-        "plot": plot,
-    }
-
-
-K_MARGIN = math.radians(0.5)
-"""Stiffness is shown up to ``alpha_max - K_MARGIN`` [rad]: it is unbounded at contact (SPEC 2)."""
-
-_SIM_APIS = {  # function of :mod:`nsea_control.experiments` (imported when a study runs), title
-    "step": ("step_study", "Step metrics per torque level and controller"),
-    "bode": ("tracking_study", "Torque tracking: -3 dB bandwidth per plant and offset"),
-    "transparency": ("transparency_study", "Transparency: torque error amplitude"),
-}
-
-
-def _study_sim(name: str, config: Config, progress: bool) -> dict[str, Any]:
-    from . import experiments
-
-    func, title = _SIM_APIS[name]
-    result = getattr(experiments, func)(config, progress=progress)
-    d = result.to_dict()
-    records = list(d.get("results", []))
-    summary = _plain_summary(d)
-    summary["results"] = records
-    tables = _records_tables(name, title, records)
-    if name == "bode" and records:
-        extra = _bode_table(result, records)
-        if extra is not None:
-            tables.append(extra)
-    success = d.get("success", True)
-    headline = _sim_headline(name, records)
-    if success is False:
-        headline = f"not all scenarios succeeded ({_failures(d, records)}); " + headline
-    return {
-        "headline": headline,
-        "result": result,
-        "summary": summary,
-        "tables": tuple(tables),
-        "plot": lambda: _figures(result.plot()),
-    }
 
 
 def _short_verdict(record: Any) -> str:
@@ -724,22 +311,28 @@ def _study_certify(config: Config) -> dict[str, Any]:
     }
 
 
-_RUNNERS: dict[str, Callable[[Config, bool], dict[str, Any]]] = {
-    "element": lambda c, progress: _study_element(c),
-    "gains": lambda c, progress: _study_gains(c),
-    "step": lambda c, progress: _study_sim("step", c, progress),
-    "bode": lambda c, progress: _study_sim("bode", c, progress),
-    "transparency": lambda c, progress: _study_sim("transparency", c, progress),
-    "certify": lambda c, progress: _study_certify(c),
-}
-"""Study key -> ``runner(config, progress)`` returning the study's result, summary, tables,
-headline and figure maker; raises to mark the study skipped or failed."""
+def _runner(name: str) -> Callable[[Config, bool], dict[str, Any]]:
+    """``runner(config, progress)`` of a study: the registered study
+    (:func:`nsea_control.studies.registry.registry`), or the certificate's adapter; raises to
+    mark the study skipped or failed."""
+    if name == "certify":
+        return lambda c, progress: _study_certify(c)
+    from .studies.registry import registry
+
+    study = registry("report")[name]
+
+    def run(config: Config, progress: bool) -> dict[str, Any]:
+        r = study.run(config, progress=progress)
+        return {"headline": r.headline(), "result": getattr(r, "result", r),
+                "summary": r.summary(), "tables": tuple(r.tables()), "plot": r.figures}  # fmt: skip
+
+    return run
 
 
 def _run_one(name: str, config: Config, progress: bool) -> StudyOutcome:
     t0 = time.perf_counter()
     try:
-        out = _RUNNERS[name](config, progress)
+        out = _runner(name)(config, progress)
     except (_NotApplicable, NseaError) as exc:
         return StudyOutcome(name, "skipped", str(exc), time.perf_counter() - t0)
     except Exception as exc:  # a crashing study must not hide the others

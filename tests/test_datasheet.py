@@ -36,7 +36,8 @@ PAPER = load_config("paper_sim")
 
 
 def test_every_registered_study_gives_headline_tables_figures_and_a_json_summary():
-    assert list(registry()) == ["torque_bandwidth", "feasible", "impedance", "limits"]
+    assert list(registry("datasheet")) == ["torque_bandwidth", "feasible", "impedance", "limits"]
+    assert list(registry("report")) == ["element", "gains", "step", "bode", "transparency"]
     for name in ("feasible", "impedance", "limits"):
         r = registry()[name].run(PAPER)
         assert r.headline()

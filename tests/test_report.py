@@ -242,8 +242,9 @@ def test_study_errors_skip_or_fail_without_hiding_others(monkeypatch, quick_conf
     def crash(config, progress):
         raise RuntimeError("boom")
 
-    monkeypatch.setitem(report_mod._RUNNERS, "step", bad_level)
-    monkeypatch.setitem(report_mod._RUNNERS, "bode", crash)
+    registered = report_mod._runner
+    replaced = {"step": bad_level, "bode": crash}
+    monkeypatch.setattr(report_mod, "_runner", lambda name: replaced.get(name) or registered(name))
     rep = build_report(quick_config, studies=["gains", "step", "bode"], progress=False)
     assert [o.status for o in rep.outcomes] == ["ran", "skipped", "failed"]
     assert "99 Nm" in rep["step"].reason
@@ -347,7 +348,8 @@ def test_cli_failed_study_exits_1_and_still_writes_the_page(tmp_path, capsys, mo
     def crash(config, progress):
         raise RuntimeError("boom")
 
-    monkeypatch.setitem(report_mod._RUNNERS, "element", crash)
+    registered = report_mod._runner
+    monkeypatch.setattr(report_mod, "_runner", lambda n: crash if n == "element" else registered(n))
     out = tmp_path / "rep"
     assert main(["report", "paper_sim", "--out", str(out), "--only", "element,gains"]) == 1
     captured = capsys.readouterr()

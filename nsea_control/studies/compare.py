@@ -134,6 +134,6 @@ def compare_designs(configs: Sequence[Config | str], *, progress: bool = True) -
     if len(cfgs) < 2:
         raise ConfigError("CONFIG", f"{len(cfgs)} config given", "two or more configs",
                           "argument")  # fmt: skip
-    studies = registry()
+    studies = registry("datasheet")
     results = tuple({k: s.run(c, progress=progress) for k, s in studies.items()} for c in cfgs)
     return Comparison(_unique([c.name for c in cfgs]), tuple(cfgs), results)

@@ -18,10 +18,19 @@ from typing import Any
 
 from ..params import Config
 
-__all__ = ["MODULES", "Study", "StudyResult", "Table", "registry", "run_study"]
+__all__ = ["GROUPS", "MODULES", "Computed", "NotApplicable", "Study", "StudyResult", "Table",
+           "registry", "run_study"]  # fmt: skip
 
-MODULES = ("torque_bandwidth", "feasible", "impedance", "limits")
-"""Modules of :mod:`nsea_control.studies` that register a datasheet study, in page order."""
+MODULES = ("element", "gains", "step", "bode", "transparency",
+           "torque_bandwidth", "feasible", "impedance", "limits")  # fmt: skip
+"""Modules of :mod:`nsea_control.studies` that register a study, in page order (the report's
+certificate section is still an adapter of :mod:`nsea_control.report`)."""
+GROUPS = ("report", "datasheet")
+"""What a study belongs to: the report's sections, or the datasheet's topics."""
+
+
+class NotApplicable(Exception):
+    """The study does not apply to this config (the message says why)."""
 
 
 @dataclass(frozen=True)
@@ -29,11 +38,13 @@ class Table:
     """One table of a study: a title, column headers (units in brackets) and plain rows."""
 
     name: str
-    """File-name stem of its CSV."""
+    """File-name stem of its CSV (``step``, ``gains_laws``)."""
     title: str
     """Caption, with the conditions the numbers hold for."""
     headers: tuple[str, ...]
+    """Column headers, units in brackets."""
     rows: tuple[tuple[Any, ...], ...]
+    """Rows, each one value per header (float, int, str, bool or None)."""
 
     def columns(self) -> dict[str, list[Any]]:
         """``{header: column values}``, for CSV export."""
@@ -76,14 +87,43 @@ class Study:
     """``run(config, progress=True) -> StudyResult``."""
     description: str = ""
     """One paragraph: what it computes and under which conditions."""
+    group: str = "datasheet"
+    """One of :data:`GROUPS`."""
 
 
-def registry() -> dict[str, Study]:
-    """The registered studies by name, in page order."""
+@dataclass(frozen=True)
+class Computed(StudyResult):
+    """A study's result given by its parts (the report's studies: their result objects keep
+    their own ``plot()`` and ``to_dict()``)."""
+
+    headline_text: str
+    table_list: tuple[Table, ...]
+    summary_dict: dict[str, Any]
+    plot: Callable[[], list[Any]] = field(repr=False)
+    result: Any = field(default=None, repr=False)
+    """The underlying result object (a StepStudy, an LQRSweep, ...)."""
+
+    def headline(self) -> str:
+        return self.headline_text
+
+    def tables(self) -> list[Table]:
+        return list(self.table_list)
+
+    def figures(self) -> list[Any]:
+        return list(self.plot())
+
+    def summary(self) -> dict[str, Any]:
+        return self.summary_dict
+
+
+def registry(group: str | None = None) -> dict[str, Study]:
+    """The registered studies by name, in page order (``group``: only those of one of
+    :data:`GROUPS`)."""
     out: dict[str, Study] = {}
     for module in MODULES:
         study = importlib.import_module(f".{module}", __package__).STUDY
-        out[study.name] = study
+        if group is None or study.group == group:
+            out[study.name] = study
     return out
 
 
