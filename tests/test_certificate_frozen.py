@@ -10,10 +10,13 @@ from nsea_control import lqr_sweep
 from nsea_control.analysis import LPVFamily, frozen_verdict
 from nsea_control.studies import families_from_config
 
+LQR = ("gs-exact", "gs-fit", "gs-lut", "low", "high")
+"""The paper's LQR laws."""
+
 
 @pytest.fixture(scope="module")
 def families(paper_config):
-    return {f.name: f for f in families_from_config(paper_config)}
+    return {f.name: f for f in families_from_config(paper_config, LQR)}
 
 
 def _abscissa(fam, k):

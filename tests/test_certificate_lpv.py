@@ -14,7 +14,6 @@ from scipy.integrate import solve_ivp
 
 from nsea_control import ConfigError
 from nsea_control.analysis import (
-    CONTROLLERS,
     LPVFamily,
     loop_stable,
     n2_law,
@@ -26,18 +25,20 @@ from nsea_control.plant import linear_plant
 from nsea_control.studies import families_from_config
 
 K_TEST = np.array([30.0, 47.3, 101.0, 188.8, 250.0, 300.0])
+LQR = ("gs-exact", "gs-fit", "gs-lut", "low", "high")
+"""The paper's LQR laws (PID+FF, DOB and gs_d have their own tests, test_certificate_laws)."""
 
 
 @pytest.fixture(scope="module")
 def families(paper_config):
-    return {f.name: f for f in families_from_config(paper_config)}
+    return {f.name: f for f in families_from_config(paper_config, LQR)}
 
 
 @pytest.fixture(scope="module")
 def controllers(paper_config):
     from nsea_control.studies.certify import _controllers
 
-    return _controllers(paper_config, list(CONTROLLERS))
+    return _controllers(paper_config, list(LQR))
 
 
 def _eq8_closed_loop(actuator, k, N1, N2) -> np.ndarray:
@@ -45,7 +46,7 @@ def _eq8_closed_loop(actuator, k, N1, N2) -> np.ndarray:
     return ct.ss(sys.A - sys.B @ np.array([[N1, N2]]), sys.B, sys.C, sys.D).poles()
 
 
-@pytest.mark.parametrize("name", CONTROLLERS)
+@pytest.mark.parametrize("name", LQR)
 def test_continuous_family_has_the_poles_of_eq8_closed_loop(paper_config, families, controllers,
                                                             name):  # fmt: skip
     fam, ctrl = families[f"{name}/continuous"], controllers[name]

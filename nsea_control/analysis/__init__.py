@@ -8,8 +8,9 @@ covers the interval (:func:`frozen_verdict`) and a rate-bounded Lyapunov certifi
 (:func:`rate_certificate`); :func:`physical_rate` is how fast the actuator can change its own
 stiffness; :func:`nsea_control.studies.certify_study` puts them together for a config
 (``nsea certify``).
-:func:`paper_family` adapts the paper's plant (eq 7) and LQR laws; a new controller plugs in by
-building an :class:`LPVFamily`.
+:func:`paper_family` adapts the paper's plant (eq 7) and its torque laws (GS and fixed LQR, the
+sampled-data GS design with its scheduled N1, PID+FF, DOB); a new controller plugs in by building
+an :class:`LPVFamily`, or rows in :mod:`._laws`.
 
 The names are imported from their modules on first use (PEP 562): python-control, scipy and
 the LMI solvers are not imported by ``import nsea_control.analysis``.
@@ -26,6 +27,7 @@ _EXPORTS: dict[str, str] = {
     "SOLVERS": "certificate",
     "UNIFORM": "certificate",
     "FrozenVerdict": "frozen",
+    "GainLaw": "lpv",
     "LPVFamily": "lpv",
     "N2Law": "lpv",
     "OperatingPoint": "loop",
@@ -38,6 +40,7 @@ _EXPORTS: dict[str, str] = {
     "frozen_verdict": "frozen",
     "loop_poles": "loop",
     "loop_stable": "loop",
+    "n1_law": "lpv",
     "n2_law": "lpv",
     "operating_point": "loop",
     "paper_family": "lpv",
@@ -52,6 +55,7 @@ __all__ = [
     "SOLVERS",
     "UNIFORM",
     "FrozenVerdict",
+    "GainLaw",
     "LPVFamily",
     "N2Law",
     "OperatingPoint",
@@ -64,6 +68,7 @@ __all__ = [
     "frozen_verdict",
     "loop_poles",
     "loop_stable",
+    "n1_law",
     "n2_law",
     "operating_point",
     "paper_family",
@@ -92,5 +97,5 @@ if TYPE_CHECKING:  # pragma: no cover
         operating_point,
         sampled_closed_loop,
     )
-    from .lpv import CONTROLLERS, LPVFamily, N2Law, n2_law, paper_family
+    from .lpv import CONTROLLERS, GainLaw, LPVFamily, N2Law, n1_law, n2_law, paper_family
     from .rates import PhysicalRate, default_speed_bounds, physical_rate

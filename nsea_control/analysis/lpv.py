@@ -47,6 +47,20 @@ with a computation delay of one sample. LPV assumption: ``k`` is constant over a
 
 Between samples ``k`` in fact moves with ``alpha``: the sampled family is exact only under that
 assumption, and a rate ``|k_dot| <= nu`` enters it as ``|k_{j+1} - k_j| <= nu Ts``.
+
+Every law, the same way
+-----------------------
+The LQR above is one case of :mod:`._laws`: a law at frozen k is its command row and the rows of
+its own states over ``x = (tau - r, v, <front-end>, <law state>[, i_hold])``, affine in its
+scheduled gains ``N1(k)``, ``N2(k)`` and ``k N2(k)``. PID+FF adds its integral ``z`` (3 states
+continuous, 5 or 6 sampled), the DOB its filter state ``xi``; a sampled-data design (``gs_d``)
+schedules ``N1d(k)`` with its feed-forward (eq 9 at every k keeps the equilibrium at
+``tau = r``, so the deviations stay exact) and reads the torque rate ``k v`` at the sample
+(``rate_estimate="sensed"``: no filter states). The continuous matrix is
+``[[0, k, 0], [-a21, -c, 0], 0] + beta e_v u_row + own rows``; the sampled map replaces the
+plant rows by ``[Phi, 0] + Gamma u_row`` (or ``Gamma e_hold`` with the delay, ``i_hold`` taking
+``u_row``). Both states are physical (torque, deflection rate, the laws' own), so k enters
+only through ``A(k)`` and a rate certificate in them is honest.
 """
 
 from __future__ import annotations
@@ -59,18 +73,23 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import ConfigError
+from ._gains import GainLaw, N2Law, n1_law, n2_law
+from ._laws import LawRows, law_rows
 
 __all__ = [
     "CONTROLLERS",
+    "GainLaw",
     "LPVFamily",
     "N2Law",
+    "n1_law",
     "n2_law",
     "paper_family",
 ]
 
-CONTROLLERS = ("gs-exact", "gs-fit", "gs-lut", "low", "high")
+CONTROLLERS = ("gs-exact", "gs-fit", "gs-lut", "low", "high", "pid", "dob", "gs_d")
 """Controllers of the certificate study (:func:`nsea_control.studies.families_from_config`): the
-GS-LQR with each N2 law, fixed LQRs."""
+GS-LQR with each N2 law, fixed LQRs, PID+FF (tuned at ``k_low``), the DOB around the GS-LQR, and
+the sampled-data GS design ``gs_d`` (sampled only: its gains are designed for its rate)."""
 
 MatrixFunction = Callable[[np.ndarray], np.ndarray]
 
@@ -175,133 +194,6 @@ class LPVFamily:
         }
 
 
-# --- N2 laws with their slopes ---------------------------------------------------------------
-@dataclass(frozen=True)
-class N2Law:
-    """A torque-rate gain law ``N2(k)`` [unit s/Nm] with ``dN2/dk`` and a cell bound of
-    ``|d(k N2)/dk|`` (exact where the law's form allows it, else ``None``)."""
-
-    form: str
-    """``"exact"``, ``"power"``, ``"rational"``, ``"rational2"``, ``"lut"`` or ``"fixed"``."""
-    value: Callable[[np.ndarray], np.ndarray]
-    """``N2(k)``, shape of ``k``."""
-    slope: Callable[[np.ndarray], np.ndarray]
-    """``dN2/dk`` [unit s/Nm per Nm/rad] (right-sided at table knots), shape of ``k``."""
-    knots: np.ndarray | None = None
-    """Table stiffnesses where the slope jumps (``lut``), shape (p,)."""
-
-    def g_slope(self, k: np.ndarray) -> np.ndarray:
-        """``d(k N2)/dk = N2 + k dN2/dk``, shape of ``k``."""
-        return self.value(k) + k * self.slope(k)
-
-    def g_slope_bound(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray | None:
-        """``max |d(k N2)/dk|`` over each cell ``[lo, hi]`` (shape (c,)), or ``None`` when the
-        form gives no proof. Exact: ``d(k N2)/dk`` is monotone for the exact law (its derivative
-        has the constant sign of ``q2/R c^2 - N1^2``), the power law and a fixed gain; linear on
-        each piece of the table, so its extremes sit at the cell ends and the knots inside."""
-        if self.form in ("rational", "rational2"):
-            return None
-        bound = np.maximum(np.abs(self.g_slope(lo)), np.abs(self.g_slope(hi)))
-        if self.knots is None:
-            return bound
-        cell = np.searchsorted(hi, self.knots, side="left")
-        inside = (cell < lo.size) & (self.knots > lo[np.minimum(cell, lo.size - 1)])
-        for side in (-1.0, 1.0):
-            kk = self.knots[inside] + side * 1e-9 * (1.0 + np.abs(self.knots[inside]))
-            np.maximum.at(bound, cell[inside], np.abs(self.g_slope(kk)))
-        return bound
-
-
-def _exact_law(p: dict[str, float]) -> tuple[Callable, Callable]:
-    N1, c, beta, q = p["N1"], p["c"], p["beta"], p["q2_over_R"]
-
-    def value(k):
-        bk = beta * k
-        y = 2.0 * bk * N1 + bk * bk * q
-        return y / (np.sqrt(c * c + y) + c) / bk
-
-    def slope(k):
-        g_prime = (N1 + beta * q * k) / np.sqrt(c * c + 2 * beta * N1 * k + (beta * k) ** 2 * q)
-        return (g_prime - value(k)) / k
-
-    return value, slope
-
-
-def _rational_law(p: dict[str, float], degree: int) -> tuple[Callable, Callable]:
-    a = [p["a0"], p["a1"]] + ([p["a2"]] if degree == 2 else [])
-    b = [1.0, p["b1"]] + ([p["b2"]] if degree == 2 else [])
-
-    def parts(k):
-        num = sum(c * k**j for j, c in enumerate(a))
-        den = sum(c * k**j for j, c in enumerate(b))
-        dnum = sum(j * c * k ** (j - 1) for j, c in enumerate(a) if j)
-        dden = sum(j * c * k ** (j - 1) for j, c in enumerate(b) if j)
-        return num, den, dnum, dden
-
-    def value(k):
-        num, den, _, _ = parts(k)
-        return num / den
-
-    def slope(k):
-        num, den, dnum, dden = parts(k)
-        return (dnum * den - num * dden) / (den * den)
-
-    return value, slope
-
-
-def _lut_law(lut_k: np.ndarray, lut_N2: np.ndarray) -> tuple[Callable, Callable]:
-    steps = np.diff(lut_N2) / np.diff(lut_k)
-
-    def value(k):
-        return np.interp(k, lut_k, lut_N2)
-
-    def slope(k):
-        i = np.clip(np.searchsorted(lut_k, k, side="right") - 1, 0, steps.size - 1)
-        inside = (k >= lut_k[0]) & (k <= lut_k[-1])
-        return np.where(inside, steps[i], 0.0)
-
-    return value, slope
-
-
-def n2_law(controller) -> N2Law:
-    """The N2 law of an LQR controller (scheduled or fixed, continuous or sampled) with its slope.
-
-    Examples
-    --------
-    >>> from nsea_control import Config
-    >>> from nsea_control.build import scheduled_controller
-    >>> ctrl = scheduled_controller(Config())
-    >>> law = n2_law(ctrl)
-    >>> k = np.array([30.0, 300.0])
-    >>> law.form, bool(np.allclose(law.value(k), ctrl.N2(k)))
-    ('exact', True)
-    """
-    from ..controllers import FixedGainLQR
-
-    controller = controller.continuous
-    if isinstance(controller, FixedGainLQR):
-        N2 = float(controller.N2_fixed)
-        return N2Law("fixed", lambda k: np.full_like(k, N2), np.zeros_like)
-    sched = controller.schedule
-    form = "lut" if controller.law == "lut" else sched.form
-    if form == "lut":
-        value, slope = _lut_law(sched.lut_k, sched.lut_N2)
-        return N2Law("lut", value, slope, knots=np.asarray(sched.lut_k[1:-1], dtype=float))
-    p = sched.params
-    if form == "exact":
-        value, slope = _exact_law(p)
-    elif form == "power":
-
-        def value(k):
-            return p["c0"] + p["c1"] * k ** p["p"]
-
-        def slope(k):
-            return p["c1"] * p["p"] * k ** (p["p"] - 1.0)
-    else:
-        value, slope = _rational_law(p, 2 if form == "rational2" else 1)
-    return N2Law(form, value, slope)
-
-
 # --- the paper's plant -----------------------------------------------------------------------
 @dataclass(frozen=True)
 class _Plant:
@@ -316,33 +208,6 @@ class _Plant:
         g = actuator.g_m if actuator.input == "current" else 1.0
         n, I_m = actuator.n, actuator.I_m
         return cls(1.0 / (I_m * n * n), actuator.R_m / I_m, g / (I_m * n))
-
-
-def _continuous(plant: _Plant, N1: float, law: N2Law) -> tuple[MatrixFunction, ...]:
-    def A(k):
-        out = np.zeros((k.size, 2, 2))
-        out[:, 0, 1] = k
-        out[:, 1, 0] = -(plant.a21 + plant.beta * N1)
-        out[:, 1, 1] = -(plant.c + plant.beta * k * law.value(k))
-        return out
-
-    def dA(k):
-        out = np.zeros((k.size, 2, 2))
-        out[:, 0, 1] = 1.0
-        out[:, 1, 1] = -plant.beta * law.g_slope(k)
-        return out
-
-    def bound(lo, hi):
-        g = law.g_slope_bound(lo, hi)
-        if g is None:  # no proof for this form: the sampled default with its safety factor
-            g = 2.0 * np.abs(law.g_slope(np.concatenate([lo, 0.5 * (lo + hi), hi])))
-            g = g.reshape(3, lo.size).max(axis=0)
-        out = np.zeros((lo.size, 2, 2))
-        out[:, 0, 1] = 1.0
-        out[:, 1, 1] = plant.beta * g
-        return out
-
-    return A, dA, bound
 
 
 def _expm_batch(X: np.ndarray) -> np.ndarray:
@@ -375,38 +240,70 @@ def _zoh_with_derivative(plant: _Plant, k: np.ndarray, Ts: float):
     return E[:, :2, :2], E[:, :2, 2], E[:, :2, 3:5], E[:, :2, 5]
 
 
-def _sampled(
-    plant: _Plant, N1: float, law: N2Law, Ts: float, f_c: float, delay: int
-) -> tuple[MatrixFunction, MatrixFunction]:
-    f = math.exp(-2.0 * math.pi * f_c * Ts)
-    n = 4 + delay
-    d_row = np.zeros(n)
-    d_row[[0, 2, 3]] = (1.0 - f) / Ts, -(1.0 - f) / Ts, f
-    e_tau = np.eye(n)[0]
+def _continuous(plant: _Plant, law: LawRows) -> tuple[MatrixFunction, ...]:
+    """``A(k)``, ``dA/dk`` and the cell bound of ``|dA/dk|``: the plant's rows
+    ``tau' = k v``, ``v' = -a21 tau - c v + beta delta_i`` and the law's (affine in its gains,
+    so the bound is exact where the gains' slope bounds are, :meth:`LawRows.bound_rows`)."""
+    n, own = law.n, list(law.own)
+
+    def assemble(rows, plant_rows):
+        out = np.zeros((rows.shape[0], n, n))
+        out[:, :2, :2] = plant_rows
+        out[:, 1, :] += plant.beta * rows[:, 0, :]
+        out[:, own, :] = rows[:, 1:, :]
+        return out
+
+    def plant_rows(k):
+        P = np.zeros((k.size, 2, 2))
+        P[:, 0, 1], P[:, 1, 0], P[:, 1, 1] = k, -plant.a21, -plant.c
+        return P
+
+    def dplant_rows(k):
+        P = np.zeros((k.size, 2, 2))
+        P[:, 0, 1] = 1.0
+        return P
+
+    def A(k):
+        return assemble(law.rows(k), plant_rows(k))
+
+    def dA(k):
+        return assemble(law.drows(k), dplant_rows(k))
+
+    def bound(lo, hi):
+        return np.abs(assemble(law.bound_rows(lo, hi), dplant_rows(lo)))
+
+    return A, dA, bound
+
+
+def _sampled(plant: _Plant, law: LawRows, Ts: float, delay: int) -> tuple[MatrixFunction, ...]:
+    """The one-sample map and its k-derivative (module docstring): the ZOH plant
+    ``Phi(k), Gamma(k)`` driven by the command row (or by the held command ``i_hold``, which
+    takes the command row, with one sample of delay), the law's rows below."""
+    n, own = law.n, list(law.own)
 
     def build(k, with_derivative):
         Phi, Gam, dPhi, dGam = _zoh_with_derivative(plant, k, Ts)
-        N2, dN2 = law.value(k), law.slope(k)
-        i_row = -N1 * e_tau[None, :] - N2[:, None] * d_row[None, :]
-        di_row = -dN2[:, None] * d_row[None, :]
-        out = np.zeros((k.size, n, n))
+        rows = law.rows(k)
         if with_derivative:
+            drows = law.drows(k)
+            out = np.zeros((k.size, n, n))
             out[:, :2, :2] = dPhi
             if delay:
-                out[:, :2, 4] = dGam
-                out[:, 4, :] = di_row
+                out[:, :2, n - 1] = dGam
+                out[:, n - 1, :] = drows[:, 0, :]
             else:
-                out[:, :2, :] += dGam[:, :, None] * i_row[:, None, :]
-                out[:, :2, :] += Gam[:, :, None] * di_row[:, None, :]
+                out[:, :2, :] += dGam[:, :, None] * rows[:, None, 0, :]
+                out[:, :2, :] += Gam[:, :, None] * drows[:, None, 0, :]
+            out[:, own, :] = drows[:, 1:, :]
             return out
+        out = np.zeros((k.size, n, n))
         out[:, :2, :2] = Phi
         if delay:
-            out[:, :2, 4] = Gam
-            out[:, 4, :] = i_row
+            out[:, :2, n - 1] = Gam
+            out[:, n - 1, :] = rows[:, 0, :]
         else:
-            out[:, :2, :] += Gam[:, :, None] * i_row[:, None, :]
-        out[:, 2, 0] = 1.0
-        out[:, 3, :] = d_row
+            out[:, :2, :] += Gam[:, :, None] * rows[:, None, 0, :]
+        out[:, own, :] = rows[:, 1:, :]
         return out
 
     return (lambda k: build(k, False)), (lambda k: build(k, True))
@@ -423,22 +320,26 @@ def paper_family(
     name: str | None = None,
     rate_hz: float | None = None,
     derivative_filter_hz: float | None = None,
+    rate_estimate: str | None = None,
 ) -> LPVFamily:
-    """The paper's plant (eq 7) under an LQR torque law, as an exact quasi-LPV family.
+    """The paper's plant (eq 7) under a torque law, as an exact quasi-LPV family.
 
     Parameters
     ----------
     actuator : ActuatorParams
         ``I_m``, ``R_m``, ``g_m``, ``n``, ``input``.
-    controller : GainScheduledLQR or FixedGainLQR, or its Sampled form
-        ``N1`` and the N2 law (scheduled or fixed); when ``sampled``, the ``rate_hz`` and
-        ``derivative_filter_hz`` of its :class:`~nsea_control.controllers.Sampled` form (or the
-        arguments below). Its stiffness estimate is taken equal to the plant's.
+    controller : Controller
+        A GS or fixed LQR (``N1`` constant, or scheduled with the feed-forward scheduled by
+        eq 9, as the sampled-data design ``gs_d``), a PID+FF or a DOB, or its Sampled form:
+        its gains, its schedules and, when ``sampled``, its ``rate_hz``,
+        ``derivative_filter_hz`` and ``rate_estimate`` (or the arguments below). Its stiffness
+        estimate is taken equal to the plant's.
     k_min, k_max : float
         Stiffness interval [Nm/rad].
     sampled : bool
-        ``False``: ``x' = A(k) x`` on ``(tau, v)``; ``True``: the one-sample map on
-        ``(tau, v, tau_prev, d_prev[, i_hold])`` at ``Ts = 1/rate_hz`` (module docstring).
+        ``False``: ``x' = A(k) x`` on ``(tau, v[, law state])``; ``True``: the one-sample map on
+        ``(tau, v[, tau_prev, d_prev][, law state][, i_hold])`` at ``Ts = 1/rate_hz`` (module
+        docstring).
     delay_samples : {0, 1}
         Computation delay of the sampled law [samples].
     name : str, optional
@@ -446,12 +347,20 @@ def paper_family(
     rate_hz, derivative_filter_hz : float, optional
         Controller rate and derivative-filter cut-off [Hz] of the sampled family; default the
         controller's own (required for a continuous controller with ``sampled=True``).
+    rate_estimate : {"difference", "sensed"}, optional
+        Torque-rate estimate of the sampled law; default the controller's own, else
+        ``"difference"``.
 
     Returns
     -------
     LPVFamily
-        With the analytic ``dA/dk``; continuous families also carry an exact cell bound of
-        ``|dA/dk|`` (for the rational fits, the sampled default instead).
+        With the analytic ``dA/dk``; continuous families also carry a cell bound of
+        ``|dA/dk|`` (exact but for the rational fits, :meth:`._laws.LawRows.bound_rows`).
+
+    Raises
+    ------
+    ConfigError
+        For a controller without LPV rows, or a scheduled N1 under a constant feed-forward.
 
     Examples
     --------
@@ -465,41 +374,43 @@ def paper_family(
     """
     if delay_samples not in (0, 1):
         raise ConfigError("delay_samples", f"{delay_samples!r} is not supported", "0 or 1")
-    plant, law, N1 = _Plant.of(actuator), n2_law(controller), float(controller.N1)
-    info = {
-        "controller": controller.name,
-        "law": law.form,
-        "N1": N1,
-        "plant": "eq 7, output fixed, k_hat = k",
-    }
+    plant = _Plant.of(actuator)
+    info: dict[str, Any] = {"controller": controller.name}
+    base = {"plant": "eq 7, output fixed, k_hat = k"}
     if not sampled:
-        A, dA, bound = _continuous(plant, N1, law)
+        law = law_rows(controller, actuator.n, sampled=False)
+        A, dA, bound = _continuous(plant, law)
         mode = "continuous"
         return LPVFamily(
             name or f"{controller.name}/{mode}", A, float(k_min), float(k_max),
-            derivative=dA, derivative_bound=bound, states=("tau", "v"),
-            info={**info, "mode": mode},
+            derivative=dA, derivative_bound=bound, states=law.states,
+            info={**info, **law.info, **base, "mode": mode, "kind": law.kind},
         )  # fmt: skip
-    rate_hz, f_c = _sampling(controller, rate_hz, derivative_filter_hz)
+    rate_hz, f_c, estimate = _sampling(controller, rate_hz, derivative_filter_hz, rate_estimate)
     Ts = 1.0 / rate_hz
-    A, dA = _sampled(plant, N1, law, Ts, f_c, delay_samples)
+    law = law_rows(controller, actuator.n, sampled=True, Ts=Ts, f_c=f_c,
+                   rate_estimate=estimate, delay_samples=delay_samples)  # fmt: skip
+    A, dA = _sampled(plant, law, Ts, delay_samples)
     mode = f"{rate_hz:g} Hz" + (" + 1 sample delay" if delay_samples else "")
-    states = ("tau", "v", "tau_prev", "d_prev") + (("i_hold",) if delay_samples else ())
     info.update(
+        law.info,
+        **base,
         mode=mode,
+        kind=law.kind,
         rate_hz=rate_hz,
+        rate_estimate=estimate,
         derivative_filter_hz=f_c,
         delay_samples=delay_samples,
         assumption="k constant over each sample; |k_{j+1} - k_j| <= nu Ts",
     )
     return LPVFamily(
         name or f"{controller.name}/{mode}", A, float(k_min), float(k_max), Ts=Ts,
-        derivative=dA, states=states, info=info,
+        derivative=dA, states=law.states, info=info,
     )  # fmt: skip
 
 
-def _sampling(controller, rate_hz, derivative_filter_hz) -> tuple[float, float]:
-    """Rate and derivative-filter cut-off [Hz] of a sampled family."""
+def _sampling(controller, rate_hz, derivative_filter_hz, rate_estimate) -> tuple[float, float, str]:
+    """Rate and derivative-filter cut-off [Hz] and torque-rate estimate of a sampled family."""
     own = controller if controller.sampled else None
     rate = rate_hz if rate_hz is not None else getattr(own, "rate_hz", None)
     f_c = (
@@ -514,4 +425,8 @@ def _sampling(controller, rate_hz, derivative_filter_hz) -> tuple[float, float]:
             "a Sampled controller, or rate_hz and derivative_filter_hz > 0 [Hz]",
             "argument",
         )
-    return float(rate), float(f_c)
+    estimate = rate_estimate or getattr(own, "rate_estimate", None) or "difference"
+    if estimate not in ("difference", "sensed"):
+        raise ConfigError("rate_estimate", f"unknown rate estimate {estimate!r}",
+                          "difference, sensed", "argument")  # fmt: skip
+    return float(rate), float(f_c), estimate
