@@ -7,7 +7,9 @@ solve-grid point ``xi_i``::
     continuous:  -(A_i' P_i + P_i A_i + r_is dP_i) - t I >= 0  (s = +-, r_is = +-nu_i/(omega0 k_h))
     sampled:     -(Ad_i' Q_is Ad_i - P_i) - t I >= 0           (Q_is = P at clip(k_i -+ h_i))
     both:        P - t I >= 0,  I - P >= 0 (at the ends for constant and affine P, where that
-                 bounds the whole interval; at every grid point for quadratic P)
+                 bounds the whole interval; at every grid point for quadratic P, but for
+                 I - P >= 0 of a sampled one: with P_2 >= 0, P is convex in xi, so its ends
+                 bound it, the same feasible set with 29 fewer blocks)
     sampled quadratic: P_2 >= 0
 
 ``dP`` is ``dP/dxi``. Every block is affine in ``y = [svec P_0, ..., svec P_degree, t]``:
@@ -21,6 +23,7 @@ which costs about a second per solve for a few dozen small LMIs, i.e. most of a 
 
 from __future__ import annotations
 
+import functools
 import warnings
 from dataclasses import dataclass
 
@@ -71,16 +74,23 @@ class Programme:
         return np.linspace(-1.0, 1.0, self.n_grid)
 
     @property
-    def xi_bounds(self) -> np.ndarray:
-        """Where ``t I <= P <= I`` is imposed: the interval's ends for a constant or affine P
-        (``min eig P`` is concave and ``max eig P`` convex along an affine P, so the ends
-        bound the whole interval), every grid point for a quadratic one."""
+    def xi_lower(self) -> np.ndarray:
+        """Where ``P >= t I`` is imposed: the interval's ends for a constant or affine P
+        (``min eig P`` is concave along an affine P, so the ends bound the whole interval),
+        every grid point for a quadratic one."""
         return self.xi if self.degree == 2 else np.array([-1.0, 1.0])
+
+    @property
+    def xi_upper(self) -> np.ndarray:
+        """Where ``P <= I`` is imposed: the ends for a constant or affine P (``max eig P`` is
+        convex along it) and for a sampled quadratic one (``P_2 >= 0`` makes ``P`` convex in
+        xi), every grid point for a continuous quadratic one."""
+        return self.xi if (self.degree == 2 and not self.sampled) else np.array([-1.0, 1.0])
 
     def blocks(self) -> list[tuple[int, int]]:
         """``(first row, size)`` of every block, in assembly order."""
-        n_b = self.xi_bounds.size
-        sizes = [self.n] * (self.n_grid * self.n_vertices + 2 * n_b)
+        n_b = self.xi_lower.size + self.xi_upper.size
+        sizes = [self.n] * (self.n_grid * self.n_vertices + n_b)
         sizes += [self.n] if (self.sampled and self.degree == 2) else []
         starts = np.concatenate([[0], np.cumsum(np.square(sizes))[:-1]])
         return list(zip(starts.astype(int).tolist(), sizes, strict=True))
@@ -89,9 +99,8 @@ class Programme:
         """``c``: zero but for the ``I`` of the ``I - P_i >= 0`` blocks, shape (rows,)."""
         blocks = self.blocks()
         c = np.zeros(sum(m * m for _, m in blocks))
-        n_b = self.xi_bounds.size
-        first_upper = self.n_grid * self.n_vertices + n_b
-        for r0, m in blocks[first_upper : first_upper + n_b]:
+        first_upper = self.n_grid * self.n_vertices + self.xi_lower.size
+        for r0, m in blocks[first_upper : first_upper + self.xi_upper.size]:
             c[r0 : r0 + m * m] = np.eye(m).ravel()
         return c
 
@@ -123,15 +132,20 @@ def _continuous_blocks(prog: Programme, A: np.ndarray, r: np.ndarray, E: np.ndar
         coef[:, s] -= (r[:, s, None] * dpw)[:, :, None, None, None] * E[None, None]
     vert = coef.reshape(N * V, -1, n, n)
     vert = np.concatenate([vert, np.broadcast_to(-np.eye(n), (N * V, 1, n, n))], axis=1)
-    return [vert, *_bound_blocks(_powers(prog.xi_bounds, d), E, n)]
+    return [vert, *_bound_blocks(prog, E, n)]
 
 
-def _bound_blocks(pw: np.ndarray, E: np.ndarray, n: int):
-    """``P_i - t I`` and ``I - P_i`` (constant part in ``c``), shape (N, n_y, n, n) each."""
-    P = (pw[:, :, None, None, None] * E[None, None]).reshape(pw.shape[0], -1, n, n)
-    eye = np.broadcast_to(np.eye(n), (pw.shape[0], 1, n, n))
-    lower = np.concatenate([P, -eye], axis=1)
-    upper = np.concatenate([-P, np.zeros_like(eye)], axis=1)
+def _bound_blocks(prog: Programme, E: np.ndarray, n: int):
+    """``P_i - t I`` at ``xi_lower`` and ``I - P_i`` at ``xi_upper`` (constant part in
+    ``c``), shape (N, n_y, n, n) each."""
+
+    def P_at(xi):
+        pw = _powers(xi, prog.degree)
+        return (pw[:, :, None, None, None] * E[None, None]).reshape(xi.size, -1, n, n)
+
+    P, Q = P_at(prog.xi_lower), P_at(prog.xi_upper)
+    lower = np.concatenate([P, np.broadcast_to(-np.eye(n), (P.shape[0], 1, n, n))], axis=1)
+    upper = np.concatenate([-Q, np.zeros((Q.shape[0], 1, n, n))], axis=1)
     return lower, upper
 
 
@@ -147,7 +161,7 @@ def _sampled_blocks(prog: Programme, A: np.ndarray, xq: np.ndarray, E: np.ndarra
         coef[:, s] -= cq[:, :, None, None, None] * AEA[:, None]
     vert = coef.reshape(N * V, -1, n, n)
     vert = np.concatenate([vert, np.broadcast_to(-np.eye(n), (N * V, 1, n, n))], axis=1)
-    blocks = [vert, *_bound_blocks(_powers(prog.xi_bounds, d), E, n)]
+    blocks = [vert, *_bound_blocks(prog, E, n)]
     if d == 2:
         ns = E.shape[0]
         P2 = np.zeros((1, (d + 1) * ns + 1, n, n))
@@ -166,7 +180,8 @@ def assemble(prog: Programme, A: np.ndarray, rate: np.ndarray) -> np.ndarray:
     return np.concatenate(rows, axis=0)
 
 
-def _svec_rows(blocks, order: str) -> tuple[np.ndarray, np.ndarray]:
+@functools.lru_cache(maxsize=32)
+def _svec_rows(blocks: tuple[tuple[int, int], ...], order: str) -> tuple[np.ndarray, np.ndarray]:
     """Rows of ``vec(M)`` (C order) and scales for the solver's triangle vectorisation:
     Clarabel takes the upper triangle by columns, SCS the lower one; off-diagonals times
     sqrt(2) in both."""
@@ -183,7 +198,7 @@ def _svec_rows(blocks, order: str) -> tuple[np.ndarray, np.ndarray]:
 def _clarabel(prog: Programme, G: np.ndarray, c: np.ndarray):
     import clarabel
 
-    rows, sc = _svec_rows(prog.blocks(), "upper")
+    rows, sc = _svec_rows(tuple(prog.blocks()), "upper")
     A = scipy.sparse.csc_matrix(-G[rows] * sc[:, None])
     q = np.zeros(prog.n_y)
     q[-1] = -1.0
@@ -200,7 +215,7 @@ def _clarabel(prog: Programme, G: np.ndarray, c: np.ndarray):
 def _scs(prog: Programme, G: np.ndarray, c: np.ndarray):
     import scs
 
-    rows, sc = _svec_rows(prog.blocks(), "lower")
+    rows, sc = _svec_rows(tuple(prog.blocks()), "lower")
     data = {"A": scipy.sparse.csc_matrix(-G[rows] * sc[:, None]), "b": c[rows] * sc,
             "c": np.zeros(prog.n_y)}  # fmt: skip
     data["c"][-1] = -1.0

@@ -30,6 +30,19 @@ re-check cell of width ``h`` the largest eigenvalue of ``L`` is Lipschitz (Weyl)
 so ``max L <= (L_a + L_b)/2 + Lip h/2`` (:func:`._numerics.cone_max`), and likewise
 ``min eig P >= (P_a + P_b)/2 - P'max h/2``. A rate is certified only if both bounds hold over
 every cell: the verdict covers the interval, not the grid.
+
+A sampled family without its own bound of ``|dA/dk|`` (``derivative_bound=None``, as every
+sampled family of :func:`.lpv.paper_family`) has only the default estimate of it anyway:
+``bound_safety`` times its largest value at a cell's ends and midpoint. For such a family the
+Lipschitz constant is estimated the same way, one level up: ``bound_safety`` times the largest
+``||dL/dk||`` (its Frobenius norm, an upper bound) at the cell's ends and midpoint, with
+``dL/dk = dA' Q A + A' Q dA + A' dQ A - dP`` from the family's own ``dA/dk`` (with and without
+the ``dQ`` term where ``k'`` may be clipped at the interval's ends). The norm product above
+over-estimates that derivative 15-80 times on the paper's 200 Hz loops (its factors are not
+aligned), which cost re-check grids 64 times finer than the solve grid's tenfold one; the
+estimate rests on the family's own assumption (``dA/dk``, hence ``dL/dk``, varies by less than
+``bound_safety`` within one re-check cell, at most 1/300 of the interval), and 4 or 16 times
+finer grids close the gap (the finest one is not used for such families).
 """
 
 from __future__ import annotations
@@ -182,21 +195,38 @@ class _Grids:
     k_fine: np.ndarray  # (F,)
     A_fine: np.ndarray  # (F, n, n)
     A_norm: np.ndarray  # (F,)
-    D: np.ndarray  # (F-1,) bound of ||dA/dk|| per cell [per Nm/rad]
+    D: np.ndarray | None  # (F-1,) bound of ||dA/dk|| per cell [per Nm/rad] (None: estimated)
     refine: int
     Ts: float | None
+    estimate: _Estimate | None = None  # sampled families without a derivative bound
 
     @property
     def grid_index(self) -> np.ndarray:
         return np.arange(0, self.k_fine.size, self.refine)
 
 
+@dataclass(frozen=True)
+class _Estimate:
+    """What the estimated Lipschitz constant of a sampled family needs (module docstring):
+    ``dA/dk`` at the re-check points, ``A`` and ``dA/dk`` at the cells' midpoints (balanced)."""
+
+    safety: float
+    dA: np.ndarray  # (F, n, n)
+    A_mid: np.ndarray  # (F-1, n, n)
+    dA_mid: np.ndarray  # (F-1, n, n)
+
+
 def _grids(family, n_grid: int, refine: int) -> _Grids:
     coords = coordinates(family)
     k_fine = np.linspace(family.k_min, family.k_max, refine * (n_grid - 1) + 1)
     A_fine = coords.matrices(family.A(k_fine))
-    D = coords.bound_norm(family.dA_bound(k_fine[:-1], k_fine[1:]), exact=False)
-    A_norm = spectral_norm(A_fine, exact=False)
+    A_norm = spectral_norm(A_fine)
+    if family.sampled and family.derivative_bound is None:
+        mid = 0.5 * (k_fine[:-1] + k_fine[1:])
+        dA, A_mid = coords.matrices(family.dA(k_fine)), coords.matrices(family.A(mid))
+        est = _Estimate(float(family.bound_safety), dA, A_mid, coords.matrices(family.dA(mid)))
+        return _Grids(coords, k_fine, A_fine, A_norm, None, refine, family.Ts, est)
+    D = coords.bound_norm(family.dA_bound(k_fine[:-1], k_fine[1:]))
     return _Grids(coords, k_fine, A_fine, A_norm, D, refine, family.Ts)
 
 
@@ -301,68 +331,174 @@ class _Recheck:
         return bool(self.gap_bound < 0 and self.P_min_bound > 0)
 
 
-def _point_eigs(grids: _Grids, steps: np.ndarray, Pj, P, dP) -> np.ndarray:
-    """Largest eigenvalue over the vertex LMIs at every re-check point, shape (F,), with the
+@dataclass(frozen=True)
+class _CellCheck:
+    """The re-check of some cells of one grid: their bounds and the values at their ends."""
+
+    cells: np.ndarray  # (c,) cell indices of the grid
+    gap: np.ndarray  # (c,) upper bound of the LMIs' largest eigenvalue over each cell
+    P_min: np.ndarray  # (c,) lower bound of min eig P over each cell
+    lam_ends: np.ndarray  # (c,) larger LMI value at the cell's two ends
+    P_norms: np.ndarray  # (c, 2) bounds of ||P|| and ||dP/dk|| over each cell
+    norms: tuple[float, float]  # sup ||P||, sup ||dP/dk|| over the interval (sampled bound)
+
+    @property
+    def bad(self) -> np.ndarray:
+        """Cells whose bounds do not hold."""
+        return ~((self.gap < 0) & (self.P_min > 0))
+
+    def subset(self, mask: np.ndarray) -> _CellCheck:
+        """The check of the cells ``mask`` selects."""
+        return _CellCheck(self.cells[mask], self.gap[mask], self.P_min[mask],
+                          self.lam_ends[mask], self.P_norms[mask], self.norms)  # fmt: skip
+
+
+def _point_eigs(grids: _Grids, steps: np.ndarray, Pj, P, dP, idx: np.ndarray) -> np.ndarray:
+    """Largest eigenvalue over the vertex LMIs at the re-check points ``idx``, with the
     largest rate/step of the two adjacent cells: an upper bound of each cell's LMI at that end,
     since the vertex maximum is convex and even in the rate (continuous), convex in ``k'``
     (sampled, affine or ``P_2 >= 0``), so nondecreasing in the rate or step."""
-    A, k, c = grids.A_fine, grids.k_fine, grids.coords
-    at = _at_points(steps, np.arange(k.size))
+    A, k, c = grids.A_fine[idx], grids.k_fine, grids.coords
+    at = _at_points(steps, idx)
     if grids.Ts is None:
         H = np.swapaxes(A, 1, 2) @ P + P @ A
         nu = (at / c.omega0)[:, None, None]
         return np.maximum(_lam_max(H + nu * dP), _lam_max(H - nu * dP))
-    out = np.full(k.size, -np.inf)
+    out = np.full(idx.size, -np.inf)
     for sign in (-1.0, 1.0):
-        xq = (np.clip(k + sign * at, k[0], k[-1]) - c.k_c) / c.k_h
+        xq = (np.clip(k[idx] + sign * at, k[0], k[-1]) - c.k_c) / c.k_h
         out = np.maximum(out, _lam_max(np.swapaxes(A, 1, 2) @ _poly(Pj, xq) @ A - P))
     return out
 
 
-def _recheck(grids: _Grids, steps: np.ndarray, Pj: list[np.ndarray]) -> _Recheck:
-    """The LMIs on the re-check grid (numpy) and their bound over every cell (module doc)."""
+def _check_cells(grids: _Grids, steps: np.ndarray, Pj: list[np.ndarray],
+                 cells: np.ndarray | None = None, norms: tuple[float, float] | None = None,
+                 parent: _CellCheck | None = None) -> _CellCheck:  # fmt: skip
+    """The LMIs at the ends of ``cells`` of the re-check grid (numpy; default every cell) and
+    their bounds over each of those cells (module doc). ``norms``: bounds of ``||P||`` and
+    ``||dP/dk||`` over the whole interval for the sampled Lipschitz term (``P`` is read at
+    ``k'``, up to a step away); default those of the cells checked, which must then be all.
+    ``parent``: the check of the coarser cells that contain these (``r`` consecutive cells
+    each), whose bounds of ``||P||``, ``||dP/dk||`` and ``min eig P`` hold on them: P is not
+    decomposed again (only the LMIs are)."""
     c, k = grids.coords, grids.k_fine
-    xi, h = (k - c.k_c) / c.k_h, np.diff(k)
+    cells = np.arange(k.size - 1) if cells is None else cells
+    idx = np.unique(np.concatenate([cells, cells + 1]))
+    lo, hi = np.searchsorted(idx, cells), np.searchsorted(idx, cells + 1)
+    xi, h = (k[idx] - c.k_c) / c.k_h, k[cells + 1] - k[cells]
     P, dP = _poly(Pj, xi), _poly(Pj, xi, 1) / c.k_h
     P2n = float(np.abs(np.linalg.eigvalsh(2.0 * Pj[2])).max()) / c.k_h**2 if len(Pj) > 2 else 0.0
-    mu = np.linalg.eigvalsh(P)
-    Pn = np.abs(mu).max(axis=1)
-    dPn = np.abs(np.linalg.eigvalsh(dP if len(Pj) > 2 else dP[:1])).max(axis=1)
-    dPn = np.broadcast_to(dPn, k.shape)
-    P1max = np.maximum(dPn[:-1], dPn[1:]) + P2n * h / 2
-    Pmax = np.maximum(Pn[:-1], Pn[1:]) + P1max * h / 2
-    Amax = np.maximum(grids.A_norm[:-1], grids.A_norm[1:]) + grids.D * h / 2
-    lam = _point_eigs(grids, steps, Pj, P, dP)
+    if parent is not None:
+        up = np.repeat(np.arange(parent.cells.size), cells.size // parent.cells.size)
+        P_norms, P_min = parent.P_norms[up], parent.P_min[up]
+        Pmax, P1max = P_norms[:, 0], P_norms[:, 1]
+    else:
+        mu = np.linalg.eigvalsh(P)
+        Pn = np.abs(mu).max(axis=1)
+        dPn = np.abs(np.linalg.eigvalsh(dP if len(Pj) > 2 else dP[:1])).max(axis=1)
+        dPn = np.broadcast_to(dPn, idx.shape)
+        P1max = np.maximum(dPn[lo], dPn[hi]) + P2n * h / 2
+        Pmax = np.maximum(Pn[lo], Pn[hi]) + P1max * h / 2
+        P_norms = np.stack([Pmax, P1max], axis=1)
+        P_min = -cone_max(-mu[lo, 0], -mu[hi, 0], P1max, P1max, h)
+    A_norm, step = grids.A_norm, steps[cells]
+    lam = _point_eigs(grids, steps, Pj, P, dP, idx)
+    norms = norms or (float(Pmax.max()), float(P1max.max()))
+    if grids.estimate is not None:
+        est = grids.estimate
+        lip = est.safety * _sampled_slope(grids, Pj, cells, step)
+        Amax = est.safety * np.maximum(A_norm[cells], A_norm[cells + 1])
+        neg = max(0.0, -float(np.linalg.eigvalsh(Pj[2])[0])) if len(Pj) > 2 else 0.0
+        defect = Amax**2 * neg * (step / c.k_h) ** 2
+        gap = cone_max(lam[lo], lam[hi], lip, lip, h) + defect
+        return _CellCheck(cells, gap, P_min, np.maximum(lam[lo], lam[hi]), P_norms, norms)
+    D = grids.D[cells]
+    Amax = np.maximum(A_norm[cells], A_norm[cells + 1]) + D * h / 2
     if grids.Ts is None:
-        lip = 2 * grids.D * Pmax + 2 * Amax * P1max + steps / c.omega0 * P2n
+        lip = 2 * D * Pmax + 2 * Amax * P1max + step / c.omega0 * P2n
         defect = np.zeros_like(h)
     else:
-        lip = 2 * grids.D * Amax * Pmax.max() + Amax**2 * P1max.max() + P1max
+        lip = 2 * D * Amax * norms[0] + Amax**2 * norms[1] + P1max
         neg = max(0.0, -float(np.linalg.eigvalsh(Pj[2])[0])) if len(Pj) > 2 else 0.0
-        defect = Amax**2 * neg * (steps / c.k_h) ** 2  # P_2 >= 0 only up to solver tolerance
-    gap = float(np.max(cone_max(lam[:-1], lam[1:], lip, lip, h) + defect))
-    P_min = -float(np.max(cone_max(-mu[:-1, 0], -mu[1:, 0], P1max, P1max, h)))
-    return _Recheck(float(lam.max()), gap, P_min, int(k.size))
+        defect = Amax**2 * neg * (step / c.k_h) ** 2  # P_2 >= 0 only up to solver tolerance
+    gap = cone_max(lam[lo], lam[hi], lip, lip, h) + defect
+    return _CellCheck(cells, gap, P_min, np.maximum(lam[lo], lam[hi]), P_norms, norms)
+
+
+def _sampled_slope(grids: _Grids, Pj, cells: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """Largest ``||dL/dk||`` of the sampled LMIs at the ends and midpoint of each cell, for
+    its step ``h_c`` (both vertices ``k' = clip(k -+ h_c)``, with and without ``dQ``)."""
+    c, k, est = grids.coords, grids.k_fine, grids.estimate
+    out = np.zeros(cells.size)
+    points = ((k[cells], grids.A_fine[cells], est.dA[cells]),
+              (0.5 * (k[cells] + k[cells + 1]), est.A_mid[cells], est.dA_mid[cells]),
+              (k[cells + 1], grids.A_fine[cells + 1], est.dA[cells + 1]))  # fmt: skip
+    # k' is clipped somewhere in the cell only near the interval's ends: there the dQ term may
+    # vanish (dk'/dk = 0), so both forms count; elsewhere dk'/dk = 1
+    near = (k[cells] - step <= k[0]) | (k[cells + 1] + step >= k[-1])
+    for kk, A, dA in points:
+        At, dAt = np.swapaxes(A, 1, 2), np.swapaxes(dA, 1, 2)
+        dP = _poly(Pj, (kk - c.k_c) / c.k_h, 1) / c.k_h
+        for sign in (-1.0, 1.0):
+            xq = (np.clip(kk + sign * step, k[0], k[-1]) - c.k_c) / c.k_h
+            Q, dQ = _poly(Pj, xq), _poly(Pj, xq, 1) / c.k_h
+            base = dAt @ Q @ A + At @ Q @ dA - dP  # symmetric, as every term here
+            out = np.maximum(out, _abs_eig_max(base + At @ dQ @ A))
+            if np.any(near):
+                out[near] = np.maximum(out[near], _abs_eig_max(base[near]))
+    return out
+
+
+def _abs_eig_max(M: np.ndarray) -> np.ndarray:
+    """Upper bound of the spectral norm of each matrix of a stack: its Frobenius norm (within
+    10 % of it on the paper's loops, at a fraction of an eigendecomposition's cost)."""
+    return np.sqrt(np.einsum("mij,mij->m", M, M))
 
 
 def _verified_recheck(grid_set, shape, scale, Pj) -> _Recheck:
     """Re-check on the base fine grid (``refine`` times the solve grid), then, while only the
-    bound between points fails (the values at the points hold), on the first finer grid whose
-    spacing can close the gap (the Lipschitz term shrinks with the spacing)."""
-    rc = _recheck(grid_set[0], _steps(grid_set[0], shape, scale), Pj)
-    level = 0
-    while not rc.verified and rc.max_eig < 0 and rc.P_min_bound > -1.0:
-        excess = rc.gap_bound - rc.max_eig  # ~ Lip h / 2 at this level
-        need = excess / (0.8 * -rc.max_eig)  # spacing factor that would close it
-        ratios = [grid_set.FACTORS[j] / grid_set.FACTORS[level] for j in range(len(grid_set))]
-        finer = [j for j in range(level + 1, len(grid_set)) if ratios[j] >= need]
-        if not finer and level + 1 < len(grid_set) and ratios[-1] * 4 >= need:
-            finer = [len(grid_set) - 1]  # the finest grid, when it may just close the gap
+    bound between points fails on some cells (the values at the points hold), those cells alone
+    on the first finer grid whose spacing can close their gap (the Lipschitz term shrinks with
+    the spacing); the interval's bound is the largest over the final partition of cells."""
+    cc = _check_cells(grid_set[0], _steps(grid_set[0], shape, scale), Pj)
+    norms = cc.norms  # valid over the whole interval: every base cell was checked
+    # the estimated Lipschitz constant closes on 16 times finer cells where anything does; 64
+    # times finer ones would cost a second per re-check for the last few percent of rate
+    n_levels = len(grid_set) - (1 if grid_set[0].estimate is not None else 0)
+    done_gap, done_P = [cc.gap[~cc.bad]], [cc.P_min[~cc.bad]]
+    max_eig, level, n_fine = float(cc.lam_ends.max()), 0, grid_set[0].k_fine.size
+    while np.any(cc.bad):
+        bad = cc.bad
+        lam_bad = float(cc.lam_ends[bad].max())
+        if not lam_bad < 0:
+            break  # the values at the points fail: no spacing closes that
+        excess = float(np.max(cc.gap[bad] - cc.lam_ends[bad]))  # ~ Lip h / 2 at this level
+        need = excess / (0.8 * -lam_bad)  # spacing factor that would close it
+        ratios = [grid_set.FACTORS[j] / grid_set.FACTORS[level] for j in range(n_levels)]
+        finer = [j for j in range(level + 1, n_levels) if ratios[j] >= need]
+        if not finer and level + 1 < n_levels and ratios[-1] * 4 >= need:
+            finer = [n_levels - 1]  # the finest grid, when it may just close the gap
         if not finer:
             break
+        r = round(ratios[finer[0]])
         level = finer[0]
-        rc = _recheck(grid_set[level], _steps(grid_set[level], shape, scale), Pj)
-    return rc
+        cells = (cc.cells[bad][:, None] * r + np.arange(r)[None, :]).ravel()
+        grids = grid_set[level]
+        # P's own bounds carry over from the coarse cells when only the LMI bound failed there
+        parent = cc.subset(bad) if np.all(cc.P_min[bad] > 0) else None
+        cc = _check_cells(grids, _steps(grids, shape, scale), Pj, cells, norms, parent)
+        max_eig, n_fine = max(max_eig, float(cc.lam_ends.max())), grids.k_fine.size
+        done_gap.append(cc.gap[~cc.bad])
+        done_P.append(cc.P_min[~cc.bad])
+    gap = max(float(np.max(np.concatenate([*done_gap, cc.gap[cc.bad]]), initial=-np.inf)),
+              max_eig)  # fmt: skip
+    P_min = float(np.min(np.concatenate([*done_P, cc.P_min[cc.bad]]), initial=np.inf))
+    return _Recheck(max_eig, gap, P_min, int(n_fine))
+
+
+def _what(shape: RateShape, scale: float) -> str:
+    """``"nu = 1e4 Nm/(rad s)"`` or ``"deflection rate = 2 rad/s"``: a rate in a reason."""
+    return f"{'nu' if shape is UNIFORM else shape.kind} = {scale:.4g} {shape.unit}"
 
 
 def _check(prog, grid_set, shape, scale, solvers, engine) -> dict[str, Any]:
@@ -375,7 +511,7 @@ def _check(prog, grid_set, shape, scale, solvers, engine) -> dict[str, Any]:
             break
     rec = {"degree": prog.degree, "scale": float(scale), "solver": solver, "status": status,
            "margin": t, "verified": False, "reason": ""}  # fmt: skip
-    what = f"{'nu' if shape is UNIFORM else shape.kind} = {scale:.4g} {shape.unit}"
+    what = _what(shape, scale)
     if not ok:
         rec["reason"] = f"solver status {status} at {what}" + (f" ({note})" if note else "")
     elif t <= _T_TOL:
@@ -392,33 +528,75 @@ def _check(prog, grid_set, shape, scale, solvers, engine) -> dict[str, Any]:
 
 
 # --- the search -------------------------------------------------------------------------------
-def _search(run, s_start: float, rel_tol: float, cap: float, lo: float = 0.0):
-    """Largest verified scale: bracket by factors of 4 from ``s_start``, then geometric
-    bisection to ``hi/lo <= 1 + rel_tol``. ``run(s)`` returns an attempt record. Returns
-    ``(rate, best attempt or None, capped)``; ``lo > 0`` is a scale already verified."""
-    best, hi = None, math.inf
-    if lo <= 0:
-        best = run(0.0)
-        if not best["verified"]:
-            return 0.0, best, False
-    s = max(s_start, 4.0 * lo)
+def _predicted_limit(verified: list[tuple[float, float]]) -> float | None:
+    """Scale where the LMI margin ``t`` reaches 0, extrapolated linearly from the two largest
+    verified scales ``(s, t)`` (``t`` falls with the rate, about linearly on the paper's loops;
+    the certified limit lies a little below, where the re-check still closes)."""
+    pts = sorted((s, t) for s, t in verified if t is not None and t > 0)
+    if len(pts) < 2:
+        return None
+    (s1, t1), (s2, t2) = pts[-2], pts[-1]
+    if not (t1 > t2 and s2 > s1):
+        return None
+    return s2 + t2 * (s2 - s1) / (t1 - t2)
+
+
+def _search(run, s_start: float, rel_tol: float, cap: float, lo: float = 0.0,
+            hint: float | None = None):  # fmt: skip
+    """Largest verified scale: bracket by factors of 4 from ``s_start``, then shrink the
+    bracket to ``hi/lo <= 1 + rel_tol``. ``run(s)`` returns an attempt record. Returns
+    ``(rate, best attempt or None, capped)``; ``lo > 0`` is a scale already verified. ``hint``:
+    a scale expected to verify, solved first; if it does, the bracket grows from it (by factors
+    of 2), else the search descends from below it.
+
+    Inside the bracket the next scale is where the LMI margin is extrapolated to vanish
+    (:func:`_predicted_limit`) when that lies well inside it, else the geometric midpoint:
+    the bracket shrinks at every step (by ``1 + rel_tol/2`` at least), so the search ends as a
+    bisection would, usually in two or three solves instead of five."""
+    best, hi, factor, verified = None, math.inf, 4.0, []
+
+    def record(s, a):
+        if a["verified"]:
+            verified.append((s, a.get("margin")))
+        return a
+
+    if lo <= 0 and hint is not None and hint > 0:
+        a = record(hint, run(hint))
+        if a["verified"]:
+            lo, best, factor = hint, a, 2.0
+            s_start = min(s_start, 2.0 * hint) if s_start > hint else 2.0 * hint
+        else:
+            hi, s_start = hint, min(s_start, hint / 4.0)
+    if lo <= 0 or hint is not None:
+        zero = record(0.0, run(0.0))  # reused when another certificate of the family solved it
+        if lo <= 0 and not zero["verified"]:
+            return 0.0, zero, False
+        best = best or zero
+    s = max(s_start, factor * lo)
+    if lo > 0 and math.isinf(hi):
+        guess = _predicted_limit(verified)
+        s = guess if guess is not None and lo * (1.0 + rel_tol) < guess < s else s
     while lo <= 0 or math.isinf(hi):  # bracket
-        a = run(s)
+        a = record(s, run(s))
         if a["verified"]:
             lo, best = s, a
             if s >= cap:
                 return lo, best, True
             if math.isinf(hi):
-                s = min(4.0 * s, cap)
+                s = min(factor * s, cap)
         else:
             hi = s
             if lo <= 0:
                 if s < 1e-6 * s_start:
                     return 0.0, best, False
                 s /= 4.0
+    margin = math.sqrt(1.0 + rel_tol)
     while hi / lo > 1.0 + rel_tol:
         s = math.sqrt(lo * hi)
-        a = run(s)
+        guess = _predicted_limit(verified)
+        if guess is not None and lo * margin < guess < hi / margin:
+            s = guess
+        a = record(s, run(s))
         if a["verified"]:
             lo, best = s, a
         else:
@@ -497,6 +675,8 @@ def rate_certificate(
     rel_tol: float = 0.05,
     solvers: tuple[str, ...] = SOLVERS,
     engine: str = "direct",
+    hint: float | None = None,
+    shared: dict | None = None,
 ) -> RateCertificate:
     """Largest rate of change of ``k`` under which the family is certified stable.
 
@@ -509,9 +689,21 @@ def rate_certificate(
     target : float, optional
         The scale the actuator reaches [shape.unit]: the search starts there, and quadratic
         P is tried when affine P does not reach it.
+    hint : float, optional
+        A scale expected to be certified [shape.unit] (e.g. a uniform ``nu*`` over the largest
+        weight of this shape, which the same P certifies): the search of the last degree solves
+        there first and, when it holds, brackets upward from it by factors of 2.
+    shared : dict, optional
+        Solves at rate 0 of this family, shared between its certificates (the same programme
+        whatever the rate shape): pass one dict to the certificates of one family to solve
+        them once. Default: none shared.
     degrees : tuple of int
         Degrees of P(k) tried in order (1 affine, 2 quadratic); the next only if the previous
-        does not certify ``target`` (or any positive rate, without a target).
+        does not certify ``target`` (or any positive rate, without a target). With a target,
+        a degree that is not the last is first solved at the target alone: when that fails, the
+        search moves on to the next degree without bisecting this one (a higher degree contains
+        the lower one on the solve grid), and comes back to bisect it only if no later degree
+        certifies a positive rate.
     common_p : bool
         First test a constant P (certifies any rate).
     n_grid : int
@@ -558,7 +750,15 @@ def rate_certificate(
         prog = Programme(n, int(n_grid), degree, family.sampled)
 
         def run(scale):
+            key = (id(family), int(n_grid), int(refine), degree, tuple(solvers), engine)
+            if scale == 0 and shared is not None and key in shared:
+                first, its_shape = shared[key]
+                reason = first["reason"].replace(_what(its_shape, 0.0), _what(shape, 0.0))
+                attempts.append({**first, "reason": reason, "reused": True})
+                return attempts[-1]
             attempts.append(_check(prog, grid_set, shape, scale, solvers, engine))
+            if scale == 0 and shared is not None:
+                shared[key] = (attempts[-1], shape)
             return attempts[-1]
 
         return run
@@ -569,14 +769,30 @@ def rate_certificate(
         )
     w_max = float(shape.cell_weights(grids.k_fine[:-1], grids.k_fine[1:]).max())
     s0 = target or grids.coords.omega0 * (family.k_max - family.k_min) / max(w_max, 1e-300)
-    rate, best, capped = 0.0, None, False
-    for degree in degrees:
-        r, b, c = _search(runner(degree), s0, rel_tol, 1e3 * s0, lo=rate)
+    rate, best, capped, skipped = 0.0, None, False, []
+    for j, degree in enumerate(degrees):
+        run, lo = runner(degree), rate
+        if target is not None and j + 1 < len(degrees):
+            probe = run(s0)  # s0 is the target: is it reachable with this degree at all?
+            if not probe["verified"]:
+                skipped.append(degree)
+                best = best or probe
+                continue
+            lo = s0
+        last = j + 1 == len(degrees)
+        r, b, c = _search(run, s0, rel_tol, 1e3 * s0, lo=lo, hint=hint if last else None)
+        if b is None and lo > rate:  # nothing verified above the probe: the probe is the best
+            r, b, c = lo, probe, False
         if b is not None and b["verified"] and (r > rate or best is None or not best["verified"]):
             rate, best, capped = r, b, c
-        elif best is None:
-            best = b
+        elif best is None or not best["verified"]:
+            best = b if b is not None else best
         if rate > 0 and (target is None or rate >= target):
+            break
+    for degree in skipped if rate <= 0 else ():  # no later degree certified: bisect these
+        r, b, c = _search(runner(degree), s0, rel_tol, 1e3 * s0)
+        if b is not None and b["verified"] and r > rate:
+            rate, best, capped = r, b, c
             break
     return _result(family, shape, grids, target, rate, capped, best, attempts, started)
 
@@ -596,9 +812,11 @@ def _result(family, shape, grids, target, rate, capped, best, attempts, started)
         lmi_margin=float(best["margin"]) if best and best["margin"] is not None else nan,
         recheck_max_eig=rc.max_eig if rc else nan, gap_bound=rc.gap_bound if rc else nan,
         P_min_eig_bound=rc.P_min_bound if rc else nan, n_grid=grids.grid_index.size,
-        n_fine=rc.n_fine if rc else grids.k_fine.size, n_solves=len(attempts),
+        n_fine=rc.n_fine if rc else grids.k_fine.size,
+        n_solves=sum(not a.get("reused") for a in attempts),
         runtime_s=time.perf_counter() - started,
-        attempts=tuple({k: v for k, v in a.items() if k not in ("_P", "recheck")} for a in attempts),  # noqa: E501
+        attempts=tuple({k: v for k, v in a.items() if k not in ("_P", "recheck", "reused")}
+                       for a in attempts),
         coefficients=tuple(best["_P"]) if ok else (), coords=grids.coords if ok else None,
     )  # fmt: skip
 
