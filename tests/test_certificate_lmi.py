@@ -24,10 +24,13 @@ from nsea_control.analysis import (
 from nsea_control.build import scheduled_controller
 from nsea_control.studies import families_from_config
 
+LQR = ("gs-exact", "gs-fit", "gs-lut", "low", "high")
+"""The paper's LQR laws."""
+
 
 @pytest.fixture(scope="module")
 def families(paper_config):
-    return {f.name: f for f in families_from_config(paper_config)}
+    return {f.name: f for f in families_from_config(paper_config, LQR)}
 
 
 @pytest.fixture(scope="module")

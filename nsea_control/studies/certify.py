@@ -3,6 +3,7 @@ actuator's own stiffness rate (what ``nsea certify`` runs)."""
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -12,7 +13,14 @@ from ..analysis.certificate import SOLVERS, UNIFORM, RateCertificate, rate_certi
 from ..analysis.frozen import FrozenVerdict, frozen_verdict
 from ..analysis.lpv import CONTROLLERS, LPVFamily, paper_family
 from ..analysis.rates import PhysicalRate, default_speed_bounds, physical_rate
-from ..build import fixed_gain_controller, profile_from_config, scheduled_controller
+from ..build import (
+    discrete_scheduled_controller,
+    dob_controller,
+    fixed_gain_controller,
+    pid_controller,
+    profile_from_config,
+    scheduled_controller,
+)
 from ..config import as_config
 from ..design.lqr import lqr_sweep
 from ..exceptions import ConfigError
@@ -33,7 +41,8 @@ class CertifyRecord:
     """One controller in one mode: frozen verdict, the two rate certificates, the verdict."""
 
     controller: str
-    """``gs-exact``, ``gs-fit``, ``gs-lut``, ``low`` or ``high``."""
+    """One of :data:`~nsea_control.analysis.lpv.CONTROLLERS` (``gs-exact``, ..., ``pid``,
+    ``dob``, ``gs_d``)."""
     mode: str
     """``"continuous"`` or the sampled rate, e.g. ``"200 Hz"``."""
     family: dict[str, Any]
@@ -154,9 +163,14 @@ def _record(fam, physical, *, n_grid, solvers, engine) -> CertifyRecord:
     frozen = frozen_verdict(fam)
     stiff = defl = None
     if frozen.stable:
-        opts = {"n_grid": n_grid, "solvers": solvers, "engine": engine}
-        defl = rate_certificate(fam, physical.shape(), target=physical.max_deflection_rate, **opts)
+        opts = {"n_grid": n_grid, "solvers": solvers, "engine": engine, "shared": {}}
         stiff = rate_certificate(fam, UNIFORM, target=physical.nu_max, **opts)
+        # |k_dot| <= s |dk/dalpha|(k) stays below nu* for s = nu*/max|dk/dalpha|: the uniform
+        # certificate's P certifies that deflection rate, so its search starts there
+        hint = stiff.rate / physical.max_dk_dalpha if physical.max_dk_dalpha > 0 else None
+        hint = hint if hint is not None and 0 < hint < math.inf else None
+        defl = rate_certificate(fam, physical.shape(), target=physical.max_deflection_rate,
+                                hint=hint, **opts)  # fmt: skip
     verdict, every = _verdict(frozen, defl, physical)
     return CertifyRecord(
         controller=fam.info["controller"], mode=fam.info["mode"], family=fam.describe(),
@@ -245,7 +259,12 @@ def check_controller_names(names: Sequence[str], key: str = "controllers",
     return names
 
 
+SAMPLED_ONLY = ("gs_d",)
+"""Controllers designed for their sample rate: no continuous family."""
+
+
 def _controllers(config, names: Sequence[str]) -> dict[str, Any]:
+    """The named controllers of a config, continuous laws (``gs_d``: its sampled form)."""
     names = check_controller_names(names)
     sweep = lqr_sweep(config)
     out = {}
@@ -254,9 +273,15 @@ def _controllers(config, names: Sequence[str]) -> dict[str, Any]:
             law = name.removeprefix("gs-")
             out[name] = scheduled_controller(config, law=law, sweep=sweep, name=name,
                                              sampled=False)  # fmt: skip
-        else:
+        elif name in ("low", "high"):
             k = config.controller.k_low if name == "low" else config.controller.k_high
             out[name] = fixed_gain_controller(config, k, name=name, sampled=False)
+        elif name == "pid":
+            out[name] = pid_controller(config, sampled=False)
+        elif name == "dob":
+            out[name] = dob_controller(config, sampled=False)
+        else:  # gs_d
+            out[name] = discrete_scheduled_controller(config, name=name)
     return out
 
 
@@ -292,8 +317,10 @@ def families_from_config(
     """
     k_min, k_max = k_range or (config.schedule.k_min, config.schedule.k_max)
     out = []
-    for ctrl in _controllers(config, list(controllers)).values():
-        for is_sampled in [m for m, on in ((False, continuous), (True, sampled)) if on]:
+    for name, ctrl in _controllers(config, list(controllers)).items():
+        modes = [m for m, on in ((False, continuous), (True, sampled)) if on]
+        for is_sampled in [m for m in modes if m or name not in SAMPLED_ONLY]:
+            own = ctrl.sampled  # a sampled design keeps its own rate, filter and rate estimate
             fam = paper_family(
                 config.actuator,
                 ctrl,
@@ -301,8 +328,8 @@ def families_from_config(
                 k_max=k_max,
                 sampled=is_sampled,
                 delay_samples=delay_samples,
-                rate_hz=config.controller.rate_hz,
-                derivative_filter_hz=config.controller.derivative_filter_hz,
+                rate_hz=None if own else config.controller.rate_hz,
+                derivative_filter_hz=None if own else config.controller.derivative_filter_hz,
             )
             out.append(fam)
     return out
