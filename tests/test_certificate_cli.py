@@ -131,3 +131,32 @@ def test_cli_certify_help_documents_flags_and_example_defaults():
         assert flag in text
     assert "EXAMPLE" in text
     assert "summary.json" in text
+
+
+def test_cli_certify_pid_and_the_sampled_data_design(tmp_path, capsys):
+    """PID+FF in both modes and gs_d (sampled only) under the same summary keys as the LQRs."""
+    out = tmp_path / "cert"
+    assert main(["certify", "--out", str(out), "--controllers", "pid,gs_d"]) == 0
+    text = capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    rec = {(r["controller"], r["mode"]): r for r in summary["results"]}
+    assert set(rec) == {("pid", "continuous"), ("pid", "200 Hz"), ("gs_d", "200 Hz")}
+    keys = {"frozen_stable", "spectral_bound", "worst_damping", "k_worst_damping",
+            "worst_decay_rate_per_s", "k_worst_decay", "nu_star_Nm_per_rad_s", "common_p",
+            "deflection_rate_star_rad_s", "certified_every_motion", "verdict"}  # fmt: skip
+    assert all(keys <= set(r) for r in rec.values())
+    gs_d = rec["gs_d", "200 Hz"]
+    assert gs_d["family"]["N1"] == "scheduled (lut)"
+    assert gs_d["family"]["feed_forward"] == "N1(k) + N_FF_offset (eq 9)"
+    assert gs_d["family"]["rate_estimate"] == "sensed"
+    assert gs_d["family"]["states"] == ["tau", "v"]
+    assert rec["pid", "continuous"]["family"]["states"] == ["tau", "v", "z"]
+    assert rec["pid", "continuous"]["nu_star_Nm_per_rad_s"] == "inf"
+    assert rec["pid", "200 Hz"]["frozen_stable"] is False  # tuned at k_low: unstable above ~160
+    assert "gs_d (200 Hz): certified for every motion of this actuator" in text
+    assert any(a.startswith("pid: PID+FF") for a in summary["assumptions"])
+    assert any(a.startswith("gs_d: the sampled-data") for a in summary["assumptions"])
+    code = main(["certify", "--out", str(tmp_path / "c"), "--controllers", "gs_d", "--mode",
+                 "continuous"])  # fmt: skip
+    assert code == 2
+    assert "sampled only" in capsys.readouterr().err

@@ -111,20 +111,22 @@ def test_certificate_section_has_verdicts_tables_figures_and_summary(quick_repor
     assert outcome.status == "ran", outcome.reason
     # headline: the verdict per mode, every loop named under its verdict
     head = outcome.headline
-    assert head.startswith("continuous 5/5 certified for every motion (any rate: gs-exact, "
-                           "gs-fit, gs-lut, low; to 15.1 rad/s: high); 200 Hz 0/5")  # fmt: skip
+    assert head.startswith("continuous 7/7 certified for every motion (any rate: gs-exact, "
+                           "gs-fit, gs-lut, low, pid, dob; to 15.1 rad/s: high); "
+                           "200 Hz 1/8")  # fmt: skip
     assert "frozen-unstable: gs-exact from k = 275.1 Nm/rad" in head
     assert "low from k = 158.7 Nm/rad" in head
+    assert "to 3.76 rad/s: dob; any rate: gs_d" in head  # the DOB and gs_d are stable at 200 Hz
     assert "|alpha_dot| = 11.1 rad/s" in head
     tables = {t.name: t for t in outcome.tables}
     assert tuple(tables) == CERTIFY_TABLES
     verdicts = tables["certify"]
     assert [(r[0], r[1]) for r in verdicts.rows] == [
-        (c, m) for c in ("gs-exact", "gs-fit", "gs-lut", "low", "high")
+        (c, m) for c in ("gs-exact", "gs-fit", "gs-lut", "low", "high", "pid", "dob")
         for m in ("continuous", "200 Hz")
-    ]  # fmt: skip
-    row = dict(zip(verdicts.headers, verdicts.rows[-2], strict=True))  # high, continuous
-    assert row["nu* [Nm/(rad s)]"] == pytest.approx(6.154e4, rel=0.01)
+    ] + [("gs_d", "200 Hz")]  # fmt: skip
+    row = dict(zip(verdicts.headers, verdicts.rows[8], strict=True))  # high, continuous
+    assert row["nu* [Nm/(rad s)]"] == pytest.approx(6.0e4, rel=0.05)  # bisection to 5 %
     assert row["alpha_dot* [rad/s]"] == pytest.approx(15.07, rel=0.01)
     assert row["certified every motion"] is True
     assert verdicts.rows[0][6:8] == ("any", "any")  # gs-exact continuous: a common P

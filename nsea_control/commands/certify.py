@@ -24,9 +24,10 @@ from ._common import (
 NAME = "certify"
 HELP = "certify the scheduled loop's stability for every frozen k and under time-varying k"
 DESCRIPTION = f"""\
-For each controller (GS-LQR with the exact, fit and lut N2 laws; the fixed low and high LQRs),
-continuous and sampled at [controller] rate_hz, over the stiffness interval (default: the
-schedule range [schedule] k_min..k_max):
+For each controller (GS-LQR with the exact, fit and lut N2 laws; the fixed low and high LQRs;
+PID+FF tuned at k_low; the DOB around the GS-LQR), continuous and sampled at [controller]
+rate_hz, and the sampled-data GS design gs_d (sampled only, its N1d(k) and feed-forward
+scheduled), over the stiffness interval (default: the schedule range [schedule] k_min..k_max):
   1. frozen-time verdict: spectral abscissa (continuous) / spectral radius (sampled) of the
      closed loop checked on an adaptive grid, with a Bauer-Fike bound between checked points,
      so the verdict covers the interval; worst damping ratio and decay rate, and where;

@@ -139,7 +139,18 @@ def _verdict(frozen, defl: RateCertificate | None, physical: PhysicalRate) -> tu
     return text, False
 
 
-def _assumptions(physical: PhysicalRate, delay_samples: int) -> tuple[str, ...]:
+_CONTROLLER_NOTES = {
+    "pid": "pid: PID+FF tuned from the LQR at k_low (Kp = N1, Kd = N2, K_FF = N_FF - N1, "
+    "Ki = Kp / 0.05 s), its integral a state of the loop",
+    "dob": "dob: disturbance observer (Q-filter 30 Hz) around the GS-LQR, nominal model = the "
+    "config's actuator, its filter a state of the loop",
+    "gs_d": "gs_d: the sampled-data GS design at its own rate, N1d(k) and N2d(k) scheduled and "
+    "the feed-forward with N1 (eq 9), torque rate read at the sample; no continuous verdict",
+}
+
+
+def _assumptions(physical: PhysicalRate, delay_samples: int,
+                 controllers: Sequence[str] = ()) -> tuple[str, ...]:  # fmt: skip
     out = [
         "output fixed; the controller's stiffness estimate equals the plant's (k_hat = k)",
         f"k stays in [{physical.k_min:g}, {physical.k_max:g}] Nm/rad (the schedule range)",
@@ -155,6 +166,7 @@ def _assumptions(physical: PhysicalRate, delay_samples: int) -> tuple[str, ...]:
             f"the profile reaches k = {physical.profile_k_max:.4g} Nm/rad: beyond "
             f"|tau| = {physical.tau_leaving_range:.4g} Nm, k leaves the certified range"
         )
+    out += [_CONTROLLER_NOTES[c] for c in dict.fromkeys(controllers) if c in _CONTROLLER_NOTES]
     out += [f"{key}: {text}" for key, text in physical.sources.items()]
     return tuple(out)
 
@@ -237,12 +249,18 @@ def certify_study(
         config, controllers, continuous=continuous, sampled=sampled,
         delay_samples=delay_samples, k_range=(k_min, k_max),
     )  # fmt: skip
+    if not families:
+        raise ConfigError("mode", f"no loop to certify among {', '.join(controllers)} in this "
+                          f"mode ({', '.join(SAMPLED_ONLY)}: sampled only)",
+                          "a sampled mode, or a controller with a continuous law",
+                          "argument")  # fmt: skip
     records = tuple(
         _record(f, physical, n_grid=n_grid, solvers=solvers, engine=engine) for f in families
     )
     return CertifyStudy(
         config_name=config.name, config_source=config.source, physical=physical,
-        records=records, assumptions=_assumptions(physical, delay_samples),
+        records=records,
+        assumptions=_assumptions(physical, delay_samples, [r.controller for r in records]),
         runtime_s=time.perf_counter() - started,
     )  # fmt: skip
 
