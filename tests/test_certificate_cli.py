@@ -160,3 +160,14 @@ def test_cli_certify_pid_and_the_sampled_data_design(tmp_path, capsys):
                  "continuous"])  # fmt: skip
     assert code == 2
     assert "sampled only" in capsys.readouterr().err
+
+
+def test_what_of_the_config_the_certificate_leaves_out_is_an_assumption():
+    """The families are eq 7's plant: a config's current loop and encoders are named."""
+    study = certify_study("prototype_200hz", ["gs-exact"], sampled=False)
+    first = study.assumptions[0]
+    assert first.startswith("the plant is eq 7's")
+    assert "[drive], [sensors]" in first
+    assert "not in the certificate" in first
+    paper = certify_study("paper_sim", ["low"], sampled=False)
+    assert not any("not in the certificate" in a for a in paper.assumptions)

@@ -16,6 +16,8 @@ from ..analysis.rates import PhysicalRate, default_speed_bounds, physical_rate
 from ..build import (
     discrete_scheduled_controller,
     dob_controller,
+    extensions,
+    extensions_text,
     fixed_gain_controller,
     pid_controller,
     profile_from_config,
@@ -149,9 +151,18 @@ _CONTROLLER_NOTES = {
 }
 
 
-def _assumptions(physical: PhysicalRate, delay_samples: int,
-                 controllers: Sequence[str] = ()) -> tuple[str, ...]:  # fmt: skip
-    out = [
+def _assumptions(physical: PhysicalRate, delay_samples: int, controllers: Sequence[str] = (),
+                 config=None) -> tuple[str, ...]:  # fmt: skip
+    out = []
+    if config is not None:
+        on = [key for key in extensions(config) if key != "controller"]
+        if on:  # the families are the paper's plant (eq 7): say what of this config they leave out
+            out.append(
+                "the plant is eq 7's (ideal current source, viscous friction, fixed output, exact "
+                f"sensing): this config's [{'], ['.join(on)}] ({extensions_text(config)}) are "
+                "not in the certificate"
+            )
+    out += [
         "output fixed; the controller's stiffness estimate equals the plant's (k_hat = k)",
         f"k stays in [{physical.k_min:g}, {physical.k_max:g}] Nm/rad (the schedule range)",
         f"|alpha_dot| <= {physical.max_deflection_rate:.4g} rad/s: motor "
@@ -260,7 +271,8 @@ def certify_study(
     return CertifyStudy(
         config_name=config.name, config_source=config.source, physical=physical,
         records=records,
-        assumptions=_assumptions(physical, delay_samples, [r.controller for r in records]),
+        assumptions=_assumptions(physical, delay_samples, [r.controller for r in records],
+                                 config),
         runtime_s=time.perf_counter() - started,
     )  # fmt: skip
 
