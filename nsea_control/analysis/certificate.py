@@ -21,8 +21,8 @@ that stiffness, ``s`` = deflection rate [rad/s]). ``s*`` is found by bisection.
 
 Gridding and the gap: the LMIs are solved (Clarabel, SCS as fallback; through the solvers' own
 API or through cvxpy, :mod:`._lmi`) at ``n_grid`` points, then re-checked in numpy at
-``refine`` times as many (the solve points included), and 4, 16, 64 times finer when only the
-gap term fails. On a
+``refine`` times as many (the solve points included), and 4, 16, 64 times finer on the cells
+where only the gap term fails (``P``'s own bounds carried down from the coarser cell). On a
 re-check cell of width ``h`` the largest eigenvalue of ``L`` is Lipschitz (Weyl) with
 ``Lip <= 2 D Pmax + 2 Amax P'max + nu P''max`` (continuous) or
 ``2 D Admax Qmax + Admax^2 Q'max + P'max`` (sampled), with ``D`` the family's bound of
