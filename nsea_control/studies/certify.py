@@ -3,6 +3,7 @@ actuator's own stiffness rate (what ``nsea certify`` runs)."""
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -12,7 +13,16 @@ from ..analysis.certificate import SOLVERS, UNIFORM, RateCertificate, rate_certi
 from ..analysis.frozen import FrozenVerdict, frozen_verdict
 from ..analysis.lpv import CONTROLLERS, LPVFamily, paper_family
 from ..analysis.rates import PhysicalRate, default_speed_bounds, physical_rate
-from ..build import fixed_gain_controller, profile_from_config, scheduled_controller
+from ..build import (
+    discrete_scheduled_controller,
+    dob_controller,
+    extensions,
+    extensions_text,
+    fixed_gain_controller,
+    pid_controller,
+    profile_from_config,
+    scheduled_controller,
+)
 from ..config import as_config
 from ..design.lqr import lqr_sweep
 from ..exceptions import ConfigError
@@ -33,7 +43,8 @@ class CertifyRecord:
     """One controller in one mode: frozen verdict, the two rate certificates, the verdict."""
 
     controller: str
-    """``gs-exact``, ``gs-fit``, ``gs-lut``, ``low`` or ``high``."""
+    """One of :data:`~nsea_control.analysis.lpv.CONTROLLERS` (``gs-exact``, ..., ``pid``,
+    ``dob``, ``gs_d``)."""
     mode: str
     """``"continuous"`` or the sampled rate, e.g. ``"200 Hz"``."""
     family: dict[str, Any]
@@ -130,8 +141,28 @@ def _verdict(frozen, defl: RateCertificate | None, physical: PhysicalRate) -> tu
     return text, False
 
 
-def _assumptions(physical: PhysicalRate, delay_samples: int) -> tuple[str, ...]:
-    out = [
+_CONTROLLER_NOTES = {
+    "pid": "pid: PID+FF tuned from the LQR at k_low (Kp = N1, Kd = N2, K_FF = N_FF - N1, "
+    "Ki = Kp / 0.05 s), its integral a state of the loop",
+    "dob": "dob: disturbance observer (Q-filter 30 Hz) around the GS-LQR, nominal model = the "
+    "config's actuator, its filter a state of the loop",
+    "gs_d": "gs_d: the sampled-data GS design at its own rate, N1d(k) and N2d(k) scheduled and "
+    "the feed-forward with N1 (eq 9), torque rate read at the sample; no continuous verdict",
+}
+
+
+def _assumptions(physical: PhysicalRate, delay_samples: int, controllers: Sequence[str] = (),
+                 config=None) -> tuple[str, ...]:  # fmt: skip
+    out = []
+    if config is not None:
+        on = [key for key in extensions(config) if key != "controller"]
+        if on:  # the families are the paper's plant (eq 7): say what of this config they leave out
+            out.append(
+                "the plant is eq 7's (ideal current source, viscous friction, fixed output, exact "
+                f"sensing): this config's [{'], ['.join(on)}] ({extensions_text(config)}) are "
+                "not in the certificate"
+            )
+    out += [
         "output fixed; the controller's stiffness estimate equals the plant's (k_hat = k)",
         f"k stays in [{physical.k_min:g}, {physical.k_max:g}] Nm/rad (the schedule range)",
         f"|alpha_dot| <= {physical.max_deflection_rate:.4g} rad/s: motor "
@@ -146,6 +177,7 @@ def _assumptions(physical: PhysicalRate, delay_samples: int) -> tuple[str, ...]:
             f"the profile reaches k = {physical.profile_k_max:.4g} Nm/rad: beyond "
             f"|tau| = {physical.tau_leaving_range:.4g} Nm, k leaves the certified range"
         )
+    out += [_CONTROLLER_NOTES[c] for c in dict.fromkeys(controllers) if c in _CONTROLLER_NOTES]
     out += [f"{key}: {text}" for key, text in physical.sources.items()]
     return tuple(out)
 
@@ -154,9 +186,14 @@ def _record(fam, physical, *, n_grid, solvers, engine) -> CertifyRecord:
     frozen = frozen_verdict(fam)
     stiff = defl = None
     if frozen.stable:
-        opts = {"n_grid": n_grid, "solvers": solvers, "engine": engine}
-        defl = rate_certificate(fam, physical.shape(), target=physical.max_deflection_rate, **opts)
+        opts = {"n_grid": n_grid, "solvers": solvers, "engine": engine, "shared": {}}
         stiff = rate_certificate(fam, UNIFORM, target=physical.nu_max, **opts)
+        # |k_dot| <= s |dk/dalpha|(k) stays below nu* for s = nu*/max|dk/dalpha|: the uniform
+        # certificate's P certifies that deflection rate, so its search starts there
+        hint = stiff.rate / physical.max_dk_dalpha if physical.max_dk_dalpha > 0 else None
+        hint = hint if hint is not None and 0 < hint < math.inf else None
+        defl = rate_certificate(fam, physical.shape(), target=physical.max_deflection_rate,
+                                hint=hint, **opts)  # fmt: skip
     verdict, every = _verdict(frozen, defl, physical)
     return CertifyRecord(
         controller=fam.info["controller"], mode=fam.info["mode"], family=fam.describe(),
@@ -223,12 +260,19 @@ def certify_study(
         config, controllers, continuous=continuous, sampled=sampled,
         delay_samples=delay_samples, k_range=(k_min, k_max),
     )  # fmt: skip
+    if not families:
+        raise ConfigError("mode", f"no loop to certify among {', '.join(controllers)} in this "
+                          f"mode ({', '.join(SAMPLED_ONLY)}: sampled only)",
+                          "a sampled mode, or a controller with a continuous law",
+                          "argument")  # fmt: skip
     records = tuple(
         _record(f, physical, n_grid=n_grid, solvers=solvers, engine=engine) for f in families
     )
     return CertifyStudy(
         config_name=config.name, config_source=config.source, physical=physical,
-        records=records, assumptions=_assumptions(physical, delay_samples),
+        records=records,
+        assumptions=_assumptions(physical, delay_samples, [r.controller for r in records],
+                                 config),
         runtime_s=time.perf_counter() - started,
     )  # fmt: skip
 
@@ -245,7 +289,12 @@ def check_controller_names(names: Sequence[str], key: str = "controllers",
     return names
 
 
+SAMPLED_ONLY = ("gs_d",)
+"""Controllers designed for their sample rate: no continuous family."""
+
+
 def _controllers(config, names: Sequence[str]) -> dict[str, Any]:
+    """The named controllers of a config, continuous laws (``gs_d``: its sampled form)."""
     names = check_controller_names(names)
     sweep = lqr_sweep(config)
     out = {}
@@ -254,9 +303,15 @@ def _controllers(config, names: Sequence[str]) -> dict[str, Any]:
             law = name.removeprefix("gs-")
             out[name] = scheduled_controller(config, law=law, sweep=sweep, name=name,
                                              sampled=False)  # fmt: skip
-        else:
+        elif name in ("low", "high"):
             k = config.controller.k_low if name == "low" else config.controller.k_high
             out[name] = fixed_gain_controller(config, k, name=name, sampled=False)
+        elif name == "pid":
+            out[name] = pid_controller(config, sampled=False)
+        elif name == "dob":
+            out[name] = dob_controller(config, sampled=False)
+        else:  # gs_d
+            out[name] = discrete_scheduled_controller(config, name=name)
     return out
 
 
@@ -292,8 +347,10 @@ def families_from_config(
     """
     k_min, k_max = k_range or (config.schedule.k_min, config.schedule.k_max)
     out = []
-    for ctrl in _controllers(config, list(controllers)).values():
-        for is_sampled in [m for m, on in ((False, continuous), (True, sampled)) if on]:
+    for name, ctrl in _controllers(config, list(controllers)).items():
+        modes = [m for m, on in ((False, continuous), (True, sampled)) if on]
+        for is_sampled in [m for m in modes if m or name not in SAMPLED_ONLY]:
+            own = ctrl.sampled  # a sampled design keeps its own rate, filter and rate estimate
             fam = paper_family(
                 config.actuator,
                 ctrl,
@@ -301,8 +358,8 @@ def families_from_config(
                 k_max=k_max,
                 sampled=is_sampled,
                 delay_samples=delay_samples,
-                rate_hz=config.controller.rate_hz,
-                derivative_filter_hz=config.controller.derivative_filter_hz,
+                rate_hz=None if own else config.controller.rate_hz,
+                derivative_filter_hz=None if own else config.controller.derivative_filter_hz,
             )
             out.append(fam)
     return out
