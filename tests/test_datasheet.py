@@ -37,7 +37,14 @@ PAPER = load_config("paper_sim")
 
 def test_every_registered_study_gives_headline_tables_figures_and_a_json_summary():
     assert list(registry("datasheet")) == ["torque_bandwidth", "feasible", "impedance", "limits"]
-    assert list(registry("report")) == ["element", "gains", "step", "bode", "transparency"]
+    assert list(registry("report")) == [
+        "element",
+        "gains",
+        "step",
+        "bode",
+        "transparency",
+        "certify",
+    ]
     for name in ("feasible", "impedance", "limits"):
         r = registry()[name].run(PAPER)
         assert r.headline()

@@ -21,10 +21,9 @@ from ..params import Config
 __all__ = ["GROUPS", "MODULES", "Computed", "NotApplicable", "Study", "StudyResult", "Table",
            "registry", "run_study"]  # fmt: skip
 
-MODULES = ("element", "gains", "step", "bode", "transparency",
+MODULES = ("element", "gains", "step", "bode", "transparency", "certificate",
            "torque_bandwidth", "feasible", "impedance", "limits")  # fmt: skip
-"""Modules of :mod:`nsea_control.studies` that register a study, in page order (the report's
-certificate section is still an adapter of :mod:`nsea_control.report`)."""
+"""Modules of :mod:`nsea_control.studies` that register a study, in page order."""
 GROUPS = ("report", "datasheet")
 """What a study belongs to: the report's sections, or the datasheet's topics."""
 
