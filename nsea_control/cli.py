@@ -25,6 +25,7 @@ COMMANDS = (
     "gains",
     "element",
     "design_space",
+    "design",
     "step",
     "bode",
     "transparency",

@@ -37,7 +37,9 @@ __all__ = [
     "MotorParams",
     "PlantParams",
     "ProfileParams",
+    "RequirementsParams",
     "ScheduleParams",
+    "SearchParams",
     "SensorsParams",
     "SimulationParams",
     "StepParams",
@@ -1127,6 +1129,178 @@ class UncertaintyParams(_Params):
                 )
 
 
+_REQUIREMENT_KEYS = (
+    "torque_range_Nm",
+    "min_base_stiffness_Nm_per_rad",
+    "min_deflection_deg",
+    "max_R2_mm",
+    "h_mm",
+    "max_h_mm",
+    "max_magnet_volume_mm3",
+    "min_bandwidth_hz",
+    "max_transparency_error_Nm",
+)
+"""The keys of ``[requirements]`` that state a requirement (the others qualify one)."""
+
+
+@dataclass(frozen=True)
+class RequirementsParams(_Params):
+    """What a magnet-spring design must achieve (``nsea design``): every key optional, at least
+    one requirement; a requirements file is a config plus this section."""
+
+    SECTION: ClassVar[str] = "requirements"
+
+    torque_range_Nm: float | None = _param(
+        None, "?float", lo=0, hi=1e6, lo_open=True, unit="Nm",
+        doc="torque the element reaches both ways: peak torque tau(alpha_max) >= this",
+    )  # fmt: skip
+    """Symmetric torque range ``+-torque_range_Nm``: the element's peak torque (at contact,
+    ``tau(alpha_max)``) must reach it [Nm]."""
+    min_base_stiffness_Nm_per_rad: float | None = _param(
+        None, "?float", lo=0, hi=1e9, lo_open=True, unit="Nm/rad",
+        doc="least base stiffness k0 = k(0)",
+    )  # fmt: skip
+    """Least base stiffness ``k0 = k(0)`` [Nm/rad]."""
+    min_deflection_deg: float | None = _param(
+        None, "?float", lo=0, hi=90, lo_open=True, unit="deg",
+        doc="least deflection range alpha_max",
+    )  # fmt: skip
+    """Least deflection range ``alpha_max`` [deg]."""
+    max_R2_mm: float | None = _param(
+        None, "?float", lo=0, hi=10_000, lo_open=True, unit="mm", doc="largest outer radius R2"
+    )
+    """Largest outer magnet radius ``R2`` [mm] (the element's size)."""
+    h_mm: float | None = _param(
+        None, "?float", lo=0, hi=10_000, lo_open=True, unit="mm",
+        doc="axial height the magnets must have (a catalogue side of this length, within 0.01 mm)",
+    )  # fmt: skip
+    """Axial height of the magnets [mm]: only a catalogue block with a side of this length
+    (within 0.01 mm), placed axially, meets it."""
+    max_h_mm: float | None = _param(
+        None, "?float", lo=0, hi=10_000, lo_open=True, unit="mm",
+        doc="largest axial magnet height",
+    )  # fmt: skip
+    """Largest axial magnet height [mm]."""
+    max_magnet_volume_mm3: float | None = _param(
+        None, "?float", lo=0, hi=1e12, lo_open=True, unit="mm^3",
+        doc="largest volume of all magnets of the element together (4N boxes)",
+    )  # fmt: skip
+    """Largest total magnet volume, all ``4N`` boxes [mm^3]."""
+    min_bandwidth_hz: float | None = _param(
+        None, "?float", lo=0, hi=1e5, lo_open=True, unit="Hz",
+        doc="least small-signal torque bandwidth (-3 dB, output fixed, gain-scheduled LQR) at "
+        "every preload of bandwidth_preloads_Nm",
+    )  # fmt: skip
+    """Least -3 dB torque bandwidth of the linearised gain-scheduled loop (output fixed) at
+    every preload of ``bandwidth_preloads_Nm`` [Hz]."""
+    bandwidth_preloads_Nm: tuple | None = _param(
+        None, "?floats", lo=0, hi=1e6, unit="Nm",
+        doc="preloads at which the bandwidth is required (default [0])",
+    )  # fmt: skip
+    """Torque preloads of the bandwidth requirement [Nm] (default ``[0]``)."""
+    max_transparency_error_Nm: float | None = _param(
+        None, "?float", lo=0, hi=1e6, lo_open=True, unit="Nm",
+        doc="largest torque error amplitude under imposed output motion at "
+        "transparency_preload_Nm, transparency_frequency_hz and transparency_velocity_rad_s",
+    )  # fmt: skip
+    """Largest amplitude of the torque error ``tau - tau_ref`` when the output is moved with a
+    sinusoidal velocity (linearised loop; the transparency study of SPEC section 5) [Nm]."""
+    transparency_preload_Nm: float = _param(
+        0.0, lo=0, hi=1e6, unit="Nm", doc="constant torque reference of the transparency test"
+    )
+    """Constant torque reference of the transparency requirement ("at low torque") [Nm]."""
+    transparency_frequency_hz: float = _param(
+        5.0, lo=0, hi=1e5, lo_open=True, unit="Hz", doc="frequency of the imposed output velocity"
+    )
+    """Frequency of the imposed output velocity [Hz]."""
+    transparency_velocity_rad_s: float | None = _param(
+        None, "?float", lo=0, hi=1e4, lo_open=True, unit="rad/s",
+        doc="amplitude of the imposed output velocity (default "
+        "experiments.transparency.velocity_amplitude_rad_s)",
+    )  # fmt: skip
+    """Amplitude of the imposed output velocity [rad/s]."""
+    volume_weight: float = _param(
+        0.5, lo=0, hi=1,
+        doc="ranking: 1 ranks by magnet volume alone, 0 by the smallest relative margin alone",
+    )  # fmt: skip
+    """Weight of the magnet volume against the requirement margins in the ranking [-]."""
+
+    def _check(self) -> None:
+        if all(getattr(self, k) is None for k in _REQUIREMENT_KEYS):
+            self._fail(
+                "",
+                "states no requirement",
+                "at least one of " + ", ".join(_REQUIREMENT_KEYS),
+            )
+        if self.bandwidth_preloads_Nm is not None and not self.bandwidth_preloads_Nm:
+            self._fail("bandwidth_preloads_Nm", "is empty", "a list of preloads >= 0 Nm")
+
+    def _fail(self, name: str, problem: str, allowed: str = "") -> None:
+        raise ConfigError(f"{self.SECTION}.{name}" if name else self.SECTION, problem, allowed)
+
+    @property
+    def stated(self) -> tuple[str, ...]:
+        """The requirement keys this section states, in the order of the field list."""
+        return tuple(k for k in _REQUIREMENT_KEYS if getattr(self, k) is not None)
+
+    @property
+    def preloads(self) -> tuple[float, ...]:
+        """Preloads of the bandwidth requirement [Nm] (``(0.0,)`` unless given)."""
+        return self.bandwidth_preloads_Nm if self.bandwidth_preloads_Nm else (0.0,)
+
+
+@dataclass(frozen=True)
+class SearchParams(_Params):
+    """The design space of ``nsea design``: segment counts, deflection ranges, radii, grades."""
+
+    SECTION: ClassVar[str] = "search"
+
+    N_values: tuple = _param(
+        [2.0, 3.0, 4.0, 5.0, 6.0, 8.0], "floats", lo=1, hi=200,
+        doc="segment counts per half to try (whole numbers)",
+    )  # fmt: skip
+    """Segment counts per half [-]."""
+    alpha_max_deg_values: tuple = _param(
+        [6.0, 8.0, 10.0, 12.0, 15.0, 20.0], "floats", lo=0, hi=90, lo_open=True, unit="deg",
+        doc="deflection ranges alpha_max to try (pairs with no room for magnets are skipped)",
+    )  # fmt: skip
+    """Deflection ranges ``alpha_max`` [deg]; one with ``alpha_max >= 180/N`` is skipped."""
+    R2_step_mm: float = _param(
+        5.0, lo=0, hi=1000, lo_open=True, unit="mm",
+        doc="grid of the outer radius: multiples of this, from the smallest that fits (eq 3)",
+    )  # fmt: skip
+    """Outer radii are multiples of this, from the smallest one at which the two boxes of a
+    segment fit (eq 3, ``R2 >= b + a / tan(beta/2)``) [mm]."""
+    R2_steps: int = _param(4, "int", lo=1, hi=100, doc="outer radii tried per magnet and angle")
+    """Outer radii per (magnet, N, alpha_max) [-]."""
+    grades: tuple | None = _param(
+        None, "?strs", choices=("N35", "N38", "N40", "N42", "N45", "N48", "N50", "N52"),
+        doc="grades to try (default: every grade the catalogue lists for a size)",
+    )  # fmt: skip
+    """Grades to try; a catalogue size offered in none of them is left out."""
+    force_scale: float = _param(
+        1.0, lo=0, hi=10, lo_open=True,
+        doc="factor on the physics pair force of every magnet (e.g. a vendor's quoted force over "
+        "the model's); the designs written carry it as quoted_max_force_N",
+    )  # fmt: skip
+    """Factor on the physics (Akoun & Yonnet) pair force of every catalogue magnet [-]."""
+
+    def _check(self) -> None:
+        for name in ("N_values", "alpha_max_deg_values"):
+            if not getattr(self, name):
+                self._fail(name, "is empty", "a non-empty list")
+        for i, v in enumerate(self.N_values):
+            if v != round(v):
+                self._fail(f"N_values[{i}]", f"{v:g} is not a whole number", "integers >= 1")
+        if self.grades is not None and not self.grades:
+            self._fail("grades", "is empty", "a non-empty list of grades")
+
+    @property
+    def N(self) -> tuple[int, ...]:
+        """``N_values`` as sorted unique integers."""
+        return tuple(sorted({int(v) for v in self.N_values}))
+
+
 SECTIONS: dict[str, tuple[str, type[_Params]]] = {
     "actuator": ("actuator", ActuatorParams),
     "motor": ("motor", MotorParams),
@@ -1147,6 +1321,8 @@ SECTIONS: dict[str, tuple[str, type[_Params]]] = {
     "experiments.tracking": ("tracking", TrackingParams),
     "experiments.transparency": ("transparency", TransparencyParams),
     "uncertainty": ("uncertainty", UncertaintyParams),
+    "requirements": ("requirements", RequirementsParams),
+    "search": ("search", SearchParams),
 }
 """Config section name -> (attribute of :class:`Config`, parameter class)."""
 
@@ -1197,6 +1373,10 @@ class Config:
     """Transparency experiment."""
     uncertainty: UncertaintyParams = field(default_factory=UncertaintyParams)
     """Parameter spread of the Monte Carlo study."""
+    requirements: RequirementsParams | None = None
+    """Requirements of a design search (``nsea design``), when the config has the section."""
+    search: SearchParams | None = None
+    """Design space of a design search, when the config has the section (else its defaults)."""
     source: str = "<defaults>"
     """File the config was read from, with the ``--set`` overrides applied to it if any."""
     name: str = "defaults"
