@@ -71,6 +71,18 @@ lqdr``                     (allowed: one of 'continuous', 'lqrd', 'dlqr')``
 ``--discrete``, fit exact  ``--set: schedule.fit: 'exact' is the continuous    CLI discrete-config-fit-exact
 in the config              N2 law only``
 ``--delay`` alone          ``--delay: needs --discrete``                       CLI delay-without-discrete
+``nsea design``: a typo   ``r.toml: requirements.torque_rang_Nm: unknown      CLI design-requirements-typo
+in ``[requirements]``      key (did you mean 'torque_range_Nm'?)``
+``min_deflection_deg =     ``r.toml: requirements.min_deflection_deg: 100 is   CLI design-requirements-range
+100``                      out of range (allowed: 0 < value <= 90 deg)``
+``[requirements]`` with    ``r.toml: requirements: states no requirement       CLI design-requirements-empty
+no requirement             (allowed: at least one of ...)``
+``nsea design`` on a       ``c.toml: requirements: the config has no           CLI design-no-requirements
+config without them        [requirements] section``
+catalogue, unknown grade   ``cat.csv: line 3: unknown grade 'N99'``            CLI design-catalog-grade
+``--set requirements.      ``--set: requirements.max_R2_mm: -5 is out of       CLI design-set-range
+max_R2_mm=-5``             range``
+``nsea design --top 0``    ``--top: 0: is not a positive number of designs``   CLI design-top-zero
 ``--out`` is a file        ``--out: f.txt: is not a directory``                tests/test_output_dir.py
 ``--out ''``               ``--out: '': is empty``                             tests/test_output_dir.py
 ``--out`` holds own files  ``--out: d: holds files nsea did not write``        tests/test_output_dir.py
@@ -136,6 +148,11 @@ FILES = {
     "overlap.toml": "[element]\na_mm = 20\nb_mm = 30\nquoted_max_force_N = 90\n",
     "broken.toml": "[lqr\nR = 1\n",
     "slow.toml": "[controller]\nrate_hz = 12\n",
+    "req_typo.toml": "[requirements]\ntorque_rang_Nm = 10\n",
+    "req_range.toml": "[requirements]\nmin_deflection_deg = 100\n",
+    "req_empty.toml": "[requirements]\nvolume_weight = 0.5\n",
+    "plain.toml": "[lqr]\nR = 0.1\n",
+    "cat_grade.csv": "length_mm,width_mm,thickness_mm,grades\n30,12,12,N52\n20,10,5,N99\n",
 }
 
 # id: (argv, regex the one error line must match after "error: "); {d} is the data folder
@@ -283,6 +300,37 @@ CLI = {
     "discrete-config-fit-exact": (
         ["gains", "--discrete", "--set", "schedule.fit=exact"],
         r"--set: schedule\.fit: 'exact' is the continuous N2 law only; .*\(allowed: power, ",
+    ),
+    "design-requirements-typo": (
+        ["design", "{d}/req_typo.toml"],
+        r"{d}/req_typo\.toml: requirements\.torque_rang_Nm: unknown key \(did you mean "
+        r"'torque_range_Nm'\?\) \(allowed: keys of \[requirements\]: torque_range_Nm, ",
+    ),
+    "design-requirements-range": (
+        ["design", "{d}/req_range.toml"],
+        r"{d}/req_range\.toml: requirements\.min_deflection_deg: 100 is out of range "
+        r"\(allowed: 0 < value <= 90 deg\)$",
+    ),
+    "design-requirements-empty": (
+        ["design", "{d}/req_empty.toml"],
+        r"{d}/req_empty\.toml: requirements: states no requirement \(allowed: at least one of "
+        r"torque_range_Nm, ",
+    ),
+    "design-no-requirements": (
+        ["design", "{d}/plain.toml"],
+        r"{d}/plain\.toml: requirements: the config has no \[requirements\] section \(allowed: ",
+    ),
+    "design-catalog-grade": (
+        ["design", "--catalog", "{d}/cat_grade.csv"],
+        r"{d}/cat_grade\.csv: line 3: unknown grade 'N99' \(allowed: one of N35 ",
+    ),
+    "design-set-range": (
+        ["design", "--set", "requirements.max_R2_mm=-5"],
+        r"--set: requirements\.max_R2_mm: -5 is out of range \(allowed: 0 < value <= 10000 mm\)$",
+    ),
+    "design-top-zero": (
+        ["design", "--top", "0"],
+        r"--top: 0: is not a positive number of designs \(allowed: >= 1\)$",
     ),
     "delay-without-discrete": (
         ["gains", "--delay"],

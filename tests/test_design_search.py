@@ -156,7 +156,7 @@ def test_the_ranking_and_the_pareto_front(prototype_search):
     front = s.pareto
     assert front.size >= 1
     assert np.all(c["feasible"][front] == 1)
-    obj = np.stack([c["magnet_volume_total_mm3"], -c["bandwidth_at_9Nm_hz"],
+    obj = np.stack([c["magnet_volume_total_mm3"], -c[s.bandwidth_column],
                     c["transparency_error_Nm"]], axis=1)[feasible]  # fmt: skip
     assert set(feasible[pareto_front(obj)]) == set(front)
     # nothing feasible dominates a front member
@@ -281,3 +281,21 @@ def test_a_design_config_carries_the_force_scale_and_the_stiffness_range(prototy
     assert hi <= d.row["k_max_Nm_per_rad"]
     assert hi > lo
     assert cfg.controller.k_low == int(cfg.controller.k_low)  # "linear_k<k>" names: no '.'
+
+
+def test_with_extensions_on_the_loops_are_python_controls_of_the_design_config(slice_csv):
+    space = ["search.N_values=[3]", "search.alpha_max_deg_values=[10]", "search.R2_steps=2",
+             "search.grades=['N52']", "drive.kind='current_loop'"]  # fmt: skip
+    config = load_requirements("prototype", space)
+    s = design_search(config, read_catalog(slice_csv), top=1, check=False, progress=False)
+    assert s.loop_engine.startswith("python-control")
+    d = s.designs[0]
+    cfg = d.config
+    assert cfg.drive.kind == "current_loop"
+    profile = element_profile_from_config(cfg)
+    model, gs = actuator_model(cfg, spring=profile), scheduled_controller(cfg, profile=profile)
+    for tau0 in (0.0, 9.0):
+        bw = bandwidth_rad_s(closed_loop(model, gs, tau0)) / (2 * math.pi)
+        assert d.row[f"bandwidth_at_{tau0:g}Nm_hz"] == pytest.approx(bw, rel=1e-5)
+    closed = loop_metrics(cfg, np.array([d.row["k_at_0Nm_Nm_per_rad"]]), omega_t=1.0, velocity=1)
+    assert closed["bandwidth_hz"][0] != pytest.approx(d.row["bandwidth_at_0Nm_hz"], rel=1e-3)

@@ -12,7 +12,8 @@ __all__ = ["plot_design_search"]
 
 def plot_design_search(search, ax=None) -> Figure:
     """Two panels: (left) the designs that meet every requirement, magnet volume against the
-    small-signal bandwidth at the highest preload, coloured by the transparency error, with
+    small-signal bandwidth the front maximises (the lowest over the preloads when a bandwidth is
+    required, else at the highest preload), coloured by the transparency error, with
     the Pareto front (of the three objectives) ringed and the reported designs labelled;
     (right) every candidate, base stiffness against peak torque (those that meet every
     requirement, those that pass the element stage only, the rest), with the stated torque and
@@ -27,8 +28,8 @@ def plot_design_search(search, ax=None) -> Figure:
     vol = c["magnet_volume_total_mm3"] * 1e-3
     feas = c["feasible"] == 1
     shown = feas if np.any(feas) else c["loop_evaluated"] == 1
-    top = max(search.requirements.preloads)
-    bw = c[f"bandwidth_at_{f'{top:g}'.replace('-', 'm').replace('.', 'p')}Nm_hz"]
+    column = search.bandwidth_column
+    bw = c[column]
     err = c["transparency_error_Nm"]
     ok = shown & np.isfinite(bw) & np.isfinite(err)
     if np.any(ok):
@@ -49,7 +50,9 @@ def plot_design_search(search, ax=None) -> Figure:
         left.axhline(req.min_bandwidth_hz, color="k", ls="--", lw=1, label="required bandwidth")
     left.set_xscale("log")
     left.set_xlabel("magnet volume, all magnets [cm^3]")
-    left.set_ylabel(f"small-signal bandwidth at {top:g} Nm [Hz]")
+    top = max(search.requirements.preloads)
+    where = "lowest over the preloads" if column == "bandwidth_min_hz" else f"at {top:g} Nm"
+    left.set_ylabel(f"small-signal bandwidth, {where} [Hz]")
     title = "designs that meet every requirement" if np.any(feas) else \
         "no design meets every requirement: the closest"  # fmt: skip
     left.set_title(title)

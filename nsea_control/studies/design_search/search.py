@@ -57,6 +57,7 @@ __all__ = [
     "DesignRecord",
     "DesignSearch",
     "Requirement",
+    "bandwidth_objective",
     "candidate_space",
     "design_config",
     "design_search",
@@ -424,6 +425,11 @@ class DesignSearch:
     def n_feasible(self) -> int:
         """Candidates that meet every requirement [-]."""
         return int(np.sum(self.columns["feasible"] == 1))
+
+    @property
+    def bandwidth_column(self) -> str:
+        """Column of the bandwidth the Pareto front maximises (:func:`bandwidth_objective`)."""
+        return bandwidth_objective(self.requirements)
 
     @property
     def success(self) -> bool:
@@ -805,7 +811,7 @@ def design_search(
         cols["score"][idx] = w * vol + (1 - w) * margin
         order = idx[np.lexsort((cols["magnet_volume_total_mm3"][idx], cols["score"][idx]))]
         cols["rank"][order] = np.arange(1, order.size + 1)
-        obj = np.stack([cols["magnet_volume_total_mm3"][idx], -cols[_bw_high(reqs)][idx],
+        obj = np.stack([cols["magnet_volume_total_mm3"][idx], -cols[bandwidth_objective(reqs)][idx],
                         cols["transparency_error_Nm"][idx]], axis=1)  # fmt: skip
         finite = np.all(np.isfinite(obj), axis=1)
         front = pareto_front(obj[finite])
@@ -846,8 +852,12 @@ def design_search(
                         timings=timings, config=config)  # fmt: skip
 
 
-def _bw_high(reqs: RequirementsParams) -> str:
-    """Column of the bandwidth at the highest preload (a Pareto objective)."""
+def bandwidth_objective(reqs: RequirementsParams) -> str:
+    """Column of the bandwidth the Pareto front maximises: the lowest over the preloads when a
+    bandwidth is required (what the requirement judges), else the one at the highest preload
+    (where a progressive spring is stiff)."""
+    if reqs.min_bandwidth_hz is not None:
+        return "bandwidth_min_hz"
     return f"bandwidth_at_{_preload_tag(max(reqs.preloads))}Nm_hz"
 
 
