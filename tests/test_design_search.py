@@ -299,3 +299,14 @@ def test_with_extensions_on_the_loops_are_python_controls_of_the_design_config(s
         assert d.row[f"bandwidth_at_{tau0:g}Nm_hz"] == pytest.approx(bw, rel=1e-5)
     closed = loop_metrics(cfg, np.array([d.row["k_at_0Nm_Nm_per_rad"]]), omega_t=1.0, velocity=1)
     assert closed["bandwidth_hz"][0] != pytest.approx(d.row["bandwidth_at_0Nm_hz"], rel=1e-3)
+
+
+def test_an_axial_height_requirement_keeps_the_blocks_of_that_side(slice_csv):
+    space = ["search.N_values=[3]", "search.alpha_max_deg_values=[10]", "search.R2_steps=1"]
+    config = load_requirements("prototype", [*space, "requirements.h_mm=12"])
+    s = design_search(config, read_catalog(slice_csv), top=1, check=False, progress=False)
+    c = s.columns
+    assert set(c["h_mm"][c["pass_h_mm"] == 1]) == {12.0}
+    assert np.all(c["pass_h_mm"][c["h_mm"] != 12.0] == 0)
+    off = np.flatnonzero(c["h_mm"] == 10.0)[0]
+    assert c["margin_h_mm"][off] == pytest.approx(-2.0 / 12.0)

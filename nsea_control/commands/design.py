@@ -60,7 +60,9 @@ Writes into DIR:
                   misses (requirement, value, required, unit, shortfall, shortfall_pct, text),
                   config (file), and the checks config_peak_torque_Nm, config_k0_Nm_per_rad,
                   config_k_max_Nm_per_rad, model_rel_diff, step (gs records),
-                  bandwidth_nonlinear_hz (per preload), transparency_error_nonlinear_Nm
+                  bandwidth_nonlinear_hz (per preload), transparency_error_nonlinear_Nm,
+                  check_meets_bandwidth, check_meets_transparency, check_error (a study
+                  that refused the design)
   designs.csv     every candidate: geometry, grade, element metrics (peak_torque_Nm,
                   k0_Nm_per_rad, k_max_Nm_per_rad, magnet volume and mass), stiffness and
                   small-signal bandwidth at each preload, transparency_error_Nm, margin_<req>
@@ -144,6 +146,29 @@ def _cell(v, scale=1.0, fmt="{:.4g}") -> str:
     return fmt.format(x) if x == x else "-"
 
 
+def _check_text(check: dict, preloads) -> str:
+    """One line of a design's checks: its config's element model and the non-linear studies."""
+    parts = [f"its config's element within {check['model_rel_diff']:.1g} of the search"]
+    if "step" in check:
+        status = sorted({r["status"] for r in check["step"]})
+        parts.append(f"steps {', '.join(status)}")
+    bw = check.get("bandwidth_nonlinear_hz", {})
+    if bw:
+        parts.append("non-linear bandwidth " + ", ".join(f"{v:.3g} Hz at {p} Nm"
+                                                         for p, v in bw.items()))  # fmt: skip
+    if "transparency_error_nonlinear_Nm" in check:
+        parts.append(
+            f"non-linear transparency error {check['transparency_error_nonlinear_Nm']:.3g} Nm"
+        )
+    for key, what in (("check_meets_bandwidth", "bandwidth"),
+                      ("check_meets_transparency", "transparency")):  # fmt: skip
+        if key in check:
+            parts.append(f"{what} {'met' if check[key] else 'NOT met'} non-linearly")
+    if "check_error" in check:
+        parts.append(f"refused: {check['check_error']}")
+    return "; ".join(parts)
+
+
 def run(args: argparse.Namespace) -> int:
     from ..config import load_config
     from ..studies.design_search import design_search, load_requirements, read_catalog
@@ -208,6 +233,9 @@ def run(args: argparse.Namespace) -> int:
         )
         for d in study.designs:
             print(f"  closest {d.rank}: " + "; ".join(m["text"] for m in d.misses))
+    for d in study.designs:
+        if d.check:
+            print(f"  check {prefix} {d.rank}: " + _check_text(d.check, preloads))
     t = study.timings
     print(f"{study.n_candidates} candidates ({len(catalog)} catalogue sizes): "
           f"{int(study.columns['stage_element_pass'].sum())} pass the static requirements, "

@@ -643,8 +643,14 @@ def _row(cols: dict, i: int) -> dict[str, Any]:
 
 
 def _check(rec_config: Config, row: dict, reqs: RequirementsParams, *, use_cache: bool) -> dict:
-    """The design's own config: its element model and the non-linear studies."""
+    """The design's own config: its element model and the non-linear studies.
+
+    A study that refuses the design (a level beyond its torque range, a sampled controller too
+    slow for its stiffest point, ...) is reported under ``check_error``, not raised: the search
+    has its result either way.
+    """
     from ...build import element_profile_from_config, scheduled_controller
+    from ...exceptions import NseaError
     from ...experiments import step_study, tracking_study, transparency_study
 
     out: dict[str, Any] = {}
@@ -656,11 +662,15 @@ def _check(rec_config: Config, row: dict, reqs: RequirementsParams, *, use_cache
     out["model_rel_diff"] = max(abs(m.peak_torque / row["peak_torque_Nm"] - 1),
                                 abs(m.k0 / row["k0_Nm_per_rad"] - 1),
                                 abs(m.k_max / row["k_max_Nm_per_rad"] - 1))  # fmt: skip
-    steps = step_study(rec_config, controllers=["gs"], profile=profile, record=False,
-                       progress=False)  # fmt: skip
-    out["step"] = [{k: r[k] for k in ("tau_from_Nm", "tau_to_Nm", "rise_time_s",
-                                      "settling_time_s", "overshoot_pct", "status")}
-                   for r in steps.to_dict()["results"]]  # fmt: skip
+    errors = []
+    try:
+        steps = step_study(rec_config, controllers=["gs"], profile=profile, record=False,
+                           progress=False)  # fmt: skip
+        out["step"] = [{k: r[k] for k in ("tau_from_Nm", "tau_to_Nm", "rise_time_s",
+                                          "settling_time_s", "overshoot_pct", "status")}
+                       for r in steps.to_dict()["results"]]  # fmt: skip
+    except NseaError as exc:
+        errors.append(f"step: {exc}")
     amp = rec_config.tracking.amplitude_Nm
     fits = [p for p in reqs.preloads if p + amp <= profile.tau_max and p - amp >= profile.tau_min]
     out["bandwidth_nonlinear_hz"] = {}
@@ -668,12 +678,21 @@ def _check(rec_config: Config, row: dict, reqs: RequirementsParams, *, use_cache
         f_lin = [row.get(f"bandwidth_at_{_preload_tag(p)}Nm_hz", math.nan) for p in fits]
         f_ref = np.nanmax(f_lin) if np.any(np.isfinite(f_lin)) else 10.0
         freqs = np.geomspace(f_ref / 10.0, 3.0 * f_ref, 12)
-        gs = scheduled_controller(rec_config, profile=profile)
-        tr = tracking_study(rec_config, offsets=fits, freqs_hz=freqs, profile=profile,
-                            controllers=[gs], progress=False)  # fmt: skip
-        out["bandwidth_nonlinear_hz"] = {f"{p:g}": float(tr.bandwidth_hz[0, j])
-                                         for j, p in enumerate(fits)}  # fmt: skip
-    if reqs.max_transparency_error_Nm is not None:
+        try:
+            gs = scheduled_controller(rec_config, profile=profile)
+            tr = tracking_study(rec_config, offsets=fits, freqs_hz=freqs, profile=profile,
+                                controllers=[gs], progress=False)  # fmt: skip
+            out["bandwidth_nonlinear_hz"] = {f"{p:g}": float(tr.bandwidth_hz[0, j])
+                                             for j, p in enumerate(fits)}  # fmt: skip
+        except NseaError as exc:
+            errors.append(f"bandwidth: {exc}")
+    if reqs.min_bandwidth_hz is not None:
+        got = list(out["bandwidth_nonlinear_hz"].values())
+        out["check_meets_bandwidth"] = bool(
+            len(got) == len(reqs.preloads) and all(b >= reqs.min_bandwidth_hz for b in got)
+        )
+    tp0 = reqs.transparency_preload_Nm
+    if reqs.max_transparency_error_Nm is not None and tp0 <= profile.tau_max:
         f = reqs.transparency_frequency_hz
         cfg = rec_config
         if reqs.transparency_velocity_rad_s is not None:
@@ -683,9 +702,16 @@ def _check(rec_config: Config, row: dict, reqs: RequirementsParams, *, use_cache
                     cfg.transparency, velocity_amplitude_rad_s=reqs.transparency_velocity_rad_s
                 ),
             )
-        tp = transparency_study(cfg, tau_refs=[reqs.transparency_preload_Nm],
-                                freqs_hz=[f / 2, f], profile=profile, progress=False)  # fmt: skip
-        out["transparency_error_nonlinear_Nm"] = float(tp.error_amp[0, 0, 1])
+        try:
+            tp = transparency_study(cfg, tau_refs=[tp0], freqs_hz=[f / 2, f], profile=profile,
+                                    progress=False)  # fmt: skip
+            err = float(tp.error_amp[0, 0, 1])
+            out["transparency_error_nonlinear_Nm"] = err
+            out["check_meets_transparency"] = bool(err <= reqs.max_transparency_error_Nm)
+        except NseaError as exc:
+            errors.append(f"transparency: {exc}")
+    if errors:
+        out["check_error"] = "; ".join(errors)
     return out
 
 
