@@ -67,6 +67,9 @@ class BoxBatch:
         half = 0.5 * (self.R2 - self.R1)[:, None]
         self.r = 0.5 * (self.R2 + self.R1)[:, None] + half * x[None, :]  # (G, S)
         self.wr = self.N[:, None] * self.r * (1.0 / (2 * half)) * (half * wq[None, :])
+        self.node_table: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        """``(alpha, tau, k)`` node tables of shape (G, A), set by whoever computes them
+        (:meth:`nodes`): the first guesses of :meth:`alpha_at_torque`."""
         self._bins(use_cache, cache_dir)
 
     def __len__(self) -> int:

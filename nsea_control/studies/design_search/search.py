@@ -518,7 +518,7 @@ def _bar(progress: bool, total: int, desc: str):
 
 
 def _element_stage(cols: dict, search: SearchParams, reqs: RequirementsParams, *, use_cache,
-                   progress) -> BoxBatch:  # fmt: skip
+                   progress, density: float = NDFEB_DENSITY) -> BoxBatch:  # fmt: skip
     _, first = np.unique(cols["geometry"], return_index=True)
     mm = 1e-3
     batch = BoxBatch(cols["a_mm"][first] * mm, cols["b_mm"][first] * mm, cols["h_mm"][first] * mm,
@@ -554,7 +554,7 @@ def _element_stage(cols: dict, search: SearchParams, reqs: RequirementsParams, *
     cols["n_magnets"] = 4 * cols["N"]
     cols["magnet_volume_mm3"] = one
     cols["magnet_volume_total_mm3"] = one * 4 * cols["N"]
-    cols["magnet_mass_kg"] = cols["magnet_volume_total_mm3"] * 1e-9 * NDFEB_DENSITY
+    cols["magnet_mass_kg"] = cols["magnet_volume_total_mm3"] * 1e-9 * density
     cols["element_volume_mm3"] = math.pi * cols["R2_mm"] ** 2 * cols["h_mm"]
     cheap = [k for k in reqs.stated if REQUIREMENTS[k].stage == "element"]
     _judge(cols, reqs, cheap)
@@ -763,7 +763,8 @@ def design_search(
     started = time.perf_counter()
     if config.requirements is None:
         raise ConfigError("requirements", "the config has no [requirements] section",
-                          "a config with [requirements], e.g. requirements_prototype",
+                          "a config with [requirements], e.g. the shipped 'prototype' "
+                          "(load_requirements)",
                           config.source)  # fmt: skip
     if not (isinstance(top, int) and top >= 1):
         raise ConfigError("top", f"{top!r} is not a positive integer", "integer >= 1", "argument")
@@ -776,7 +777,9 @@ def design_search(
         raise exc.with_source(config.origin(exc.key)) from None
     if reqs.torque_range_Nm is not None:
         cols["torque_target_Nm"] = np.full(cols["N"].size, reqs.torque_range_Nm)
-    batch = _element_stage(cols, search, reqs, use_cache=use_cache, progress=progress)
+    density = config.element.density_kg_m3 if config.element is not None else NDFEB_DENSITY
+    batch = _element_stage(cols, search, reqs, use_cache=use_cache, progress=progress,
+                           density=density)  # fmt: skip
     t_element = time.perf_counter() - started
 
     from ...build import extensions
