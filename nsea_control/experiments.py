@@ -139,7 +139,8 @@ def comparison_plants(
     for k in (config.controller.k_low, config.controller.k_high):
         lin = linear_profile(k, span / k)
         name = f"linear_k{k:g}"
-        ctrl = fixed_gain_controller(config, k, name=name, profile=lin)
+        # python-control refuses a system name with a dot (k_low = 30.5)
+        ctrl = fixed_gain_controller(config, k, name=name.replace(".", "p"), profile=lin)
         plants.append(ComparisonPlant(name, actuator_model(config, spring=lin), ctrl))
     return _deployed(plants, deploy)
 

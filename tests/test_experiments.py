@@ -175,3 +175,15 @@ def test_a_loop_that_diverges_in_a_sine_test_is_flagged_without_bandwidth(paper_
     assert recs["linear_k30"]["stable"] is True
     assert np.isfinite(recs["linear_k30"]["bandwidth_hz"])
     assert not study.success
+
+
+def test_a_linear_sea_at_a_fractional_stiffness_runs_its_frequency_studies():
+    """python-control refuses system names with a dot: k_low = 30.5 crashed with a traceback."""
+    from nsea_control.config import load_config
+    from nsea_control.experiments import tracking_study, transparency_study
+
+    cfg = load_config("paper_sim", overrides=["controller.k_low=30.5"])
+    t = transparency_study(cfg, tau_refs=[0.0], freqs_hz=[1.0, 5.0], progress=False)
+    b = tracking_study(cfg, offsets=[0.0], freqs_hz=[1.0, 30.0], progress=False)
+    assert "linear_k30.5" in t.plants
+    assert "linear_k30.5" in b.plants
