@@ -10,8 +10,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
-from scipy.optimize import brentq
 
 __all__ = ["StepMetrics", "bandwidth", "fundamental", "step_metrics"]
 
@@ -218,6 +216,9 @@ def bandwidth(
     >>> round(float(bandwidth(f, g)), 2)
     9.98
     """
+    from scipy.interpolate import PchipInterpolator  # here: step figures need numpy only
+    from scipy.optimize import brentq
+
     f = np.asarray(freqs_hz, dtype=float)
     g = np.asarray(gain, dtype=float)
     flat = g.reshape(-1, f.size)
