@@ -2,8 +2,8 @@
 
 Convention: every function takes the result object(s) and ``ax=None``; with ``ax=None`` it makes
 a new :class:`matplotlib.figure.Figure` (no pyplot state, safe in scripts and servers), otherwise it
-draws into the given axes. It returns the figure. One module per area (gains, element, simulation);
-all are re-exported here.
+draws into the given axes. It returns the figure. One module per area (gains, element, simulation,
+logs); all are re-exported here.
 """
 
 from .base import new_axes, save_figure
@@ -18,6 +18,7 @@ from .element import (
     plot_slice_vs_3d,
 )
 from .gains import plot_discrete_gains, plot_gains
+from .logs import plot_log_bode, plot_log_overlay, plot_log_response, plot_log_transparency
 from .montecarlo import plot_montecarlo, plot_sensitivity
 from .simulation import (
     plot_simulation,
@@ -35,6 +36,10 @@ __all__ = [
     "plot_force_curve",
     "plot_frozen",
     "plot_gains",
+    "plot_log_bode",
+    "plot_log_overlay",
+    "plot_log_response",
+    "plot_log_transparency",
     "plot_measured_fit",
     "plot_montecarlo",
     "plot_n_study",
