@@ -35,6 +35,7 @@ COMMANDS = (
     "sil",
     "datasheet",
     "compare",
+    "analyze",
     "report",
     "config_cmd",
 )

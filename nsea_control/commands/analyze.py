@@ -1,0 +1,220 @@
+"""``nsea analyze``: a measured log through the studies' protocol, and the model beside it."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+from ._common import add_out_argument, format_table, print_results_location, save_figure
+
+NAME = "analyze"
+HELP = "a measured log: find its tests, compute the studies' metrics, compare with the model"
+DESCRIPTION = """\
+Read LOG (CSV with a header: t_s, tau_ref_Nm, tau_Nm at least; q_rad, current_A, alpha_rad
+optional; SI units), put it on a uniform grid (irregular times and a few missing rows are
+interpolated, and the summary says so), find what it holds and compute, under the studies'
+record keys:
+  steps           (tau_ref between holds) rise_time_s (10-90 %), settling_time_s (2 %, from
+                  the step), overshoot_pct, steady_state_error_Nm (mean of the hold's last
+                  20 %; steady_state_error_se_Nm its standard error), per step
+  stepped sines   (segments of one frequency, >= 2 periods) the fundamental of tau over that
+                  of tau_ref on the last third of each segment's periods; bandwidth_hz (-3 dB
+                  below the lowest-frequency gain) per offset
+  a chirp         (a frequency sweep) the H1 estimate P_xy/P_xx with its coherence in
+                  log-spaced bands, those below --min-coherence dropped; bandwidth_hz
+  imposed motion  (q_rad moving under a constant tau_ref) error_amp_Nm, the fundamental of
+                  tau - tau_ref, per motion frequency (the transparency study's error)
+With --config, the same tests are simulated on the config's actuator and --controller (the
+log's tau_ref as the reference; imposed motion as a sinusoidal velocity of the log's frequency
+and amplitude: the simulator has no table motion) and measured the same way: model vs
+measurement side by side. Writes into DIR:
+  manifest.json     every file of the run with its size and SHA-256
+  summary.json      log, n_samples, duration_s, dt_s, resampled, resampling (what was done),
+                    n_gaps, n_missing, columns, tests (kind, t_start_s, t_end_s, ...),
+                    detected, step / bode / transparency: {"results": [records]} (each
+                    record with source "measured" or "model"), comparison (test, key,
+                    measured, model, difference), controller, notes, success
+  tests.csv         one row per test found: kind, window, description
+  steps.csv         step records (measured, and model with --config)
+  bode.csv          source,method,offset_Nm,amplitude_Nm,freq_hz,gain_db,phase_deg,coherence
+  transparency.csv  source,tau_ref_Nm,freq_hz,velocity_amp_rad_s,error_amp_Nm
+  comparison.csv    test,kind,key,measured,model,difference (with --config)
+  log.png           the measured response, tests shaded; bode.png (with the coherence),
+                    transparency.png, overlay.png (measurement and model, with --config)
+A log that cannot be read (missing column, non-monotonic time, NaN, units that do not fit:
+t in ms, torques in Nmm) or holds no test is refused with one line naming its line or column.
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("log", metavar="LOG", help="the log, a CSV file")
+    parser.add_argument("--config", default=None, metavar="CONFIG",
+                        help="simulate the log's tests on this config (.toml or shipped name) "
+                        "and compare")  # fmt: skip
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="SECTION.KEY=VALUE",
+                        help="override a field of --config (repeatable)")  # fmt: skip
+    parser.add_argument("--controller", default="gs", choices=("gs", "low", "high"),
+                        help="the config's controller to simulate (default: gs)")  # fmt: skip
+    parser.add_argument(
+        "--min-coherence",
+        type=float,
+        default=0.8,
+        metavar="C",
+        help="drop a chirp's bands below this coherence (default: 0.8)",
+    )
+    add_out_argument(parser, "results/analyze")
+
+
+def _config(args):
+    from ..config import load_config
+    from ..exceptions import ConfigError
+
+    if args.config is None:
+        if args.overrides:
+            raise ConfigError(args.overrides[0], "needs --config", "--config CONFIG --set ...",
+                              "--set")  # fmt: skip
+        return None
+    return load_config(args.config, overrides=args.overrides)
+
+
+def _columns(records, keys):
+    return {k: [r[k] for r in records] for k in keys}
+
+
+def _write_tables(out, result) -> None:
+    import numpy as np
+
+    from .._io import csv_text
+
+    data = result.to_dict()
+    t = result.log.t
+    tests = result.detection.tests
+    out.write_text("tests.csv", csv_text({
+        "test": list(range(len(tests))),
+        "kind": [x.kind for x in tests],
+        "t_start_s": [float(t[x.i_start]) for x in tests],
+        "t_end_s": [float(t[x.i_end - 1]) for x in tests],
+        "description": [x.describe() for x in tests],
+    }))  # fmt: skip
+    steps = data["step"]["results"]
+    if steps:
+        keys = ["source", "t_step_s", "tau_from_Nm", "tau_to_Nm", "rise_time_s",
+                "settling_time_s", "overshoot_pct", "steady_state_error_Nm",
+                "steady_state_error_se_Nm", "noise_Nm", "status"]  # fmt: skip
+        out.write_text("steps.csv", csv_text(_columns(steps, keys)))
+    bode = data["bode"]["results"]
+    if bode:
+        cols = {k: [] for k in ("source", "method", "offset_Nm", "amplitude_Nm", "freq_hz",
+                                "gain_db", "phase_deg", "coherence")}  # fmt: skip
+        for r in bode:
+            n = len(r["freq_hz"])
+            for k in ("source", "method", "offset_Nm", "amplitude_Nm"):
+                cols[k] += [r[k]] * n
+            for k in ("freq_hz", "gain_db", "phase_deg"):
+                cols[k] += list(r[k])
+            cols["coherence"] += list(r["coherence"]) if r["coherence"] is not None else [
+                float("nan")] * n  # fmt: skip
+        out.write_text("bode.csv", csv_text({k: np.asarray(v) for k, v in cols.items()}))
+    transparency = data["transparency"]["results"]
+    if transparency:
+        cols = {k: [] for k in ("source", "tau_ref_Nm", "freq_hz", "velocity_amp_rad_s",
+                                "error_amp_Nm")}  # fmt: skip
+        for r in transparency:
+            n = len(r["freq_hz"])
+            cols["source"] += [r["source"]] * n
+            cols["tau_ref_Nm"] += [r["tau_ref_Nm"]] * n
+            for k in ("freq_hz", "velocity_amp_rad_s", "error_amp_Nm"):
+                cols[k] += list(r[k])
+        out.write_text("transparency.csv", csv_text({k: np.asarray(v) for k, v in cols.items()}))
+    rows = data["comparison"]
+    if rows:
+        keys = ["test", "kind", "key", "measured", "model", "difference"]
+        out.write_text("comparison.csv", csv_text(_columns(rows, keys)))
+
+
+def _write_figures(out, result) -> None:
+    from ..plotting import (
+        plot_log_bode,
+        plot_log_overlay,
+        plot_log_response,
+        plot_log_transparency,
+    )
+
+    save_figure(out, "log.png", plot_log_response(result))
+    if result.measured.bode:
+        save_figure(out, "bode.png", plot_log_bode(result))
+    if result.measured.transparency:
+        save_figure(out, "transparency.png", plot_log_transparency(result))
+    if result.model is not None:
+        save_figure(out, "overlay.png", plot_log_overlay(result))
+
+
+def _print_tables(result) -> None:
+    def ms(v):
+        return 1e3 * v if math.isfinite(v) else float("nan")
+
+    recs = result.to_dict()
+    print(result.log.resampling.text)
+    print(f"found {len(result.detection.tests)} tests: {', '.join(result.detection.kinds)}")
+    steps = recs["step"]["results"]
+    if steps:
+        rows = [(r["source"], f"{r['tau_from_Nm']:g} -> {r['tau_to_Nm']:g}", r["t_step_s"],
+                 ms(r["rise_time_s"]), ms(r["settling_time_s"]), r["overshoot_pct"],
+                 r["steady_state_error_Nm"], r["status"]) for r in steps]  # fmt: skip
+        print(format_table(["source", "step [Nm]", "at [s]", "rise [ms]", "settle [ms]",
+                            "overshoot [%]", "ss error [Nm]", "status"], rows))  # fmt: skip
+    bode = recs["bode"]["results"]
+    if bode:
+        rows = [(r["source"], r["method"], r["offset_Nm"], r["amplitude_Nm"], len(r["freq_hz"]),
+                 r["bandwidth_hz"], r["status"]) for r in bode]  # fmt: skip
+        print(format_table(["source", "method", "offset [Nm]", "amplitude [Nm]", "points",
+                            "BW [Hz]", "status"], rows))  # fmt: skip
+    tr = recs["transparency"]["results"]
+    if tr:
+        rows = [(r["source"], r["tau_ref_Nm"], len(r["freq_hz"]), r["peak_error_amp_Nm"],
+                 r["freq_hz"][int(max(range(len(r["freq_hz"])),
+                                      key=lambda k: r["error_amp_Nm"][k]))])
+                for r in tr]  # fmt: skip
+        print(format_table(["source", "tau_ref [Nm]", "points", "peak error [Nm]", "at [Hz]"],
+                           rows))  # fmt: skip
+    comp = recs["comparison"]
+    if comp:
+        rows = [(r["test"], r["key"], r["measured"], r["model"], r["difference"]) for r in comp]
+        print(format_table(["test", "figure", "measured", "model", "model - measured"], rows))
+    for note in result.notes:
+        print(f"note: {note}")
+
+
+def run(args: argparse.Namespace) -> int:
+    from .._io import check_output_dir
+    from .._version import __version__
+    from ..exceptions import ConfigError
+    from ..logs import analyze_log
+    from ._common import output_dir, print_model_line, summary_header, write_summary
+
+    started = time.perf_counter()
+    if not (0.0 < args.min_coherence <= 1.0):
+        raise ConfigError(f"{args.min_coherence:g}", "is out of range", "0 < C <= 1",
+                          "--min-coherence")  # fmt: skip
+    check_output_dir(args.out, flag="--out")
+    config = _config(args)
+    result = analyze_log(args.log, config=config, controller=args.controller,
+                         min_coherence=args.min_coherence)  # fmt: skip
+    with output_dir(args) as out:
+        _write_tables(out, result)
+        _write_figures(out, result)
+        if config is not None:
+            summary = summary_header(config, NAME, started)
+        else:
+            summary = {"command": NAME, "config": None, "config_name": None,
+                       "version": __version__, "runtime_s": None, "extensions": {}}  # fmt: skip
+        summary.update(result.to_dict())
+        summary["runtime_s"] = round(time.perf_counter() - started, 4)
+        write_summary(out, summary)
+    _print_tables(result)
+    if config is not None:
+        print_model_line(config)
+    print_results_location(out)
+    return 0
