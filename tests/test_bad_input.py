@@ -90,6 +90,21 @@ max_R2_mm=-5``             range``
 full disk, file not        ``out/b.csv: cannot write: No space left ...``;     tests/test_output_dir.py
 replaceable, killed        earlier run intact (every publish step, SIGTERM/
                            SIGINT/SIGKILL)
+``nsea analyze``: time      ``log.csv: line 7: t_s = 0.003 s is before the      tests/test_analyze.py
+not monotonic              previous sample's 0.004 s (line 6)``
+``nsea analyze``: required ``log.csv: tau_Nm: required column missing``        tests/test_analyze.py
+column missing
+``nsea analyze``: NaN,     ``log.csv: line 9: non-finite value (tau_Nm =       tests/test_analyze.py
+text, empty field          nan)``; ``line 12: tau_ref_Nm: 'zero' is not a
+                           number``
+``nsea analyze``: time in  ``t_ms: ... looks like milliseconds, convert to     tests/test_analyze.py
+ms (header or values)      seconds``; ``t_s: median sample interval 1 s``
+``nsea analyze``: torque   ``tau_ref_Nm (line 52): 1000 Nm: looks like Nmm,    tests/test_analyze.py
+in Nmm (values, header,    convert to Nm`` (with a config: beyond twice its
+against the reference)     profile's range)
+``nsea analyze``: no test  ``log.csv: tau_ref_Nm: no test found in the log``   tests/test_analyze.py
+``nsea analyze``: a gap of ``log.csv: line 122: 0.801 s without a sample``     tests/test_analyze.py
+800 samples
 TOML with a BOM            read as if it had none                              test_a_toml_file_with_a_bom_is_read
 ``overrides="lqr.R=0.1"``  one item (not 9 letters)                            API overrides-string-is-one-item
 ``overrides=5``            ``argument: overrides: expected a list of ...``     API overrides-not-a-list
