@@ -11,7 +11,7 @@ by least squares, -3 dB bandwidth), with what a noisy measurement needs on top:
   the overshoot from a parabola fitted to the raw samples around the peak (the raw maximum of
   a noisy record overstates it by about 3 sigma); the steady-state error is
   the mean of the last :data:`TAIL_FRACTION` of the hold (the study's final value, averaged:
-  its standard error is sigma / sqrt(N));
+  its standard error is sigma / sqrt(N), sigma the noise read from the hold's last half);
 - stepped sines: fundamental of ``tau`` over that of ``tau_ref`` on the analysed periods;
 - a chirp: the H1 estimate ``P_xy / P_xx`` with its coherence (:mod:`.spectral`, the whole
   record as one segment, averaged over frequency bands), bands below the coherence threshold
@@ -188,14 +188,20 @@ def step_records(
     size = np.abs(b - a)
     valid = col < n[:, None]
     after = valid & (T >= -1e-9 * dt[:, None])
-    # noise: median absolute second difference over the hold
-    ok2 = after[:, 2:] & after[:, :-2]
-    d2 = np.diff(Y, 2, axis=1)
+    # the hold's last half is settled: the median absolute second difference there is the
+    # noise (robust, blind to a slow drift); its last 20 % averaged is the steady state
+    n_after = after.sum(axis=1)
+    n_tail = np.minimum(np.maximum(5, np.round(TAIL_FRACTION * n_after)), n).astype(int)
+    n_half = np.minimum(np.maximum(n_tail, np.round(0.5 * n_after)), n).astype(int)
+    k = np.arange(int(n_half.max()))[None, :]
+    Yt = np.take_along_axis(Y, np.minimum((n - n_half)[:, None] + k, L - 1), axis=1)
+    in_half = k < n_half[:, None]
+    in_tail = in_half & (k >= (n_half - n_tail)[:, None])
+    tail_mean = np.sum(np.where(in_tail, Yt, 0.0), axis=1) / n_tail
+    ok2 = in_half[:, 2:]
+    d2 = np.diff(Yt, 2, axis=1)
     med = _row_median(d2, ok2)
     sigma = 1.4826 * _row_median(np.abs(d2 - med[:, None]), ok2) / np.sqrt(6.0)
-    n_tail = np.minimum(np.maximum(5, np.round(TAIL_FRACTION * after.sum(axis=1))), n)
-    tail = valid & (col >= (n - n_tail)[:, None])
-    tail_mean = np.sum(Y * tail, axis=1) / tail.sum(axis=1)
     rise, settling, overshoot = np.full(B, np.nan), np.full(B, np.nan), np.full(B, np.nan)
     smooth = (sigma > 0.05 * band * size) & (n >= 2 * _LIGHT + 1)
     raw = np.flatnonzero(~smooth)
@@ -220,19 +226,19 @@ def step_records(
                                              rise[sub], dt[sub])  # fmt: skip
     return [
         {
-            "t_step_s": float(t_step[k]),
-            "tau_from_Nm": float(a[k]),
-            "tau_to_Nm": float(b[k]),
-            "rise_time_s": float(rise[k]),
-            "settling_time_s": float(settling[k]),
-            "overshoot_pct": float(overshoot[k]),
-            "steady_state_error_Nm": float(tail_mean[k] - b[k]),
-            "steady_state_error_se_Nm": float(sigma[k] / np.sqrt(tail[k].sum())),
-            "noise_Nm": float(sigma[k]),
-            "smoothed": bool(smooth[k]),
-            "status": "ok" if np.isfinite(settling[k]) else "not settled",
+            "t_step_s": float(t_step[j]),
+            "tau_from_Nm": float(a[j]),
+            "tau_to_Nm": float(b[j]),
+            "rise_time_s": float(rise[j]),
+            "settling_time_s": float(settling[j]),
+            "overshoot_pct": float(overshoot[j]),
+            "steady_state_error_Nm": float(tail_mean[j] - b[j]),
+            "steady_state_error_se_Nm": float(sigma[j] / np.sqrt(n_tail[j])),
+            "noise_Nm": float(sigma[j]),
+            "smoothed": bool(smooth[j]),
+            "status": "ok" if np.isfinite(settling[j]) else "not settled",
         }
-        for k in range(B)
+        for j in range(B)
     ]
 
 
