@@ -16,7 +16,7 @@ __all__ = [
 ]
 
 _KIND_COLOR = {"step": "C0", "sine": "C1", "chirp": "C2", "transparency": "C4"}
-_MAX_POINTS = 20000
+_MAX_POINTS = 4000
 """Samples drawn per line at most: longer records are drawn as their min/max envelope."""
 
 
