@@ -83,12 +83,11 @@ def _columns(records, keys):
     return {k: [r[k] for r in records] for k in keys}
 
 
-def _write_tables(out, result) -> None:
+def _write_tables(out, result, data) -> None:
     import numpy as np
 
     from .._io import csv_text
 
-    data = result.to_dict()
     t = result.log.t
     tests = result.detection.tests
     out.write_text("tests.csv", csv_text({
@@ -151,11 +150,20 @@ def _write_figures(out, result) -> None:
         save_figure(out, "overlay.png", plot_log_overlay(result))
 
 
-def _print_tables(result) -> None:
+_MAX_ROWS = 20
+"""Rows printed per table (the CSV files hold every one)."""
+
+
+def _print(headers, rows, csv_name: str) -> None:
+    print(format_table(headers, rows[:_MAX_ROWS]))
+    if len(rows) > _MAX_ROWS:
+        print(f"... {len(rows) - _MAX_ROWS} more rows in {csv_name}")
+
+
+def _print_tables(result, recs) -> None:
     def ms(v):
         return 1e3 * v if math.isfinite(v) else float("nan")
 
-    recs = result.to_dict()
     print(result.log.resampling.text)
     print(f"found {len(result.detection.tests)} tests: {', '.join(result.detection.kinds)}")
     steps = recs["step"]["results"]
@@ -163,26 +171,27 @@ def _print_tables(result) -> None:
         rows = [(r["source"], f"{r['tau_from_Nm']:g} -> {r['tau_to_Nm']:g}", r["t_step_s"],
                  ms(r["rise_time_s"]), ms(r["settling_time_s"]), r["overshoot_pct"],
                  r["steady_state_error_Nm"], r["status"]) for r in steps]  # fmt: skip
-        print(format_table(["source", "step [Nm]", "at [s]", "rise [ms]", "settle [ms]",
-                            "overshoot [%]", "ss error [Nm]", "status"], rows))  # fmt: skip
+        _print(["source", "step [Nm]", "at [s]", "rise [ms]", "settle [ms]", "overshoot [%]",
+                "ss error [Nm]", "status"], rows, "steps.csv")  # fmt: skip
     bode = recs["bode"]["results"]
     if bode:
         rows = [(r["source"], r["method"], r["offset_Nm"], r["amplitude_Nm"], len(r["freq_hz"]),
                  r["bandwidth_hz"], r["status"]) for r in bode]  # fmt: skip
-        print(format_table(["source", "method", "offset [Nm]", "amplitude [Nm]", "points",
-                            "BW [Hz]", "status"], rows))  # fmt: skip
+        _print(["source", "method", "offset [Nm]", "amplitude [Nm]", "points", "BW [Hz]",
+                "status"], rows, "bode.csv")  # fmt: skip
     tr = recs["transparency"]["results"]
     if tr:
         rows = [(r["source"], r["tau_ref_Nm"], len(r["freq_hz"]), r["peak_error_amp_Nm"],
                  r["freq_hz"][int(max(range(len(r["freq_hz"])),
                                       key=lambda k: r["error_amp_Nm"][k]))])
                 for r in tr]  # fmt: skip
-        print(format_table(["source", "tau_ref [Nm]", "points", "peak error [Nm]", "at [Hz]"],
-                           rows))  # fmt: skip
+        _print(["source", "tau_ref [Nm]", "points", "peak error [Nm]", "at [Hz]"], rows,
+               "transparency.csv")  # fmt: skip
     comp = recs["comparison"]
     if comp:
         rows = [(r["test"], r["key"], r["measured"], r["model"], r["difference"]) for r in comp]
-        print(format_table(["test", "figure", "measured", "model", "model - measured"], rows))
+        _print(["test", "figure", "measured", "model", "model - measured"], rows,
+               "comparison.csv")  # fmt: skip
     for note in result.notes:
         print(f"note: {note}")
 
@@ -202,18 +211,19 @@ def run(args: argparse.Namespace) -> int:
     config = _config(args)
     result = analyze_log(args.log, config=config, controller=args.controller,
                          min_coherence=args.min_coherence)  # fmt: skip
+    data = result.to_dict()
     with output_dir(args) as out:
-        _write_tables(out, result)
+        _write_tables(out, result, data)
         _write_figures(out, result)
         if config is not None:
             summary = summary_header(config, NAME, started)
         else:
             summary = {"command": NAME, "config": None, "config_name": None,
                        "version": __version__, "runtime_s": None, "extensions": {}}  # fmt: skip
-        summary.update(result.to_dict())
+        summary.update(data)
         summary["runtime_s"] = round(time.perf_counter() - started, 4)
         write_summary(out, summary)
-    _print_tables(result)
+    _print_tables(result, data)
     if config is not None:
         print_model_line(config)
     print_results_location(out)

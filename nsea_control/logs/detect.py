@@ -362,7 +362,7 @@ def _periodic_tests(t, x, i0, i1, kind, level=None) -> tuple[list[LogTest], list
         m = max(a, _index(t, s.t1 - n_meas / s.freq))
         if kind == "sine":  # offset and amplitude: least squares over the analysed periods
             mean, phasor = fundamental(t[a:b], x[a:b][None], s.freq, t_start=float(t[m]))
-            tests.append(SineTest(a, b, m, s.freq, _snap(mean[0], s.amplitude),
+            tests.append(SineTest(a, b, m, s.freq, _snap(mean[0], s.amplitude, 1e-4),
                                   float(abs(phasor[0])), float(periods)))  # fmt: skip
         else:
             tests.append(MotionTest(a, b, m, s.freq, float(level), float(periods)))
