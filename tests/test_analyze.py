@@ -422,6 +422,8 @@ def test_nsea_analyze_writes_summary_tables_and_figures(step_log, tmp_path, caps
     summary = json.loads((out / "summary.json").read_text())
     assert summary["command"] == "analyze"
     assert summary["config"] is None
+    assert summary["success"] is True
+    assert summary["message"] == "ok"
     assert summary["detected"] == ["step"]
     assert summary["n_samples"] == step_log["t"].size
     assert set(summary["files"]) >= {"tests.csv", "steps.csv", "log.png", "summary.json"}

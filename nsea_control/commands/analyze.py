@@ -34,7 +34,9 @@ measurement side by side. Writes into DIR:
                     n_gaps, n_missing, columns, tests (kind, t_start_s, t_end_s, ...),
                     detected, step / bode / transparency: {"results": [records]} (each
                     record with source "measured" or "model"), comparison (test, key,
-                    measured, model, difference), controller, notes, success
+                    measured, model, difference), controller, notes, success and
+                    message (the measured tests whose status is not "ok": a step that did
+                    not settle, a response that never fell 3 dB)
   tests.csv         one row per test found: kind, window, description
   steps.csv         step records (measured, and model with --config)
   bode.csv          source,method,offset_Nm,amplitude_Nm,freq_hz,gain_db,phase_deg,coherence

@@ -123,9 +123,19 @@ class LogAnalysis:
         out["controller"] = self.prediction.controller if self.prediction is not None else None
         out["comparison"] = self.comparison()
         out["notes"] = list(self.notes)
-        out["success"] = True
+        out["message"] = self.message
+        out["success"] = self.message == "ok"
         out["version"] = self.version
         return out
+
+    @property
+    def message(self) -> str:
+        """``"ok"``, or the tests whose figures are not all there, with their status (a step
+        that did not settle, a frequency response that never fell 3 dB)."""
+        recs = self.measured.records()
+        bad = [f"{_label(kind, r)}: {r['status']}" for kind in ("step", "bode", "transparency")
+               for r in recs[kind] if r["status"] != "ok"]  # fmt: skip
+        return "ok" if not bad else "; ".join(bad)
 
     def plot(self, ax=None):
         """The measured response with its tests marked."""
