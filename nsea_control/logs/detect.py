@@ -31,6 +31,7 @@ from .resample import UniformLog
 __all__ = [
     "CHIRP_PAD_S",
     "FREQ_TOL",
+    "MAX_NOTES",
     "MAX_TRANSITION",
     "MEASURE_FRACTION",
     "MIN_FLAT_S",
@@ -64,6 +65,8 @@ MIN_SWEEP = 1.5
 MEASURE_FRACTION = 1.0 / 3.0
 """Fraction of a constant-frequency segment's whole periods analysed (the last ones; the first
 two thirds settle, as the tracking study's 4 settle + 2 measured periods)."""
+MAX_NOTES = 10
+"""Notes kept about stretches not analysed (the rest counted)."""
 _REL_TOL = 1e-6
 """Flat: sample-to-sample change below this fraction of the reference's span (+ 1e-12 Nm)."""
 
@@ -454,9 +457,12 @@ def detect_tests(log: UniformLog) -> Detection:
         q = log.q
         dq = np.abs(np.diff(q))
         quantum = float(dq[dq > 0].min()) if np.any(dq > 0) else 0.0
+        d2 = np.diff(q, 2)
+        sigma = 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / np.sqrt(6.0)
+        moving_q = max(1e-4, 5 * quantum, 10 * sigma)  # [rad]: beyond encoder steps and noise
         for a, b in flats:
             seg = q[a:b]
-            if np.ptp(seg) > max(1e-4, 5 * quantum):
+            if np.ptp(seg) > moving_q:
                 found, why = _periodic_tests(t, q, a, b, "transparency",
                                              level=float(np.median(ref[a:b])))  # fmt: skip
                 tests += found
@@ -471,4 +477,6 @@ def detect_tests(log: UniformLog) -> Detection:
                           "steps, stepped sines or a chirp in tau_ref_Nm, or output motion in "
                           "q_rad under a constant tau_ref_Nm", log.source)  # fmt: skip
     tests.sort(key=lambda x: x.i_start)
+    if len(notes) > MAX_NOTES:
+        notes = [*notes[:MAX_NOTES], f"... and {len(notes) - MAX_NOTES} more such stretches"]
     return Detection(tuple(tests), tuple(notes))
