@@ -74,7 +74,9 @@ def _grid(config: Config, ctrl, log_dt: float) -> tuple[float, int]:
     if all(divides(dt, p) for p in periods):
         return dt, every
     base = min(periods)  # the faster loop's period, split into whole steps
-    return base / math.ceil(base / dt0 - 1e-9), 0
+    dt = base / math.ceil(base / dt0 - 1e-9)
+    every = round(log_dt / dt)
+    return dt, every if every >= 1 and abs(every * dt - log_dt) <= 1e-6 * log_dt else 0
 
 
 def _buckets(lengths: list[int]) -> list[list[int]]:
