@@ -112,7 +112,7 @@ def _run(log: Path, out: Path, *extra: str) -> tuple[float, float, dict]:
 
 
 def _stages(log: Path, out: Path) -> dict[str, float]:
-    """Wall time [s] of each stage of one run, in-process (imports excluded)."""
+    """CPU time [s] of each stage of one run, in-process (imports excluded)."""
     from nsea_control._io import OutputDir
     from nsea_control.commands.analyze import _write_figures, _write_tables
     from nsea_control.logs import detect_tests, measure_tests, read_log, resample_log
@@ -120,37 +120,41 @@ def _stages(log: Path, out: Path) -> dict[str, float]:
     from nsea_control.logs.measures import LogMetrics
 
     times = {}
-    t0 = time.perf_counter()
+    clock = time.process_time
+    t0 = clock()
     raw = read_log(log)
-    times["read the CSV (read_log)"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    times["read the CSV (read_log)"] = clock() - t0
+    t0 = clock()
     uniform = resample_log(raw)
     detection = detect_tests(uniform)
-    times["uniform grid and detection"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    times["uniform grid and detection"] = clock() - t0
+    t0 = clock()
     empty = LogAnalysis(uniform, detection, LogMetrics("measured", (), (), ()))
     measured = measure_tests(detection.tests, empty.windows(), source="measured")
-    times["figures of merit of every test"] = time.perf_counter() - t0
+    times["figures of merit of every test"] = clock() - t0
     result = LogAnalysis(uniform, detection, measured)
-    t0 = time.perf_counter()
+    t0 = clock()
     data = result.to_dict()
-    times["summary records (bandwidths)"] = time.perf_counter() - t0
+    times["summary records (bandwidths)"] = clock() - t0
     with OutputDir(out) as staged:
-        t0 = time.perf_counter()
+        t0 = clock()
         _write_tables(staged, result, data)
-        times["CSV tables"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
+        times["CSV tables"] = clock() - t0
+        t0 = clock()
         _write_figures(staged, result)
-        times["figures (3 PNG)"] = time.perf_counter() - t0
+        times["figures (3 PNG)"] = clock() - t0
     return times
 
 
 def _import_seconds(code: str) -> float:
-    """Wall time of ``code`` (imports) in a fresh interpreter [s]."""
-    proc = subprocess.run([sys.executable, "-c", f"import time; t = time.perf_counter(); {code}; "
-                           "print(time.perf_counter() - t)"], capture_output=True, text=True,
-                          check=True)  # fmt: skip
-    return float(proc.stdout.split()[-1])
+    """CPU time of ``code`` (imports) in a fresh interpreter [s], median of 3."""
+    runs = []
+    for _ in range(3):
+        proc = subprocess.run([sys.executable, "-c", f"import time; t = time.process_time(); "
+                               f"{code}; print(time.process_time() - t)"], capture_output=True,
+                              text=True, check=True)  # fmt: skip
+        runs.append(float(proc.stdout.split()[-1]))
+    return statistics.median(runs)
 
 
 BASE_IMPORTS = (
@@ -189,11 +193,12 @@ def main() -> int:
     print(f"| whole command (wall, min {min(walls):.2f}, max {max(walls):.2f}) | {median:.2f} | "
           f"< {TARGET_S:g} s {'met' if ok else 'MISSED'} |")  # fmt: skip
     print(f"| whole command, CPU time (user + system) | {statistics.median(cpus):.2f} | |")
-    print(f"| imports: numpy, matplotlib, nsea_control.logs and .plotting | {imports:.2f} | |")
-    print(f"| import of scipy.interpolate and .optimize on top (bandwidth) | "
+    print(f"| imports: numpy, matplotlib, nsea_control.logs and .plotting (CPU) | {imports:.2f} "
+          "| |")  # fmt: skip
+    print(f"| import of scipy.interpolate and .optimize on top, for bandwidth() (CPU) | "
           f"{max(scipy_s - imports, 0.0):.2f} | |")  # fmt: skip
     for name, seconds in stages.items():
-        print(f"| {name} (in-process) | {seconds:.2f} | |")
+        print(f"| {name} (in-process, CPU) | {seconds:.2f} | |")
     print(f"| whole command with --config paper_sim (wall, one run) | {cfg_wall:.2f} | none |")
     print()
     print(
