@@ -150,8 +150,8 @@ def _pad(rows: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 def step_records(
     windows: list[Window], tests: list[StepTest], *, band: float = SETTLING_BAND
 ) -> list[dict[str, Any]]:
-    """Step figures of many steps at once (one batch of arrays, whatever their number), under
-    the step study's keys.
+    """Step figures of many steps at once (a few batches of arrays, whatever their number),
+    under the step study's keys.
 
     Parameters
     ----------
@@ -174,6 +174,24 @@ def step_records(
     """
     if not tests:
         return []
+    # batches of windows of similar length (one long hold would pad every row to its length)
+    lengths = np.array([w.t.size for w in windows])
+    order = np.argsort(lengths, kind="stable")
+    out: list[dict[str, Any] | None] = [None] * len(tests)
+    start = 0
+    while start < order.size:
+        stop = start + int(np.searchsorted(lengths[order[start:]], 1.25 * lengths[order[start]],
+                                           side="right"))  # fmt: skip
+        chosen = order[start:stop]
+        recs = _step_batch([windows[j] for j in chosen], [tests[j] for j in chosen], band)
+        for j, r in zip(chosen, recs, strict=True):
+            out[j] = r
+        start = stop
+    return out  # type: ignore[return-value]
+
+
+def _step_batch(windows: list[Window], tests: list[StepTest], band: float) -> list[dict]:
+    """:func:`step_records` of windows of similar length, as one array."""
     dt = np.array([(w.t[-1] - w.t[0]) / (w.t.size - 1) for w in windows])
     Y, n = _pad([np.asarray(w.tau, dtype=float) for w in windows])
     B, L = Y.shape
