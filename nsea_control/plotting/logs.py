@@ -38,11 +38,13 @@ def _axes(ax, *, nrows=1, ncols=1, figsize=(7.0, 4.5), sharex=False, margins=Non
     return fig, axes
 
 
-def _plain_log_x(axes) -> None:
-    """Frequency ticks as plain numbers (1, 10, 100), no minor labels (mathtext is slow)."""
+def _plain_log(axes, *, y: bool = False) -> None:
+    """Log-axis ticks as plain numbers (1, 10, 100; 0.01, 0.1), no minor labels: the default
+    10^x labels are mathtext, whose parser alone costs a large part of drawing a figure."""
     for a in np.atleast_1d(axes).ravel():
-        a.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-        a.xaxis.set_minor_formatter(NullFormatter())
+        for axis in (a.xaxis, a.yaxis) if y else (a.xaxis,):
+            axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            axis.set_minor_formatter(NullFormatter())
 
 
 def _envelope(t: np.ndarray, y: np.ndarray, n_max: int = _MAX_POINTS):
@@ -151,7 +153,7 @@ def plot_log_bode(analysis, *, ax=None) -> Figure:
     ac.set_xlabel("frequency [Hz]")
     for a in axes:
         a.grid(True, which="both", alpha=0.3)
-    _plain_log_x(axes)
+    _plain_log(axes)
     am.legend(loc="lower left", fontsize="x-small")
     ac.legend(loc="lower left", fontsize="x-small")
     am.set_title("Frequency response from the log (dashed: model)")
@@ -179,7 +181,7 @@ def plot_log_transparency(analysis, *, ax=None) -> Figure:
     a.set_xlabel("output motion frequency [Hz]")
     a.set_ylabel("torque error amplitude [Nm]")
     a.grid(True, which="both", alpha=0.3)
-    _plain_log_x(a)
+    _plain_log(a, y=True)
     a.legend(loc="best", fontsize="small")
     a.set_title("Transparency from the log (lower is more transparent)")
     return fig
