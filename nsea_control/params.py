@@ -1100,6 +1100,18 @@ class UncertaintyParams(_Params):
     )
     """Relative spread of a factor on the plant's spring torque (and stiffness) [-]: magnet
     remanence and gap errors; the controller keeps the nominal profile (a model mismatch)."""
+    friction_rel: float = _param(
+        0.0, lo=0, hi=1, hi_open=True,
+        doc="relative spread of the Coulomb and Stribeck friction torques",
+    )  # fmt: skip
+    """Relative spread of one factor on ``[friction] tau_c_Nm`` and ``tau_s_Nm`` [-] (needs
+    them above 0)."""
+    remanence_rel: float = _param(
+        0.0, lo=0, hi=1, hi_open=True, doc="relative spread of the magnets' remanence"
+    )
+    """Relative spread of the magnets' remanence ``B_r`` [-]: repelling magnets push with the
+    product of their remanences, so the spring torque (and stiffness) scales with the factor
+    squared, on top of ``profile_scale_rel``."""
     max_overshoot_pct: float = _param(20.0, lo=0, hi=1e3, unit="%", doc="yield: largest overshoot")
     """Yield limit: largest overshoot of any step [%]."""
     max_settling_time_s: float = _param(
@@ -1118,7 +1130,8 @@ class UncertaintyParams(_Params):
 
     def _check(self) -> None:
         reach = 3.0 if self.distribution == "normal" else 1.0
-        for name in ("I_m_rel", "R_m_rel", "g_m_rel", "profile_scale_rel"):
+        for name in ("I_m_rel", "R_m_rel", "g_m_rel", "profile_scale_rel", "friction_rel",
+                     "remanence_rel"):  # fmt: skip
             rel = getattr(self, name)
             if reach * rel >= 1.0:
                 self._fail(

@@ -220,3 +220,29 @@ def test_a_spring_factor_leaves_the_steady_state_torque_the_rest_equations_predi
     final = st.metrics[..., METRICS.index("steady_state_error_Nm")] + r
     np.testing.assert_allclose(final, predicted, rtol=1e-6)
     assert np.ptp(f) > 0.05  # the samples do differ
+
+
+def test_remanence_scales_the_spring_torque_by_its_square_and_friction_its_coulomb_part():
+    cfg = _config("friction.tau_c_Nm=0.002", "friction.tau_s_Nm=0.003", "friction.w_s_rad_s=1",
+                  "friction.w_eps_rad_s=0.02")  # fmt: skip
+    nominal = sample_models(cfg, np.ones((1, 6)))[0]
+    m = sample_models(cfg, np.array([[1.0, 1.0, 1.0, 1.0, 1.5, 0.9]]))[0]
+    alpha = np.linspace(-0.1, 0.1, 7)
+    np.testing.assert_allclose(m.spring.tau(alpha), 0.81 * nominal.spring.tau(alpha), rtol=1e-12)
+    assert m.friction.tau_c == pytest.approx(1.5 * 0.002)
+    assert m.friction.tau_s == pytest.approx(1.5 * 0.003)
+    assert m.friction.R_m == nominal.friction.R_m
+
+
+def test_new_spreads_leave_the_draws_of_the_others_unchanged():
+    base = draw_factors(_config("uncertainty.I_m_rel=0.1", "uncertainty.g_m_rel=0.05"), 50, 7)
+    more = draw_factors(_config("uncertainty.I_m_rel=0.1", "uncertainty.g_m_rel=0.05",
+                                "uncertainty.remanence_rel=0.02"), 50, 7)  # fmt: skip
+    np.testing.assert_array_equal(base[:, :4], more[:, :4])
+    assert np.all(np.abs(more[:, 5] - 1.0) <= 0.02)
+    assert np.ptp(more[:, 5]) > 0.02
+
+
+def test_a_friction_spread_without_friction_is_refused_naming_the_field():
+    with pytest.raises(ConfigError, match=r"uncertainty.friction_rel.*tau_s_Nm = 0"):
+        montecarlo_study(_config("uncertainty.friction_rel=0.1"), 2, seed=1)

@@ -1,13 +1,14 @@
 """Monte Carlo of the step study over the plant's parameter spread (``nsea montecarlo``).
 
-Each sample draws multiplicative factors on the plant's ``I_m``, ``R_m``, ``g_m`` and spring
-torque from ``[uncertainty]`` (:class:`~nsea_control.params.UncertaintyParams`); the controllers
-stay the nominal design, as flashed. Every sample runs the config's step levels under every
-compared controller. The samples are drawn at once from one seed, then cut into chunks of
-``chunk_samples``; each chunk is one compiled batch (:func:`nsea_control.sim.simulate`) run where
-the scheduler says (:mod:`.executor`) and stored on disk as it finishes, so that an interrupted
-run resumes without redoing finished chunks. A scenario's result does not depend on its batch,
-so the same seed gives the same numbers, bit for bit, for any chunking and any scheduler.
+Each sample draws multiplicative factors on the plant's ``I_m``, ``R_m``, ``g_m``, spring
+torque, Coulomb/Stribeck friction and magnet remanence from ``[uncertainty]``
+(:class:`~nsea_control.params.UncertaintyParams`); the controllers stay the nominal design,
+as flashed. Every sample runs the config's step levels under every compared controller. The
+samples are drawn at once from one seed, then cut into chunks of ``chunk_samples``; each chunk
+is one compiled batch (:func:`nsea_control.sim.simulate`) run where the scheduler says
+(:mod:`.executor`) and stored on disk as it finishes, so that an interrupted run resumes
+without redoing finished chunks. A scenario's result does not depend on its batch, so the same
+seed gives the same numbers, bit for bit, for any chunking and any scheduler.
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ __all__ = [
     "sample_step_metrics",
 ]
 
-PARAMETERS = ("I_m", "R_m", "g_m", "profile_scale")
+PARAMETERS = ("I_m", "R_m", "g_m", "profile_scale", "friction", "remanence")
 """Factors a sample draws, in column order; ``[uncertainty] <name>_rel`` sets each spread."""
 METRICS = ("rise_time_s", "settling_time_s", "overshoot_pct", "steady_state_error_Nm", "ok")
 """Per-scenario figures, in the order of the last axis of :attr:`MonteCarloStudy.metrics`."""
@@ -65,43 +66,58 @@ def draw_factors(config: Config, n_samples: int, seed: int) -> np.ndarray:
     >>> cfg = load_config("paper_sim", overrides=["uncertainty.I_m_rel=0.1"])
     >>> f = draw_factors(cfg, 1000, seed=1)
     >>> f.shape, bool(f[:, 0].min() >= 0.9), bool(np.all(f[:, 1:] == 1.0))
-    ((1000, 4), True, True)
+    ((1000, 6), True, True)
+
+    The first four factors come from ``default_rng(seed)``, the later ones from
+    ``default_rng([seed, 1])``: adding a parameter did not change the draws of the others.
     """
     u = config.uncertainty
     rel = np.array([u.I_m_rel, u.R_m_rel, u.g_m_rel, u.profile_scale_rel])
-    rng = np.random.default_rng(seed)
-    if u.distribution == "uniform":
-        z = rng.uniform(-1.0, 1.0, (n_samples, rel.size))
-    else:
-        z = np.clip(rng.standard_normal((n_samples, rel.size)), -3.0, 3.0)
-    return 1.0 + rel * z
+    extra = np.array([u.friction_rel, u.remanence_rel])
+    z = _standard(u.distribution, np.random.default_rng(seed), (n_samples, rel.size))
+    z2 = _standard(u.distribution, np.random.default_rng([seed, 1]), (n_samples, extra.size))
+    return 1.0 + np.concatenate([rel, extra]) * np.concatenate([z, z2], axis=1)
+
+
+def _standard(distribution: str, rng: np.random.Generator, shape) -> np.ndarray:
+    if distribution == "uniform":
+        return rng.uniform(-1.0, 1.0, shape)
+    return np.clip(rng.standard_normal(shape), -3.0, 3.0)
 
 
 def sample_models(config: Config, factors: np.ndarray, profile: Profile | None = None):
     """The actuator of each sample: the config's whole composition (drive, friction, gearbox,
     load, sensors, the ``[plant]`` spring) with ``I_m``, ``R_m``, ``g_m`` (and a current loop's
-    back-EMF constant, which is ``g_m``) and the spring torque scaled by the sample's factors.
+    back-EMF constant, which is ``g_m``), the Coulomb and Stribeck torques and the spring torque
+    (``profile_scale x remanence^2``) scaled by the sample's factors.
 
     Examples
     --------
     >>> from nsea_control import load_config
     >>> cfg = load_config("paper_sim", ["friction.tau_s_Nm=0.03"])
-    >>> m = sample_models(cfg, np.array([[1.1, 1.0, 0.9, 1.2]]))[0]
+    >>> m = sample_models(cfg, np.array([[1.1, 1.0, 0.9, 1.2, 1.5, 1.0]]))[0]
     >>> type(m.friction).__name__, round(m.motor.g_m / cfg.actuator.g_m, 6)
     ('StribeckFriction', 0.9)
+    >>> round(m.friction.tau_s, 6)
+    0.045
     """
     profile = profile if profile is not None else profile_from_config(config)
     base = actuator_model(config, spring=plant_profile(config, profile))
     models = []
     for f in np.asarray(factors, dtype=float).tolist():
+        f = [*f, 1.0, 1.0][: len(PARAMETERS)]  # factors of an older run: the later ones nominal
         drive = base.drive
         if hasattr(drive, "k_e"):
             drive = dataclasses.replace(drive, k_e=drive.k_e * f[2])
+        friction = dataclasses.replace(base.friction, R_m=base.friction.R_m * f[1])
+        if hasattr(friction, "tau_c"):
+            friction = dataclasses.replace(friction, tau_c=friction.tau_c * f[4],
+                                           tau_s=friction.tau_s * f[4])  # fmt: skip
         models.append(base.replace(
             motor=dataclasses.replace(base.motor, I_m=base.motor.I_m * f[0],
                                       g_m=base.motor.g_m * f[2]),
-            friction=dataclasses.replace(base.friction, R_m=base.friction.R_m * f[1]),
-            drive=drive, spring=scaled_profile(base.spring, f[3])))  # fmt: skip
+            friction=friction, drive=drive,
+            spring=scaled_profile(base.spring, f[3] * f[5] ** 2)))  # fmt: skip
     return models
 
 
@@ -355,6 +371,12 @@ def montecarlo_study(
         raise ConfigError("samples", f"{n_samples!r} is not a positive integer", ">= 1",
                           "argument")  # fmt: skip
     sched = scheduler if isinstance(scheduler, Scheduler) else parse_scheduler(scheduler)
+    if config.uncertainty.friction_rel > 0 and config.friction.tau_s_Nm == 0:
+        raise ConfigError("uncertainty.friction_rel",
+                          f"{config.uncertainty.friction_rel:g} spreads a friction the config "
+                          "does not have ([friction] tau_s_Nm = 0)",
+                          "0, or [friction] tau_c_Nm / tau_s_Nm above 0",
+                          config.origin("uncertainty.friction_rel"))  # fmt: skip
     factors = draw_factors(config, int(n_samples), seed)
     sample_models(config, factors[:1])  # refuse a composition that cannot run, before running
     size = config.uncertainty.chunk_samples
