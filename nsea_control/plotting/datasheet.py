@@ -91,21 +91,28 @@ def plot_feasible(s, ax=None) -> Figure:
 
 
 def plot_impedance(z, ax=None) -> Figure:
-    """|Z| and Re Z against frequency per preload, continuous (solid) and sampled (dashed)."""
-    fig, (a1, a2) = new_axes(ax, nrows=2, figsize=(7.5, 6.0), sharex=True)
+    """|Z|, its phase and Re Z against frequency per preload, continuous (solid) and sampled
+    (dashed)."""
+    fig, (a1, a3, a2) = new_axes(ax, nrows=3, figsize=(7.5, 8.0), sharex=True)
     for i, t0 in enumerate(z.preloads_Nm):
         c = f"C{i % 10}"
         a1.loglog(z.freqs_hz, np.abs(z.Z_continuous[i]), color=c, label=f"{t0:.3g} Nm")
         a1.loglog(z.freqs_hz, np.abs(z.Z_sampled[i]), color=c, ls="--")
+        a3.semilogx(z.freqs_hz, np.degrees(np.angle(z.Z_continuous[i])), color=c)
+        a3.semilogx(z.freqs_hz, np.degrees(np.angle(z.Z_sampled[i])), color=c, ls="--")
         a2.semilogx(z.freqs_hz, z.Z_continuous[i].real, color=c)
         a2.semilogx(z.freqs_hz, z.Z_sampled[i].real, color=c, ls="--")
     a2.axhline(0.0, color="k", lw=0.8)
+    for y in (-90.0, 90.0):
+        a3.axhline(y, color="0.6", lw=0.6, ls=":")
     a1.set_ylabel("|Z| [Nm s/rad]")
+    a3.set_ylabel("phase of Z [deg]")
+    a3.set_ylim(-180, 180)
     a2.set_ylabel("Re Z [Nm s/rad]")
     a2.set_yscale("symlog", linthresh=1e-3)
     a2.set_xlabel("frequency [Hz]")
     a1.set_title(f"output impedance at constant tau_ref (dashed: sampled at {z.rate_hz:g} Hz); "
-                 "Re Z < 0: not passive", fontsize=9)  # fmt: skip
+                 "|phase| > 90 deg, Re Z < 0: not passive", fontsize=9)  # fmt: skip
     a1.legend(fontsize=7, title="preload", title_fontsize=7)
     return fig
 
