@@ -1112,6 +1112,11 @@ class UncertaintyParams(_Params):
     """Relative spread of the magnets' remanence ``B_r`` [-]: repelling magnets push with the
     product of their remanences, so the spring torque (and stiffness) scales with the factor
     squared, on top of ``profile_scale_rel``."""
+    delay_samples_max: int = _param(
+        0, "int", lo=0, hi=4, doc="reading delay drawn per sample, uniform on 0..this [samples]"
+    )
+    """Largest delay of the sensors' readings [controller samples]: each sample's delay is a
+    whole number drawn uniformly from ``0 .. delay_samples_max`` (needs a sampled controller)."""
     max_overshoot_pct: float = _param(20.0, lo=0, hi=1e3, unit="%", doc="yield: largest overshoot")
     """Yield limit: largest overshoot of any step [%]."""
     max_settling_time_s: float = _param(

@@ -246,3 +246,27 @@ def test_new_spreads_leave_the_draws_of_the_others_unchanged():
 def test_a_friction_spread_without_friction_is_refused_naming_the_field():
     with pytest.raises(ConfigError, match=r"uncertainty.friction_rel.*tau_s_Nm = 0"):
         montecarlo_study(_config("uncertainty.friction_rel=0.1"), 2, seed=1)
+
+
+def test_a_reading_delay_spread_gives_whole_sample_delays_and_slows_the_sampled_loop():
+    cfg = _config("controller.sampled=true", "uncertainty.delay_samples_max=3",
+                  "experiments.step.controllers=['gs']")  # fmt: skip
+    f = draw_factors(cfg, 400, seed=3)
+    assert set(np.unique(f[:, 6])) == {0.0, 1.0, 2.0, 3.0}
+    models = sample_models(cfg, np.array([[1, 1, 1, 1, 1, 1, 0.0], [1, 1, 1, 1, 1, 1, 3.0]]))
+    assert models[1].sensors.delay_samples == 3
+    st = montecarlo_study(cfg, 8, seed=3)
+    assert "delay_samples" in st.varied()
+    over = st.metrics[:, :, METRICS.index("overshoot_pct")].max(axis=1)
+    ok = st.metrics[:, :, METRICS.index("ok")].min(axis=1)
+    d = st.factors[:, 6]
+    assert (d == 0).any()
+    assert (d == 3).any()
+    assert np.ptp(over[d == 0]) == 0.0  # no delay: the nominal loop, every time
+    worse = (ok[d == 3] == 0) | (over[d == 3] > over[d == 0].max())
+    assert worse.all()  # 15 ms more dead time at 200 Hz: more overshoot, or no longer settled
+
+
+def test_a_delay_spread_on_a_continuous_controller_is_refused_naming_the_field():
+    with pytest.raises(ConfigError, match=r"uncertainty.delay_samples_max.*continuous"):
+        montecarlo_study(_config("uncertainty.delay_samples_max=2"), 2, seed=1)

@@ -31,6 +31,7 @@ from ..build import actuator_model, controllers_from_config, plant_profile, prof
 from ..config import as_config
 from ..exceptions import ConfigError
 from ..experiments import _step_grid
+from ..model.sensors import Sensors
 from ..params import Config
 from ..profile import Profile, scaled_profile
 from ..sim import StepSignal, StepSpec, simulate
@@ -46,8 +47,11 @@ __all__ = [
     "sample_step_metrics",
 ]
 
-PARAMETERS = ("I_m", "R_m", "g_m", "profile_scale", "friction", "remanence")
-"""Factors a sample draws, in column order; ``[uncertainty] <name>_rel`` sets each spread."""
+PARAMETERS = ("I_m", "R_m", "g_m", "profile_scale", "friction", "remanence", "delay_samples")
+"""Factors a sample draws, in column order; ``[uncertainty] <name>_rel`` sets each spread
+(``delay_samples`` is the reading delay itself, a whole number of samples, not a factor)."""
+NOMINAL = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0)
+"""The nominal value of each of :data:`PARAMETERS`."""
 METRICS = ("rise_time_s", "settling_time_s", "overshoot_pct", "steady_state_error_Nm", "ok")
 """Per-scenario figures, in the order of the last axis of :attr:`MonteCarloStudy.metrics`."""
 _UNITS = {"rise_time_s": "s", "settling_time_s": "s", "overshoot_pct": "%",
@@ -65,18 +69,21 @@ def draw_factors(config: Config, n_samples: int, seed: int) -> np.ndarray:
     >>> from nsea_control import load_config
     >>> cfg = load_config("paper_sim", overrides=["uncertainty.I_m_rel=0.1"])
     >>> f = draw_factors(cfg, 1000, seed=1)
-    >>> f.shape, bool(f[:, 0].min() >= 0.9), bool(np.all(f[:, 1:] == 1.0))
-    ((1000, 6), True, True)
+    >>> f.shape, bool(f[:, 0].min() >= 0.9), bool(np.all(f[:, 1:6] == 1.0)), float(f[0, 6])
+    ((1000, 7), True, True, 0.0)
 
-    The first four factors come from ``default_rng(seed)``, the later ones from
-    ``default_rng([seed, 1])``: adding a parameter did not change the draws of the others.
+    The first four factors come from ``default_rng(seed)``, friction and remanence from
+    ``default_rng([seed, 1])``, the delay from ``default_rng([seed, 2])``: adding a parameter
+    did not change the draws of the others.
     """
     u = config.uncertainty
     rel = np.array([u.I_m_rel, u.R_m_rel, u.g_m_rel, u.profile_scale_rel])
     extra = np.array([u.friction_rel, u.remanence_rel])
     z = _standard(u.distribution, np.random.default_rng(seed), (n_samples, rel.size))
     z2 = _standard(u.distribution, np.random.default_rng([seed, 1]), (n_samples, extra.size))
-    return 1.0 + np.concatenate([rel, extra]) * np.concatenate([z, z2], axis=1)
+    delay = np.random.default_rng([seed, 2]).integers(0, u.delay_samples_max + 1, n_samples)
+    factors = 1.0 + np.concatenate([rel, extra]) * np.concatenate([z, z2], axis=1)
+    return np.column_stack([factors, delay.astype(float)])
 
 
 def _standard(distribution: str, rng: np.random.Generator, shape) -> np.ndarray:
@@ -89,13 +96,14 @@ def sample_models(config: Config, factors: np.ndarray, profile: Profile | None =
     """The actuator of each sample: the config's whole composition (drive, friction, gearbox,
     load, sensors, the ``[plant]`` spring) with ``I_m``, ``R_m``, ``g_m`` (and a current loop's
     back-EMF constant, which is ``g_m``), the Coulomb and Stribeck torques and the spring torque
-    (``profile_scale x remanence^2``) scaled by the sample's factors.
+    (``profile_scale x remanence^2``) scaled by the sample's factors, and the sensors' reading
+    delay set to the sample's ``delay_samples``.
 
     Examples
     --------
     >>> from nsea_control import load_config
     >>> cfg = load_config("paper_sim", ["friction.tau_s_Nm=0.03"])
-    >>> m = sample_models(cfg, np.array([[1.1, 1.0, 0.9, 1.2, 1.5, 1.0]]))[0]
+    >>> m = sample_models(cfg, np.array([[1.1, 1.0, 0.9, 1.2, 1.5, 1.0, 0.0]]))[0]
     >>> type(m.friction).__name__, round(m.motor.g_m / cfg.actuator.g_m, 6)
     ('StribeckFriction', 0.9)
     >>> round(m.friction.tau_s, 6)
@@ -105,7 +113,7 @@ def sample_models(config: Config, factors: np.ndarray, profile: Profile | None =
     base = actuator_model(config, spring=plant_profile(config, profile))
     models = []
     for f in np.asarray(factors, dtype=float).tolist():
-        f = [*f, 1.0, 1.0][: len(PARAMETERS)]  # factors of an older run: the later ones nominal
+        f = [*f, *NOMINAL[len(f) :]]  # an older run's factors: the later ones nominal
         drive = base.drive
         if hasattr(drive, "k_e"):
             drive = dataclasses.replace(drive, k_e=drive.k_e * f[2])
@@ -113,10 +121,17 @@ def sample_models(config: Config, factors: np.ndarray, profile: Profile | None =
         if hasattr(friction, "tau_c"):
             friction = dataclasses.replace(friction, tau_c=friction.tau_c * f[4],
                                            tau_s=friction.tau_s * f[4])  # fmt: skip
+        sensors = base.sensors
+        if f[6] > 0:
+            sensors = (
+                dataclasses.replace(sensors, delay_samples=int(f[6]))
+                if isinstance(sensors, Sensors)
+                else Sensors(delay_samples=int(f[6]))
+            )
         models.append(base.replace(
             motor=dataclasses.replace(base.motor, I_m=base.motor.I_m * f[0],
                                       g_m=base.motor.g_m * f[2]),
-            friction=friction, drive=drive,
+            friction=friction, drive=drive, sensors=sensors,
             spring=scaled_profile(base.spring, f[3] * f[5] ** 2)))  # fmt: skip
     return models
 
@@ -185,7 +200,9 @@ class MonteCarloStudy:
     def varied(self) -> list[str]:
         """Parameters with a spread."""
         u = self.config.uncertainty
-        return [p for p in PARAMETERS if getattr(u, f"{p}_rel") > 0]
+        spread = {p: getattr(u, f"{p}_rel", 0.0) for p in PARAMETERS}
+        spread["delay_samples"] = u.delay_samples_max
+        return [p for p in PARAMETERS if spread[p] > 0]
 
     def passes(self) -> np.ndarray:
         """Per sample and label: the scenario settled and meets every ``[uncertainty]`` limit."""
@@ -371,6 +388,12 @@ def montecarlo_study(
         raise ConfigError("samples", f"{n_samples!r} is not a positive integer", ">= 1",
                           "argument")  # fmt: skip
     sched = scheduler if isinstance(scheduler, Scheduler) else parse_scheduler(scheduler)
+    if config.uncertainty.delay_samples_max > 0 and not config.controller.sampled:
+        raise ConfigError("uncertainty.delay_samples_max",
+                          f"{config.uncertainty.delay_samples_max} delays the readings of a "
+                          "continuous controller ([controller] sampled = false)",
+                          "0, or a sampled controller",
+                          config.origin("uncertainty.delay_samples_max"))  # fmt: skip
     if config.uncertainty.friction_rel > 0 and config.friction.tau_s_Nm == 0:
         raise ConfigError("uncertainty.friction_rel",
                           f"{config.uncertainty.friction_rel:g} spreads a friction the config "
