@@ -12,7 +12,6 @@ from __future__ import annotations
 import base64
 import datetime as _dt
 import io
-import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -20,6 +19,7 @@ from typing import Any
 
 from ._version import __version__
 from .params import Config
+from .report import _CHECK_JS, _cell, _table_context, figure_png
 from .studies.registry import StudyResult, Table, registry
 
 __all__ = ["Datasheet", "DatasheetPage", "build_datasheet", "datasheet_html", "datasheet_pdf",
@@ -98,18 +98,8 @@ def build_datasheet(
     return Datasheet(config, tuple(pages), time.perf_counter() - started, created)
 
 
-def _figures(ds: Datasheet) -> dict[str, list[Any]]:
-    return {p.name: p.result.figures() for p in ds.pages}
-
-
 PNG_DPI = 130
 """Resolution of the figures, in the page and in the PDF (drawn once, embedded in both)."""
-
-
-def _png(fig: Any) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=PNG_DPI)
-    return buf.getvalue()
 
 
 def _image_page(pdf, png: bytes) -> None:
@@ -126,34 +116,18 @@ def _image_page(pdf, png: bytes) -> None:
     pdf.savefig(fig)
 
 
-def _cell(v: Any) -> dict[str, Any]:
-    if v is None:
-        return {"value": "-", "text": True}
-    if isinstance(v, bool):
-        return {"value": "yes" if v else "no", "text": True}
-    if isinstance(v, int | float):
-        return {"value": "NaN" if math.isnan(v) else f"{v:.4g}", "text": False}
-    return {"value": str(v), "text": True}
-
-
-def _table_ctx(t: Table) -> dict[str, Any]:
-    return {"name": t.name, "title": t.title, "headers": t.headers,
-            "rows": [[_cell(c) for c in row] for row in t.rows]}  # fmt: skip
-
-
 def datasheet_html(ds: Datasheet, pngs: dict[str, list[bytes]]) -> str:
     """The self-contained HTML page (figures embedded; the page marks its images and tables
     for the browser check like the report's)."""
     import jinja2
 
     from .build import extensions_text
-    from .report import _CHECK_JS
 
     env = jinja2.Environment(loader=jinja2.PackageLoader("nsea_control", "templates"),
                              autoescape=True, undefined=jinja2.StrictUndefined)  # fmt: skip
     pages = [{"name": p.name, "title": p.title, "description": p.description,
               "headline": p.result.headline(), "runtime_s": p.runtime_s,
-              "tables": [_table_ctx(t) for t in p.result.tables()],
+              "tables": [_table_context(t) for t in p.result.tables()],
               "figures": [base64.b64encode(b).decode("ascii") for b in pngs.get(p.name, ())]}
              for p in ds.pages]  # fmt: skip
     return env.get_template("datasheet.html.j2").render(
@@ -225,8 +199,7 @@ def write_datasheet(ds: Datasheet, out) -> None:
     into the :class:`~nsea_control._io.OutputDir` ``out`` (``summary.json`` is the caller's)."""
     from ._io import csv_text
 
-    figures = _figures(ds)
-    pngs = {name: [_png(f) for f in figs] for name, figs in figures.items()}
+    pngs = {p.name: [figure_png(f, dpi=PNG_DPI) for f in p.result.figures()] for p in ds.pages}
     out.write_text("datasheet.html", datasheet_html(ds, pngs))
     out.write_bytes("datasheet.pdf", datasheet_pdf(ds, pngs))
     for p in ds.pages:

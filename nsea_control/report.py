@@ -42,7 +42,9 @@ from ._version import __version__
 from .config import dump_config
 from .exceptions import ConfigError, NseaError
 from .params import Config
-from .studies._records import _failures, _records_tables, _sim_headline  # noqa: F401
+from .studies._records import failures as _failures  # noqa: F401 - the tests' names
+from .studies._records import records_tables as _records_tables  # noqa: F401
+from .studies._records import sim_headline as _sim_headline  # noqa: F401
 from .studies.registry import NotApplicable as _NotApplicable
 from .studies.registry import Table as ReportTable
 

@@ -15,7 +15,7 @@ __all__ = ["bode_table", "failures", "figures_of", "plain_summary", "records_tab
            "sim_headline"]  # fmt: skip
 
 
-def _failures(summary: Mapping[str, Any], records: Sequence[Mapping[str, Any]]) -> str:
+def failures(summary: Mapping[str, Any], records: Sequence[Mapping[str, Any]]) -> str:
     """What did not succeed: the study's message, else its records that are not "ok"."""
     if summary.get("message"):
         return str(summary["message"])
@@ -36,7 +36,7 @@ def _num(v: Any) -> Any:
     return v
 
 
-def _records_tables(name: str, title: str, records: Sequence[Mapping[str, Any]]) -> list:
+def records_tables(name: str, title: str, records: Sequence[Mapping[str, Any]]) -> list:
     """Tables of a list of flat records: the scalar fields one row per record, and the list
     fields (same length, e.g. per frequency) pivoted into one row per list index."""
     records = [dict(r) for r in records]
@@ -124,7 +124,7 @@ def _value(key: str, scale: float = 1.0) -> Callable[[Mapping[str, Any]], float 
     return get
 
 
-def _sim_headline(name: str, records: Sequence[Mapping[str, Any]]) -> str:
+def sim_headline(name: str, records: Sequence[Mapping[str, Any]]) -> str:
     """One line of key numbers of a simulation study's records."""
     if not records:
         return ""
@@ -164,7 +164,7 @@ def _sim_headline(name: str, records: Sequence[Mapping[str, Any]]) -> str:
     return text
 
 
-def _bode_table(result: Any, records: Sequence[Mapping[str, Any]]) -> Table | None:
+def bode_table(result: Any, records: Sequence[Mapping[str, Any]]) -> Table | None:
     """Gain [dB] and phase [deg] per frequency of every plant and offset, when available."""
     try:
         f = np.asarray(result.freqs_hz, dtype=float)
@@ -188,7 +188,7 @@ def _bode_table(result: Any, records: Sequence[Mapping[str, Any]]) -> Table | No
     )
 
 
-def _plain_summary(d: Mapping[str, Any]) -> dict[str, Any]:
+def plain_summary(d: Mapping[str, Any]) -> dict[str, Any]:
     """A study's ``to_dict()`` without its time series: keeps records and small values."""
     out: dict[str, Any] = {}
     for k, v in d.items():
@@ -202,24 +202,16 @@ def _plain_summary(d: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _figures(obj: Any) -> list[Any]:
+def figures_of(obj: Any) -> list[Any]:
     """The figure(s) a ``plot()`` returned, as a list."""
     if obj is None:
         return []
     if isinstance(obj, Mapping):
-        return [f for v in obj.values() for f in _figures(v)]
+        return [f for v in obj.values() for f in figures_of(v)]
     if isinstance(obj, list | tuple):
-        return [f for v in obj for f in _figures(v)]
+        return [f for v in obj for f in figures_of(v)]
     if hasattr(obj, "savefig"):
         return [obj]
     if hasattr(obj, "figure") and hasattr(obj.figure, "savefig"):  # an Axes
         return [obj.figure]
     return []
-
-
-failures = _failures
-records_tables = _records_tables
-sim_headline = _sim_headline
-bode_table = _bode_table
-plain_summary = _plain_summary
-figures_of = _figures

@@ -29,6 +29,7 @@ from ..build import profile_from_config
 from ..config import as_config
 from ..params import Config
 from .registry import Study, StudyResult, Table
+from .torque_bandwidth import preload_grid
 
 __all__ = ["STUDY", "FeasibleAmplitude", "cjt_line", "current_per_torque", "feasible_amplitude",
            "given_sections"]  # fmt: skip
@@ -158,7 +159,7 @@ def feasible_amplitude(
     config = as_config(config)
     profile = profile_from_config(config)
     lo, hi = profile.tau_min, profile.tau_max
-    pre = np.linspace(lo, hi, N_PRELOADS + 2)[1:-1] if preloads_Nm is None else preloads_Nm
+    pre = preload_grid(profile, N_PRELOADS) if preloads_Nm is None else preloads_Nm
     pre = np.asarray(pre, dtype=float).ravel()
     f = np.geomspace(0.1, 200.0, N_FREQS) if freqs_hz is None else np.asarray(freqs_hz, float)
     w = 2 * np.pi * f

@@ -24,6 +24,7 @@ from ..config import as_config
 from ..model import ImposedMotion
 from ..params import Config
 from .registry import Study, StudyResult, Table
+from .torque_bandwidth import preload_grid
 
 __all__ = ["STUDY", "OutputImpedance", "active_bands", "output_impedance"]
 
@@ -111,8 +112,7 @@ def output_impedance(config: Config | str, *, preloads_Nm=None, freqs_hz=None) -
     """``Z(jw) = -tau/q'`` of the gain-scheduled loop per preload (see the module docstring)."""
     config = as_config(config)
     profile = profile_from_config(config)
-    lo, hi = profile.tau_min, profile.tau_max
-    pre = np.linspace(lo, hi, N_PRELOADS + 2)[1:-1] if preloads_Nm is None else preloads_Nm
+    pre = preload_grid(profile, N_PRELOADS) if preloads_Nm is None else preloads_Nm
     pre = np.asarray(pre, dtype=float).ravel()
     rate = config.controller.rate_hz
     f = (np.geomspace(0.1, 0.999 * rate / 2, N_FREQS) if freqs_hz is None

@@ -267,5 +267,5 @@ def sil_study(
             records += _sine_records("transparency", py, c, lambda s: s.error, py.tau_refs, 1.0,
                                      tol)  # fmt: skip
     profile = profile_from_config(config)
-    err = max(table_error(profile, t.profile).tau_Nm for t in twins[:1])
+    err = table_error(profile, twins[0].profile).tau_Nm  # the first: a controller of the profile
     return SILStudy(real, tuple(records), py_s, c_s, generated, err, step_pair, config)

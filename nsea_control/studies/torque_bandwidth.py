@@ -34,13 +34,18 @@ RANGE_MARGIN = 0.02
 UNREACHABLE = "preload +- amplitude beyond the spring's torque range"
 
 
+def preload_grid(profile, n: int) -> np.ndarray:
+    """``n`` preloads evenly over the profile's torque range, its ends excluded [Nm]."""
+    return np.linspace(profile.tau_min, profile.tau_max, n + 2)[1:-1]
+
+
 def default_grid(config: Config, n_preloads: int = N_PRELOADS,
                  n_amplitudes: int = N_AMPLITUDES) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Preloads over the profile's torque range (ends excluded) and amplitudes from 2 % to 50 %
     of its half-span, geometric [Nm]."""
     p = profile_from_config(config)
     lo, hi = p.tau_min, p.tau_max
-    preloads = np.linspace(lo, hi, n_preloads + 2)[1:-1]
+    preloads = preload_grid(p, n_preloads)
     amplitudes = np.geomspace(0.02, 0.5, n_amplitudes) * 0.5 * (hi - lo)
     return preloads, amplitudes
 
