@@ -83,3 +83,14 @@ def test_nsea_sil_refuses_an_unknown_study_in_one_line(capsys):
     assert "--only" in err
     assert "chirp" in err
     assert err.count("\n") == 0
+
+
+def test_sil_sees_the_same_torque_sensor_noise_and_delay_as_the_python_controller():
+    """The harness hands the simulated sensor noise to the C code's torque reading: without it
+    C and Python would differ by the noise (mNm), far above 1e-9 Nm."""
+    config = load_config("paper_sim", overrides=[
+        "controller.sampled=true", "sensors.torque_noise_Nm=0.01", "sensors.noise_seed=5",
+        "sensors.delay_samples=1"])  # fmt: skip
+    study = sil_study(config, studies=["step"], progress=False)
+    assert study.passed
+    assert study.worst.worst_Nm <= DOUBLE_TOLERANCE_NM

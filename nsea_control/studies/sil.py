@@ -119,9 +119,10 @@ def _status(statuses) -> str:
 
 
 def _diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``|a - b|``, 0 where both are NaN (the same diverged run), inf where one is."""
-    d = np.abs(a - b)
-    both = np.isnan(a) & np.isnan(b)
+    """``|a - b|``, 0 where both are not finite (the same diverged run), inf where one is."""
+    with np.errstate(invalid="ignore"):
+        d = np.abs(a - b)
+    both = ~np.isfinite(a) & ~np.isfinite(b)
     return np.where(both, 0.0, np.where(np.isnan(d), np.inf, d))
 
 
