@@ -2,12 +2,56 @@
 
 from __future__ import annotations
 
+import os
 import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 from _tools import missing_tool
 
 from nsea_control import Config, load_config, lqr_sweep
+
+WARM = Path(__file__).with_name("_warm.py")
+WARM_PARTS = 2
+WARM_MARKERS = ("sim_*/integrator._integrate4-*.nbi", "sim_*/integrator._integrate8-*.nbi")
+"""Index files of the compiled cache whose presence means the kernels were compiled already."""
+
+
+def _cache_is_cold() -> bool:
+    from nsea_control._jit import cache_dir
+
+    folder = cache_dir()
+    return not all(any(folder.glob(marker)) for marker in WARM_MARKERS)
+
+
+def pytest_sessionstart(session):
+    """Under xdist, compile the simulator's kernels first, one part per core (``_warm.py``):
+    otherwise every worker compiles the same specialisations at the same time. Runs in the
+    controlling process before the workers start; nothing to do when the cache is warm."""
+    config = session.config
+    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
+        return
+    if not _cache_is_cold():
+        return
+    t0 = time.perf_counter()
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    procs = [subprocess.Popen([sys.executable, str(WARM), str(part)], env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+             for part in range(WARM_PARTS)]  # fmt: skip
+    failed = []
+    for proc in procs:
+        out = proc.communicate()[0].strip()
+        if proc.returncode:
+            failed.append(f"part {proc.args[-1]}: {out.splitlines()[-1] if out else '?'}")
+    line = f"compiled the simulator's kernels in {time.perf_counter() - t0:.0f} s"
+    if failed:
+        line += "; warm-up failed, the workers compile instead: " + "; ".join(failed)
+    reporter = config.pluginmanager.get_plugin("terminalreporter")
+    if reporter is not None:
+        reporter.write_line(line)
 
 
 @pytest.fixture

@@ -274,7 +274,7 @@ class ActuatorModel:
         pf, blob = self._packed
         if exact and self.sensors.quantises:
             pf = exact_rows(pf)
-        x = np.asarray(x, dtype=float)
+        x = np.ascontiguousarray(x, dtype=float)
         q, q_dot = (0.0, 0.0) if w is None else (float(w[0]), float(w[1]))
         dx, out = np.zeros(self.n_states), np.zeros(1 + N_Y)
         plant_eval(pf, blob, x, float(u), q, q_dot, state_template(self.n_states), dx, out)
