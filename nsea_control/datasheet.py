@@ -13,13 +13,14 @@ import base64
 import datetime as _dt
 import io
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
 from ._version import __version__
+from .figure_jobs import render_pngs
 from .params import Config
-from .report import _CHECK_JS, _cell, _table_context, figure_png
+from .report import _CHECK_JS, _cell, _table_context
 from .studies.registry import StudyResult, Table, registry
 
 __all__ = ["Datasheet", "DatasheetPage", "build_datasheet", "datasheet_html", "datasheet_pdf",
@@ -70,9 +71,15 @@ class Datasheet:
 
 
 def build_datasheet(
-    config: Config, *, only: Iterable[str] | None = None, progress: bool = True
+    config: Config,
+    *,
+    only: Iterable[str] | None = None,
+    progress: bool = True,
+    on_page: Callable[[DatasheetPage], None] | None = None,
 ) -> Datasheet:
-    """Run the registered studies (all, or ``only`` those) on ``config``.
+    """Run the registered studies (all, or ``only`` those) on ``config``; ``on_page`` is called
+    with each page as soon as its study finished (e.g. to draw its figures meanwhile:
+    :class:`~nsea_control.figure_jobs.FigureJobs`).
 
     Raises
     ------
@@ -94,6 +101,8 @@ def build_datasheet(
         t = time.perf_counter()
         result = s.run(config, progress=progress)
         pages.append(DatasheetPage(name, s.title, s.description, result, time.perf_counter() - t))
+        if on_page is not None:
+            on_page(pages[-1])
     created = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
     return Datasheet(config, tuple(pages), time.perf_counter() - started, created)
 
@@ -194,12 +203,14 @@ def datasheet_pdf(ds: Datasheet, pngs: dict[str, list[bytes]]) -> bytes:
     return buf.getvalue()
 
 
-def write_datasheet(ds: Datasheet, out) -> None:
+def write_datasheet(ds: Datasheet, out, pngs: dict[str, list[bytes]] | None = None) -> None:
     """Stage ``datasheet.html``, ``datasheet.pdf``, one CSV per table and one PNG per figure
-    into the :class:`~nsea_control._io.OutputDir` ``out`` (``summary.json`` is the caller's)."""
+    into the :class:`~nsea_control._io.OutputDir` ``out`` (``summary.json`` is the caller's);
+    ``pngs``: the figures per page when already drawn (at :data:`PNG_DPI`)."""
     from ._io import csv_text
 
-    pngs = {p.name: [figure_png(f, dpi=PNG_DPI) for f in p.result.figures()] for p in ds.pages}
+    if pngs is None:
+        pngs = {p.name: render_pngs(p.result.figures, PNG_DPI) for p in ds.pages}
     out.write_text("datasheet.html", datasheet_html(ds, pngs))
     out.write_bytes("datasheet.pdf", datasheet_pdf(ds, pngs))
     for p in ds.pages:

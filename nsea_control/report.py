@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import base64
 import datetime as _dt
-import io
 import math
 import re
 import time
@@ -41,6 +40,7 @@ from typing import Any
 from ._version import __version__
 from .config import dump_config
 from .exceptions import ConfigError, NseaError
+from .figure_jobs import render_pngs
 from .params import Config
 from .studies._records import failures as _failures  # noqa: F401 - the tests' names
 from .studies._records import records_tables as _records_tables  # noqa: F401
@@ -67,6 +67,7 @@ __all__ = [
     "ReportTable",
     "StudyOutcome",
     "build_report",
+    "render_figures",
     "report_html",
     "write_report",
 ]
@@ -330,16 +331,9 @@ def build_report(
 # --------------------------------------------------------------------------------------------
 # rendering
 # --------------------------------------------------------------------------------------------
-def figure_png(fig: Any, *, dpi: int = 110) -> bytes:
-    """PNG bytes of a matplotlib figure."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
-
-
 def render_figures(report: Report) -> dict[str, list[bytes]]:
     """``{study: [PNG bytes, ...]}`` of every study that ran (draws with matplotlib)."""
-    return {o.name: [figure_png(f) for f in o.figures()] for o in report.outcomes if o.ran}
+    return {o.name: render_pngs(o.figures) for o in report.outcomes if o.ran}
 
 
 def _cell(v: Any) -> dict[str, Any]:
@@ -447,7 +441,9 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
 
 
-def write_report(report: Report, directory: str | Path) -> Path:
+def write_report(
+    report: Report, directory: str | Path, figures: Mapping[str, Sequence[bytes]] | None = None
+) -> Path:
     """Write a report's files into ``directory`` (staged and published together).
 
     Files: ``report.html`` (the page), ``summary.json`` (:meth:`Report.to_dict` plus ``files``),
@@ -459,6 +455,9 @@ def write_report(report: Report, directory: str | Path) -> Path:
     directory : str or Path
         Output folder; created when missing; earlier files of the same names are replaced only
         when everything was written.
+    figures : mapping of str to sequence of bytes, optional
+        The PNG images per study when already drawn (:class:`~nsea_control.figure_jobs.
+        FigureJobs`); default: drawn here (:func:`render_figures`).
 
     Returns
     -------
@@ -467,7 +466,7 @@ def write_report(report: Report, directory: str | Path) -> Path:
     """
     from ._io import OutputDir, csv_text, json_text
 
-    figures = render_figures(report)
+    figures = render_figures(report) if figures is None else figures
     with OutputDir(directory) as out:
         page = out.write_text("report.html", report_html(report, figures))
         for o in report.outcomes:

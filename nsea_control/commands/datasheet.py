@@ -42,7 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..datasheet import build_datasheet, write_datasheet
+    from ..datasheet import PNG_DPI, build_datasheet, write_datasheet
+    from ..figure_jobs import FigureJobs
     from ._common import (
         config_from_args,
         output_dir,
@@ -55,9 +56,11 @@ def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     config = config_from_args(args)
     only = None if args.only is None else [s.strip() for s in args.only.split(",") if s.strip()]
-    ds = build_datasheet(config, only=only, progress=not args.no_progress)
+    jobs = FigureJobs(PNG_DPI)
+    ds = build_datasheet(config, only=only, progress=not args.no_progress,
+                         on_page=lambda p: jobs.submit(p.name, p.result.figures))  # fmt: skip
     with output_dir(args) as out:
-        write_datasheet(ds, out)
+        write_datasheet(ds, out, jobs.results())
         summary = summary_header(config, NAME, started)
         summary.update({k: v for k, v in ds.to_dict().items() if k not in summary})
         write_summary(out, summary)

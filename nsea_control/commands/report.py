@@ -7,6 +7,7 @@ import sys
 import time
 
 from ..exceptions import ConfigError, OutputError
+from ..figure_jobs import FigureJobs
 from ..report import STUDIES, StudyOutcome, build_report, write_report
 from ._common import add_config_arguments, config_from_args
 
@@ -71,14 +72,17 @@ def run(args: argparse.Namespace) -> int:
     config = config_from_args(args)
     studies = None if args.only is None else _only(args.only)
     print(f"nsea report {config.name}:", flush=True)
-    report = build_report(
-        config,
-        studies=studies,
-        progress=not args.no_progress,
-        on_study=_line,
-    )
+    jobs = FigureJobs()
+
+    def finished(outcome: StudyOutcome) -> None:
+        _line(outcome)
+        if outcome.ran:
+            jobs.submit(outcome.name, outcome.figures)
+
+    report = build_report(config, studies=studies, progress=not args.no_progress,
+                          on_study=finished)  # fmt: skip
     try:
-        page = write_report(report, args.out)
+        page = write_report(report, args.out, figures=jobs.results())
     except OutputError as exc:
         raise exc.with_source("--out") from None
     skipped = [o for o in report.outcomes if not o.ran]

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from .base import new_axes
+from .base import new_figure, plain_log_ticks
 
 __all__ = ["plot_certified_rates", "plot_frozen", "plot_rate_certificates"]
 
@@ -28,8 +28,8 @@ def _axes_pair(ax, kinds: list[bool]):
     if ax is not None:
         axes = list(ax) if isinstance(ax, Sequence | np.ndarray) else [ax] * len(kinds)
         return axes[0].figure, dict(zip(kinds, axes, strict=False))
-    fig = Figure(figsize=(6.5 * len(kinds), 4.5), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, len(kinds), squeeze=False)[0])
+    fig, axes = new_figure(1, len(kinds), (6.5 * len(kinds), 4.5), squeeze=False)
+    axes = axes[0]
     return fig, dict(zip(kinds, axes, strict=True))
 
 
@@ -80,7 +80,11 @@ def plot_rate_certificates(certificates, ax: Axes | None = None) -> Figure:
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = new_axes(ax)
+    if ax is None:
+        longest = max((len(c.family) for c in certificates), default=4)
+        fig, ax = new_figure(margins=(0.3 + 0.075 * longest, 0.3, 0.6, 0.3))
+    else:
+        fig = ax.figure
     finite = [c.rate for c in certificates if math.isfinite(c.rate) and c.rate > 0]
     finite += [c.target for c in certificates if c.target]
     top = 10 * max(finite) if finite else 1.0
@@ -94,6 +98,7 @@ def plot_rate_certificates(certificates, ax: Axes | None = None) -> Figure:
             ax.text(value, j, " any rate", va="center", fontsize=8)
     ax.set_yticks(y, [c.family for c in certificates])
     ax.set_xscale("log")
+    plain_log_ticks(ax)
     unit = certificates[0].unit if certificates else ""
     ax.set_xlabel(f"certified {certificates[0].kind if certificates else 'rate'} [{unit}]")
     ax.grid(True, axis="x", alpha=0.3)
@@ -119,6 +124,7 @@ def _rate_panel(a, records, physical, k, colors):
         if s is not None and s.rate > 0 and math.isfinite(s.rate):
             a.axhline(s.rate, color=color, ls=":", lw=1.2)
     a.set_yscale("log")
+    plain_log_ticks(a, x=False, y=True)
     a.set_xlabel("stiffness k [Nm/rad]")
     a.set_ylabel("stiffness rate |dk/dt| [Nm/(rad s)]")
     a.grid(True, which="both", alpha=0.3)
@@ -142,8 +148,8 @@ def plot_certified_rates(study, ax: Axes | Sequence[Axes] | None = None) -> Figu
     """
     modes = list(dict.fromkeys(r.mode for r in study.records))
     if ax is None:
-        fig = Figure(figsize=(6.5 * len(modes), 4.8), layout="constrained")
-        axes = np.atleast_1d(fig.subplots(1, len(modes), squeeze=False)[0])
+        fig, axes = new_figure(1, len(modes), (6.5 * len(modes), 4.8), squeeze=False)
+        axes = axes[0]
     else:
         axes = list(ax) if isinstance(ax, Sequence | np.ndarray) else [ax] * len(modes)
         fig = axes[0].figure

@@ -8,6 +8,8 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from .base import new_figure
+
 __all__ = ["plot_discrete_gains", "plot_gains"]
 
 
@@ -28,9 +30,8 @@ def plot_gains(sweep, *, fit=None, ax: Axes | Sequence[Axes] | None = None) -> F
     """
     ax3 = None
     if ax is None:
-        fig = Figure(figsize=(7.0, 6.5), layout="constrained")
         ratios = [1.0, 1.4, 0.7] if fit is not None else [1.0, 1.4]
-        axes = fig.subplots(len(ratios), 1, sharex=True, height_ratios=ratios)
+        fig, axes = new_figure(len(ratios), 1, (7.0, 6.5), sharex=True, height_ratios=ratios)
         ax1, ax2 = axes[:2]
         ax3 = axes[2] if fit is not None else None
     else:
@@ -90,8 +91,9 @@ def plot_discrete_gains(
     n_gains = 3 if sweep.delay else 2
     n_panels = n_gains + (1 if fits else 0)
     if ax is None:
-        fig = Figure(figsize=(7.0, 2.6 * n_panels + 1.0), layout="constrained")
-        axes = list(fig.subplots(n_panels, 1, sharex=True))
+        fig, axes = new_figure(n_panels, 1, (7.0, 2.6 * n_panels + 1.0), sharex=True,
+                               squeeze=False)  # fmt: skip
+        axes = list(axes[:, 0])
     else:
         axes = list(ax)
         fig = axes[0].figure

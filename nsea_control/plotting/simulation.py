@@ -12,7 +12,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from .base import new_axes
+from .base import new_axes, new_figure, plain_log_ticks
 
 __all__ = [
     "plot_simulation",
@@ -105,9 +105,7 @@ def _plant_label(plant: str) -> str:
 
 def _panel_grid(ax, nrows: int, ncols: int, figsize, *, sharey: str | bool = False):
     if ax is None:
-        fig = Figure(figsize=figsize, layout="constrained")
-        axes = fig.subplots(nrows, ncols, sharex=True, sharey=sharey, squeeze=False)
-        return fig, axes
+        return new_figure(nrows, ncols, figsize, sharex=True, sharey=sharey, squeeze=False)
     axes = np.asarray(ax, dtype=object).reshape(nrows, ncols)
     return axes[0, 0].figure, axes
 
@@ -149,6 +147,7 @@ def plot_tracking_study(study, *, ax=None) -> Figure:
         am.legend(loc="lower left", fontsize="x-small")
         ap.set_xlabel("frequency [Hz]")
         ap.grid(True, which="both", alpha=0.3)
+    plain_log_ticks(axes)
     axes[0, 0].set_ylabel("magnitude [dB]")
     axes[1, 0].set_ylabel("phase [deg]")
     fig.suptitle("Torque tracking (solid: non-linear simulation, dotted: linearised closed loop)")
@@ -181,6 +180,7 @@ def plot_transparency_study(study, *, ax=None) -> Figure:
         a.set_xlabel("frequency [Hz]")
         a.grid(True, which="both", alpha=0.3)
         a.legend(loc="best", fontsize="small")
+    plain_log_ticks(axes, y=True)
     axes[0, 0].set_ylabel("torque error amplitude [Nm]")
     fig.suptitle(
         f"Transparency: imposed output velocity amplitude {study.velocity_amplitude:g} "

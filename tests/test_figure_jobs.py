@@ -1,0 +1,114 @@
+"""Figures drawn in forked children while the parent computes (:mod:`nsea_control.figure_jobs`):
+the same PNG bytes as drawn in the parent, drawn elsewhere only where a fork is safe, and a
+child that fails or dies is replaced by drawing in the parent."""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+from nsea_control.figure_jobs import FigureJobs, can_fork, render_pngs
+from nsea_control.plotting.base import new_figure
+
+linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks only on Linux")
+
+
+def _drawer(pid_file):
+    """A figure maker that writes the drawing process's id to ``pid_file``."""
+
+    def make():
+        pid_file.write_text(str(os.getpid()))
+        fig, ax = new_figure()
+        ax.plot(np.linspace(0, 1, 50), np.linspace(0, 1, 50) ** 2)
+        ax.set_xlabel("x [m]")
+        return [fig, new_figure(1, 2)[0]]
+
+    return make
+
+
+@linux
+def test_a_job_is_drawn_in_a_child_and_gives_the_bytes_drawn_in_the_parent(tmp_path):
+    pid = tmp_path / "pid"
+    jobs = FigureJobs()
+    jobs.submit("a", _drawer(pid))
+    got = jobs.results()["a"]
+    assert int(pid.read_text()) != os.getpid()
+    assert got == render_pngs(_drawer(tmp_path / "pid2"))
+    assert int((tmp_path / "pid2").read_text()) == os.getpid()
+    assert len(got) == 2
+    assert all(png.startswith(b"\x89PNG") for png in got)
+
+
+@linux
+def test_results_come_in_submission_order_and_the_jobs_are_then_cleared(tmp_path):
+    jobs = FigureJobs()
+    for key in ("c", "a", "b"):
+        jobs.submit(key, _drawer(tmp_path / key))
+    assert list(jobs.results()) == ["c", "a", "b"]
+    assert jobs.results() == {}
+
+
+@linux
+def test_tqdms_monitor_thread_is_ended_so_that_a_job_still_forks(tmp_path):
+    from tqdm import tqdm
+
+    tqdm.monitor_interval = 10
+    with open(os.devnull, "w") as sink, tqdm(range(3), file=sink) as bar:
+        list(bar)
+    assert tqdm.monitor is not None
+    jobs = FigureJobs()
+    jobs.submit("a", _drawer(tmp_path / "pid"))
+    jobs.results()
+    assert int((tmp_path / "pid").read_text()) != os.getpid()
+
+
+def test_no_fork_while_another_thread_runs(tmp_path):
+    release = threading.Event()
+    worker = threading.Thread(target=release.wait)
+    worker.start()
+    try:
+        assert not can_fork()
+        jobs = FigureJobs()
+        jobs.submit("a", _drawer(tmp_path / "pid"))
+        jobs.results()
+        assert int((tmp_path / "pid").read_text()) == os.getpid()
+    finally:
+        release.set()
+        worker.join()
+
+
+@linux
+def test_a_child_that_dies_is_replaced_by_drawing_in_the_parent(tmp_path):
+    parent = os.getpid()
+    make = _drawer(tmp_path / "pid")
+
+    def dies_in_a_child():
+        if os.getpid() != parent:
+            os._exit(3)
+        return make()
+
+    jobs = FigureJobs()
+    jobs.submit("a", dies_in_a_child)
+    assert jobs.results()["a"] == render_pngs(make)
+
+
+@linux
+def test_an_error_while_drawing_is_raised_in_the_parent():
+    def broken():
+        raise ValueError("no data to draw")
+
+    jobs = FigureJobs()
+    jobs.submit("a", broken)
+    with pytest.raises(ValueError, match="no data to draw"):
+        jobs.results()
+
+
+def test_background_off_draws_in_the_parent(tmp_path):
+    jobs = FigureJobs(background=False)
+    jobs.submit("a", _drawer(tmp_path / "pid"))
+    assert jobs.results()["a"][0].startswith(b"\x89PNG")
+    assert int((tmp_path / "pid").read_text()) == os.getpid()
