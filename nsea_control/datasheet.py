@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ._version import __version__
-from .figure_jobs import render_pngs
+from .background import render_pngs
 from .params import Config
 from .report import _CHECK_JS, _cell, _table_context
 from .studies.registry import StudyResult, Table, registry
@@ -79,7 +79,7 @@ def build_datasheet(
 ) -> Datasheet:
     """Run the registered studies (all, or ``only`` those) on ``config``; ``on_page`` is called
     with each page as soon as its study finished (e.g. to draw its figures meanwhile:
-    :class:`~nsea_control.figure_jobs.FigureJobs`).
+    :class:`~nsea_control.background.FigureJobs`).
 
     Raises
     ------

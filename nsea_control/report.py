@@ -34,13 +34,14 @@ import re
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 from ._version import __version__
+from .background import ForkedCall, render_pngs
 from .config import dump_config
 from .exceptions import ConfigError, NseaError
-from .figure_jobs import render_pngs
 from .params import Config
 from .studies._records import failures as _failures  # noqa: F401 - the tests' names
 from .studies._records import records_tables as _records_tables  # noqa: F401
@@ -276,6 +277,7 @@ def build_report(
     studies: Iterable[str] | None = None,
     progress: bool = True,
     on_study: Callable[[StudyOutcome], None] | None = None,
+    background: Iterable[str] = (),
 ) -> Report:
     """Run every study of ``config`` that applies and collect the outcomes.
 
@@ -290,6 +292,11 @@ def build_report(
         Show a progress bar over the studies (tqdm, on stderr when it is a terminal).
     on_study : callable, optional
         Called with each :class:`StudyOutcome` as soon as its study finished.
+    background : iterable of str
+        Studies to run in a forked child beside the others, all started first
+        (:class:`~nsea_control.background.ForkedCall`; in this process where a fork is not
+        possible): those that use one core, such as ``certify`` (convex solves), while the
+        simulations use the others. Their outcomes are the same; they come in page order.
 
     Returns
     -------
@@ -316,11 +323,13 @@ def build_report(
     names = _validated_studies(studies)
     created = _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat()
     t0 = time.perf_counter()
+    aside = set(background) & set(names)
+    forked = {name: ForkedCall(partial(_run_one, name, config, False)) for name in sorted(aside)}
     outcomes = []
     bar = tqdm(names, desc="report", unit="study", disable=None if progress else True, leave=False)
     for name in bar:
         bar.set_description(f"report: {name}")
-        outcome = _run_one(name, config, progress)
+        outcome = forked[name].result() if name in forked else _run_one(name, config, progress)
         outcomes.append(outcome)
         if on_study is not None:
             on_study(outcome)
@@ -456,7 +465,7 @@ def write_report(
         Output folder; created when missing; earlier files of the same names are replaced only
         when everything was written.
     figures : mapping of str to sequence of bytes, optional
-        The PNG images per study when already drawn (:class:`~nsea_control.figure_jobs.
+        The PNG images per study when already drawn (:class:`~nsea_control.background.
         FigureJobs`); default: drawn here (:func:`render_figures`).
 
     Returns

@@ -41,7 +41,7 @@ def quick_config():
 
 @pytest.fixture(scope="module")
 def quick_report(quick_config):
-    return build_report(quick_config, progress=False)
+    return build_report(quick_config, progress=False, background=("certify",))
 
 
 @pytest.fixture(scope="module")
@@ -255,6 +255,34 @@ def test_study_errors_skip_or_fail_without_hiding_others(monkeypatch, quick_conf
     assert "step skipped" in rep.message
     page = report_html(rep, {})
     assert "internal error: RuntimeError: boom" in page
+
+
+def test_a_study_run_in_a_forked_child_gives_the_outcome_run_here(quick_config):
+    """``background``: the same summary, tables, headline and figure bytes as in-process; the
+    certificate (run aside in every report of this module) travels back whole."""
+    from functools import partial
+
+    from nsea_control.background import ForkedCall, can_fork, render_pngs
+
+    call = ForkedCall(partial(report_mod._run_one, "gains", quick_config, False))
+    aside = call.result()
+    assert call.from_child == can_fork()
+    here = report_mod._run_one("gains", quick_config, False)
+    assert (aside.status, aside.headline, aside.summary) == (here.status, here.headline,
+                                                             here.summary)  # fmt: skip
+    assert aside.tables == here.tables
+    assert render_pngs(aside.figures) == render_pngs(here.figures)
+    rep = build_report(quick_config, studies=["gains"], progress=False, background=["gains"])
+    assert rep["gains"].summary == here.summary
+
+
+def test_the_certificate_outcome_pickles_so_it_can_run_aside(quick_report):
+    import pickle
+
+    outcome = quick_report["certify"]
+    back = pickle.loads(pickle.dumps(outcome))
+    assert back.summary == outcome.summary
+    assert len(back.figures()) == 2
 
 
 def test_unknown_study_is_a_config_error(quick_config):

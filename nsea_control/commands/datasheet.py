@@ -42,8 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..background import FigureJobs
     from ..datasheet import PNG_DPI, build_datasheet, write_datasheet
-    from ..figure_jobs import FigureJobs
     from ._common import (
         config_from_args,
         output_dir,

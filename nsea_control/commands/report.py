@@ -6,8 +6,8 @@ import argparse
 import sys
 import time
 
+from ..background import FigureJobs
 from ..exceptions import ConfigError, OutputError
-from ..figure_jobs import FigureJobs
 from ..report import STUDIES, StudyOutcome, build_report, write_report
 from ._common import add_config_arguments, config_from_args
 
@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
             jobs.submit(outcome.name, outcome.figures)
 
     report = build_report(config, studies=studies, progress=not args.no_progress,
-                          on_study=finished)  # fmt: skip
+                          on_study=finished, background=("certify",))  # fmt: skip
     try:
         page = write_report(report, args.out, figures=jobs.results())
     except OutputError as exc:

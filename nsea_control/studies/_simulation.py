@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 from ..params import Config
 from ._records import bode_table, failures, figures_of, plain_summary, records_tables, sim_headline
 from .registry import Computed
@@ -34,4 +36,8 @@ def simulation_study(name: str, config: Config, progress: bool = True) -> Comput
     headline = sim_headline(name, records)
     if success is False:
         headline = f"not all scenarios succeeded ({failures(d, records)}); " + headline
-    return Computed(headline, tuple(tables), summary, lambda: figures_of(result.plot()), result)
+    return Computed(headline, tuple(tables), summary, partial(_figures, result), result)
+
+
+def _figures(result) -> list:
+    return figures_of(result.plot())

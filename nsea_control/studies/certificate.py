@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from functools import partial
 from typing import Any
 
 from ..params import Config
@@ -55,6 +56,10 @@ def _rate_cell(cert: Any) -> Any:
     return "any" if math.isinf(cert.rate) else float(cert.rate)
 
 
+def _figures(study) -> list[Any]:
+    return [study.plot(), study.plot_rates()]
+
+
 def certificate_page(config: Config, progress: bool = True) -> Computed:
     """The certificate study as the report's section: verdicts, the physical rate, the
     assumptions."""
@@ -102,7 +107,7 @@ def certificate_page(config: Config, progress: bool = True) -> Computed:
         tuple((a,) for a in study.assumptions),
     )
     return Computed(_certify_headline(study), (verdicts, physical, assumptions), summary,
-                    lambda: [study.plot(), study.plot_rates()], study)  # fmt: skip
+                    partial(_figures, study), study)  # fmt: skip
 
 
 STUDY = Study("certify", "Stability certificate: frozen and time-varying stiffness",

@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from ..params import Config
 from .registry import Computed, Study, Table
 
 __all__ = ["STUDY", "gains_study"]
+
+
+def _figures(sweep, fit) -> list:
+    return [sweep.plot(fit=fit)]
 
 
 def gains_study(config: Config, progress: bool = True) -> Computed:
@@ -64,7 +70,7 @@ def gains_study(config: Config, progress: bool = True) -> Computed:
         f"{sweep.N2[0]:.3g} to {sweep.N2[-1]:.3g} {unit} s/Nm over k = {sweep.k[0]:g} to "
         f"{sweep.k[-1]:g} Nm/rad; {form} law within {100 * fit.max_rel_error:.2g} %"
     )
-    return Computed(headline, tuple(tables), summary, lambda: [sweep.plot(fit=fit)], sweep)
+    return Computed(headline, tuple(tables), summary, partial(_figures, sweep, fit), sweep)
 
 
 STUDY = Study("gains", "Gain-scheduled LQR", gains_study, group="report")

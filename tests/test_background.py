@@ -1,4 +1,4 @@
-"""Figures drawn in forked children while the parent computes (:mod:`nsea_control.figure_jobs`):
+"""Figures drawn in forked children while the parent computes (:mod:`nsea_control.background`):
 the same PNG bytes as drawn in the parent, drawn elsewhere only where a fork is safe, and a
 child that fails or dies is replaced by drawing in the parent."""
 
@@ -11,7 +11,7 @@ import threading
 import numpy as np
 import pytest
 
-from nsea_control.figure_jobs import FigureJobs, can_fork, render_pngs
+from nsea_control.background import FigureJobs, can_fork, render_pngs
 from nsea_control.plotting.base import new_figure
 
 linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks only on Linux")

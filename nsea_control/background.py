@@ -1,0 +1,171 @@
+"""Work done in forked child processes while the parent goes on: figures, single-core studies.
+
+Drawing with matplotlib is single-threaded and, in a report, takes as long as the studies
+themselves; the certificate study (convex solves) runs on one core too. So a report forks a
+child for each: :class:`ForkedCall` runs a function in a child that inherits everything in
+memory (the study's result, the imported modules: nothing is pickled on the way in) and sends
+its pickled value back; :class:`FigureJobs` draws each finished study's figures that way.
+
+A fork is only used where it is safe and cheap: on Linux, and while the parent runs no other
+thread (a fork copies only the calling thread; a lock held by another could never be released
+in the child; tqdm's monitor thread is ended for this, :func:`stop_tqdm_monitor`). Elsewhere,
+or when a child fails for any reason, the function is called again in the parent, so the value
+is the same either way and an error is raised where it would have been (tests check both).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import sys
+import threading
+from collections.abc import Callable, Sequence
+from functools import partial
+from typing import Any
+
+__all__ = [
+    "FigureJobs",
+    "ForkedCall",
+    "can_fork",
+    "figure_png",
+    "render_pngs",
+    "stop_tqdm_monitor",
+]
+
+
+def figure_png(fig: Any, *, dpi: int = 110) -> bytes:
+    """PNG bytes of a matplotlib figure."""
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
+
+
+def render_pngs(make_figures: Callable[[], Sequence[Any]], dpi: int = 110) -> list[bytes]:
+    """Call ``make_figures`` and encode each figure it returns as PNG."""
+    return [figure_png(f, dpi=dpi) for f in make_figures()]
+
+
+def stop_tqdm_monitor() -> None:
+    """End tqdm's monitor thread, if one runs, and start no other (it only tunes the refresh
+    of very slow bars): with it alive nothing could be forked."""
+    tqdm = sys.modules.get("tqdm")
+    if tqdm is None:
+        return
+    tqdm.tqdm.monitor_interval = 0
+    monitor = getattr(tqdm.tqdm, "monitor", None)
+    if monitor is not None:
+        monitor.exit()
+        tqdm.tqdm.monitor = None
+
+
+def can_fork() -> bool:
+    """Whether a child may be forked now (Linux, no other thread running)."""
+    return sys.platform.startswith("linux") and threading.active_count() == 1
+
+
+def _child(conn, fn) -> None:
+    try:
+        message = ("ok", fn())
+    except BaseException as exc:  # the parent calls fn again and raises it there
+        message = ("error", repr(exc))
+    try:
+        conn.send(message)
+    except BaseException:  # the parent is gone, or the value does not pickle: it calls fn
+        pass
+    finally:
+        conn.close()
+
+
+class ForkedCall:
+    """``fn()`` computed in a forked child, started now; :meth:`result` waits for its value.
+
+    Parameters
+    ----------
+    fn : callable
+        Called without arguments; its value must pickle (it travels back through a pipe).
+    background : bool
+        Fork where :func:`can_fork` allows (default); False calls ``fn`` in :meth:`result`.
+
+    Examples
+    --------
+    >>> import os
+    >>> call = ForkedCall(os.getpid)
+    >>> call.result() != os.getpid() or not can_fork()
+    True
+    """
+
+    def __init__(self, fn: Callable[[], Any], *, background: bool = True) -> None:
+        self.fn = fn
+        self.from_child = False
+        """Whether :meth:`result` returned the child's value."""
+        self._child = None
+        if background:
+            stop_tqdm_monitor()
+        if background and can_fork():
+            ctx = multiprocessing.get_context("fork")
+            receive, send = ctx.Pipe(duplex=False)
+            proc = ctx.Process(target=_child, args=(send, fn), daemon=True)
+            proc.start()
+            send.close()
+            self._child = (proc, receive)
+
+    @property
+    def forked(self) -> bool:
+        """Whether a child computes the value (else :meth:`result` calls ``fn``)."""
+        return self._child is not None
+
+    def result(self) -> Any:
+        """The value of ``fn()``: the child's, or computed here when there is no child or it
+        failed (an exception of ``fn`` is then raised here)."""
+        if self._child is not None:
+            proc, receive = self._child
+            self._child = None
+            try:
+                status, value = receive.recv()
+            except (EOFError, OSError):
+                status, value = "lost", None
+            finally:
+                receive.close()
+                proc.join()
+            if status == "ok":
+                self.from_child = True
+                return value
+        return self.fn()
+
+
+class FigureJobs:
+    """Figures drawn in the background, one forked child per job (:class:`ForkedCall`).
+
+    Parameters
+    ----------
+    dpi : int
+        Resolution of the PNG images [dots per inch].
+    background : bool, optional
+        Draw in child processes where :func:`can_fork` allows (default); False draws every job
+        in the parent when its results are asked for.
+
+    Examples
+    --------
+    >>> from nsea_control.plotting.base import new_figure
+    >>> jobs = FigureJobs()
+    >>> jobs.submit("one", lambda: [new_figure()[0]])
+    >>> [png[:4] for png in jobs.results()["one"]]
+    [b'\\x89PNG']
+    """
+
+    def __init__(self, dpi: int = 110, *, background: bool = True) -> None:
+        self.dpi = dpi
+        self.background = background
+        self._jobs: dict[str, ForkedCall] = {}
+
+    def submit(self, key: str, make_figures: Callable[[], Sequence[Any]]) -> None:
+        """Start drawing the figures of ``make_figures()`` under ``key``."""
+        draw = partial(render_pngs, make_figures, self.dpi)
+        self._jobs[key] = ForkedCall(draw, background=self.background)
+
+    def results(self) -> dict[str, list[bytes]]:
+        """``{key: [PNG bytes, ...]}`` of every job, in submission order (waits for them)."""
+        out = {key: job.result() for key, job in self._jobs.items()}
+        self._jobs.clear()
+        return out
