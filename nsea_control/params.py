@@ -1127,6 +1127,13 @@ class UncertaintyParams(_Params):
         0.05, lo=0, hi=1e3, unit="Nm", doc="yield: largest steady-state error"
     )
     """Yield limit: largest steady-state error of any step [Nm]."""
+    min_bandwidth_hz: float = _param(
+        0.0, lo=0, hi=1e5, unit="Hz",
+        doc="yield: least -3 dB torque bandwidth at every preload (bode study; 0: no limit)",
+    )  # fmt: skip
+    """Yield limit of the bode study (``--studies step,bode``): least -3 dB torque-tracking
+    bandwidth of every controller at every ``[experiments.tracking]`` offset [Hz]; 0 sets no
+    limit."""
     chunk_samples: int = _param(
         256, "int", lo=1, hi=1_000_000, doc="samples per chunk of work (one compiled batch each)"
     )

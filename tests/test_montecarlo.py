@@ -11,12 +11,13 @@ import json
 import numpy as np
 import pytest
 
-from nsea_control import ConfigError, load_config, step_study
+from nsea_control import ConfigError, load_config, step_study, tracking_study
 from nsea_control.build import actuator_model, controllers_from_config, profile_from_config
 from nsea_control.cli import main
 from nsea_control.model import CurrentLoopDrive, StribeckFriction
 from nsea_control.studies.executor import parse_scheduler
 from nsea_control.studies.montecarlo import (
+    BODE_METRICS,
     METRICS,
     draw_factors,
     montecarlo_study,
@@ -24,6 +25,8 @@ from nsea_control.studies.montecarlo import (
 )
 
 SHORT = ["experiments.step.duration_s=0.3", "experiments.step.levels_Nm=[[0, 1], [9, 10]]"]
+BODE = ["experiments.tracking.n_freqs=8", "experiments.tracking.f_min_hz=2",
+        "experiments.step.controllers=['gs', 'high']"]  # fmt: skip
 
 
 def _config(*overrides):
@@ -84,18 +87,53 @@ def test_a_torque_constant_below_nominal_leaves_a_proportional_steady_state_erro
     assert np.all(np.sign(sse[np.abs(f - 1) > 0.01]) == np.sign(f[np.abs(f - 1) > 0.01] - 1))
 
 
-def test_the_same_seed_gives_the_same_numbers_on_any_chunking_and_a_two_worker_cluster(tmp_path):
+def _kill_a_busy_worker(store, calls, killed):
+    """A progress callback that, once all but the last chunk are stored, kills (SIGKILL) a
+    worker process of the run's Dask cluster that is running a chunk (any worker when none
+    is). (Killing later than the first chunk keeps the test fast: the lost chunk goes to the
+    surviving worker, not to the replacement, which would import the package again.)"""
+    import os
+    import signal
+
+    from distributed import default_client
+
+    def progress(done, total):
+        calls.append(done)
+        if killed or done < total - 1:
+            return
+        assert len(list(store.glob("chunk_*.npy"))) == done  # stored as soon as it finished
+        client = default_client()
+        busy = [w for w, keys in client.processing().items() if keys]
+        victim = (busy or list(client.scheduler_info()["workers"]))[0]
+        os.kill(client.run(os.getpid, workers=[victim])[victim], signal.SIGKILL)
+        killed.append(victim)
+
+    return progress
+
+
+def test_same_seed_same_numbers_on_any_chunking_and_on_two_workers_one_killed_mid_run(tmp_path):
+    """Local in chunks of 5 against a real two-worker LocalCluster in chunks of 3, one of whose
+    workers is killed mid-run: Dask runs the lost chunk again elsewhere, the chunks stored
+    before stay, every chunk is stored once, and the step and bode numbers are the same bit for
+    bit."""
     base = [
         "uncertainty.I_m_rel=0.2",
         "uncertainty.R_m_rel=0.3",
         "uncertainty.profile_scale_rel=0.05",
+        *BODE,
     ]
-    a = montecarlo_study(_config(*base, "uncertainty.chunk_samples=5"), 12, seed=9)
+    a = montecarlo_study(_config(*base, "uncertainty.chunk_samples=5"), 12, seed=9,
+                         studies="step,bode")  # fmt: skip
+    store, calls, killed = tmp_path / "chunks", [], []
     b = montecarlo_study(_config(*base, "uncertainty.chunk_samples=3"), 12, seed=9,
-                         scheduler="local:2", store=tmp_path / "chunks")  # fmt: skip
+                         scheduler="local:2", store=store, studies="step,bode",
+                         progress=_kill_a_busy_worker(store, calls, killed))  # fmt: skip
     assert b.scheduler.startswith("dask LocalCluster of 2")
+    assert len(killed) == 1
+    assert calls == [1, 2, 3, 4]  # each chunk stored once, none lost
     np.testing.assert_array_equal(a.factors, b.factors)
     np.testing.assert_array_equal(a.metrics, b.metrics)  # bit for bit, NaN where not settled
+    np.testing.assert_array_equal(a.bode_metrics, b.bode_metrics)
     c = montecarlo_study(_config(*base, "uncertainty.chunk_samples=5"), 12, seed=10)
     assert not np.array_equal(a.factors, c.factors)
 
@@ -270,3 +308,54 @@ def test_a_reading_delay_spread_gives_whole_sample_delays_and_slows_the_sampled_
 def test_a_delay_spread_on_a_continuous_controller_is_refused_naming_the_field():
     with pytest.raises(ConfigError, match=r"uncertainty.delay_samples_max.*continuous"):
         montecarlo_study(_config("uncertainty.delay_samples_max=2"), 2, seed=1)
+
+
+def test_a_samples_bandwidth_is_the_tracking_study_of_its_perturbed_config():
+    """The bode study of a sample is :func:`tracking_study` (``controllers=``, the nominal
+    design) of the config with that sample's inertia: the same scenarios, bit for bit, and the
+    bandwidth falls as the inertia rises."""
+    cfg = _config("uncertainty.I_m_rel=0.2", *BODE)
+    st = montecarlo_study(cfg, 3, seed=3, studies="step,bode")
+    assert st.bode_labels == (("gs", 0.0), ("gs", 9.0), ("high", 0.0), ("high", 9.0))
+    assert st.bode_metrics.shape == (3, 4, len(BODE_METRICS))
+    assert st.metrics.shape == (3, 4, len(METRICS))  # the step study as before
+    ctrls = list(controllers_from_config(cfg, cfg.step.controllers).values())
+    for i in (0, 2):
+        I_m = float(cfg.actuator.I_m * st.factors[i, 0])
+        ref = tracking_study(_config(*BODE, f"actuator.I_m={I_m!r}"), controllers=ctrls,
+                             progress=False)  # fmt: skip
+        np.testing.assert_array_equal(st.bode_metrics[i, :, 0], ref.bandwidth_hz.ravel())
+    bw = st.bode_metrics[:, 0, BODE_METRICS.index("bandwidth_hz")]
+    assert np.all(np.diff(bw[np.argsort(st.factors[:, 0])]) < 0)
+    sens = st.summary()["sensitivity"]["bandwidth_hz"]
+    assert sens["I_m"] == pytest.approx(-1.0)
+
+
+def test_bode_alone_yields_against_the_least_bandwidth_and_writes_its_columns(tmp_path):
+    out = tmp_path / "mc"
+    sets = [a for o in [*SHORT, *BODE, "uncertainty.I_m_rel=0.2",
+                        "uncertainty.min_bandwidth_hz=7.25"] for a in ("--set", o)]  # fmt: skip
+    assert main(["montecarlo", "--samples", "4", "--seed", "3", "--studies", "bode", "--out",
+                 str(out), "--no-progress", *sets]) == 0  # fmt: skip
+    rows = list(csv.DictReader((out / "samples.csv").read_text().splitlines()))
+    bw = np.array([float(r["gs_bode_0Nm_bandwidth_hz"]) for r in rows])
+    assert "gs_0to1Nm_rise_time_s" not in rows[0]  # no step study
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["studies"] == ["bode"]
+    assert summary["n_scenarios"] == 4 * 4 * 8
+    assert 0 < np.sum(bw >= 7.25) < 4  # the limit splits the samples
+    others = np.array([[float(r[f"{c}_bode_{o}Nm_bandwidth_hz"]) for c, o in
+                        [("gs", 9), ("high", 0), ("high", 9)]] for r in rows])  # fmt: skip
+    assert np.all(others >= 7.25)
+    assert summary["yield_pct"] == pytest.approx(100.0 * np.mean(bw >= 7.25))
+    assert (out / "montecarlo_bode.png").is_file()
+    assert (out / "bode_distributions.csv").is_file()
+
+
+def test_a_bode_step_too_long_for_a_sample_is_refused_before_running_naming_the_field():
+    cfg = _config("uncertainty.I_m_rel=0.2", "experiments.step.controllers=['low']",
+                  "experiments.tracking.n_freqs=4")  # fmt: skip
+    with pytest.raises(ConfigError, match=r"simulation.sine_max_dt_s: sample \d+: .*'low'"):
+        montecarlo_study(cfg, 4, seed=1, studies="step,bode")
+    with pytest.raises(ConfigError, match=r"studies: 'step,nyquist'"):
+        montecarlo_study(cfg, 4, seed=1, studies="step,nyquist")

@@ -19,7 +19,7 @@ from .element import (
 )
 from .gains import plot_discrete_gains, plot_gains
 from .logs import plot_log_bode, plot_log_overlay, plot_log_response, plot_log_transparency
-from .montecarlo import plot_montecarlo, plot_sensitivity
+from .montecarlo import plot_montecarlo, plot_montecarlo_bode, plot_sensitivity
 from .simulation import (
     plot_simulation,
     plot_step_study,
@@ -42,6 +42,7 @@ __all__ = [
     "plot_log_transparency",
     "plot_measured_fit",
     "plot_montecarlo",
+    "plot_montecarlo_bode",
     "plot_n_study",
     "plot_r2_study",
     "plot_rate_certificates",

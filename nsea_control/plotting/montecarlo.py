@@ -7,7 +7,7 @@ from matplotlib.figure import Figure
 
 from .base import new_axes
 
-__all__ = ["plot_montecarlo", "plot_sensitivity"]
+__all__ = ["plot_montecarlo", "plot_montecarlo_bode", "plot_sensitivity"]
 
 _PANELS = (
     ("rise_time_s", "rise time [ms]", 1e3, "max_settling_time_s"),
@@ -37,6 +37,33 @@ def plot_montecarlo(study, ax=None) -> Figure:
         a.grid(True, alpha=0.3)
     axes[0].legend(fontsize=7, ncol=1)
     fig.suptitle(f"Monte Carlo, {study.n_samples} samples: yield {study.yield_pct():.1f} % "
+                 f"(varied: {', '.join(study.varied()) or 'nothing'})")  # fmt: skip
+    return fig
+
+
+def plot_montecarlo_bode(study, ax=None) -> Figure:
+    """Empirical CDF of the -3 dB bandwidth and of the resonance peak over the samples, one line
+    per controller and offset, with ``[uncertainty] min_bandwidth_hz`` as a dashed line (a
+    bandwidth above the frequency grid is drawn at the grid's end)."""
+    fig, axes = new_axes(ax, nrows=1, ncols=2, figsize=(10.0, 4.0))
+    axes = np.atleast_1d(axes).ravel()
+    f_max = study.config.tracking.f_max_hz
+    p = np.linspace(0.0, 1.0, study.n_samples, endpoint=False) + 0.5 / study.n_samples
+    for s, (ctrl, offset) in enumerate(study.bode_labels):
+        m = study.bode_metrics[:, s]
+        bw = np.where((m[:, 2] == 1.0) & np.isnan(m[:, 0]), f_max, m[:, 0])
+        axes[0].step(np.sort(bw), p, where="post", label=f"{ctrl} at {offset:g} Nm")
+        axes[1].step(np.sort(m[:, 1]), p, where="post")
+    limit = study.config.uncertainty.min_bandwidth_hz
+    if limit > 0:
+        axes[0].axvline(limit, color="k", ls="--", lw=1, label="yield limit")
+    for a, label in zip(axes, ("-3 dB torque bandwidth [Hz]", "resonance peak [dB]"),
+                        strict=True):  # fmt: skip
+        a.set_xlabel(label)
+        a.set_ylabel("fraction of samples")
+        a.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(f"Monte Carlo bode study, {study.n_samples} samples "
                  f"(varied: {', '.join(study.varied()) or 'nothing'})")  # fmt: skip
     return fig
 

@@ -1,11 +1,15 @@
-"""Monte Carlo of the step study over the plant's parameter spread (``nsea montecarlo``).
+"""Monte Carlo of the step and bode studies over the plant's spread (``nsea montecarlo``).
 
 Each sample draws multiplicative factors on the plant's ``I_m``, ``R_m``, ``g_m``, spring
 torque, Coulomb/Stribeck friction and magnet remanence from ``[uncertainty]``
 (:class:`~nsea_control.params.UncertaintyParams`); the controllers stay the nominal design,
-as flashed. Every sample runs the config's step levels under every compared controller. The
-samples are drawn at once from one seed, then cut into chunks of ``chunk_samples``; each chunk
-is one compiled batch (:func:`nsea_control.sim.simulate`) run where the scheduler says
+as flashed. Every sample runs the config's step levels under every compared controller (the
+step study) and, with ``studies=("step", "bode")``, the stepped-sine torque tracking of
+:func:`~nsea_control.experiments.tracking_study` under the same controllers at every
+``[experiments.tracking]`` offset (the bode study: -3 dB bandwidth and resonance peak per
+controller and preload; about 20 times the step study's cost per sample). The samples are
+drawn at once from one seed, then cut into chunks of ``chunk_samples``; each chunk is one
+compiled batch per study (:func:`nsea_control.sim.simulate`) run where the scheduler says
 (:mod:`.executor`) and stored on disk as it finishes, so that an interrupted run resumes
 without redoing finished chunks. A scenario's result does not depend on its batch, so the same
 seed gives the same numbers, bit for bit, for any chunking and any scheduler.
@@ -20,7 +24,7 @@ import json
 import os
 import shutil
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,19 +34,26 @@ import numpy as np
 from ..build import actuator_model, controllers_from_config, plant_profile, profile_from_config
 from ..config import as_config
 from ..exceptions import ConfigError
-from ..experiments import _step_grid
+from ..experiments import ComparisonPlant, _check_torques, _sine_grid, _step_grid, sine_tracking
+from ..metrics import bandwidth
 from ..model.sensors import Sensors
 from ..params import Config
 from ..profile import Profile, scaled_profile
-from ..sim import StepSignal, StepSpec, simulate
+from ..sim import RK4_STABLE_STEP, StepSignal, StepSpec, simulate
+from ..sim.guard import fastest_poles
 from .executor import Scheduler, parse_scheduler, run_chunks
 
 __all__ = [
+    "BODE_METRICS",
     "METRICS",
     "PARAMETERS",
+    "STUDIES",
     "MonteCarloStudy",
     "draw_factors",
     "montecarlo_study",
+    "parse_studies",
+    "sample_bode_metrics",
+    "sample_metrics",
     "sample_models",
     "sample_step_metrics",
 ]
@@ -54,6 +65,13 @@ NOMINAL = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0)
 """The nominal value of each of :data:`PARAMETERS`."""
 METRICS = ("rise_time_s", "settling_time_s", "overshoot_pct", "steady_state_error_Nm", "ok")
 """Per-scenario figures, in the order of the last axis of :attr:`MonteCarloStudy.metrics`."""
+BODE_METRICS = ("bandwidth_hz", "peak_gain_db", "ok")
+"""Per (controller, offset) figures of the bode study, the last axis of
+:attr:`MonteCarloStudy.bode_metrics`: -3 dB bandwidth [Hz] (NaN: above the frequency grid, or
+the loop diverged), resonance peak ``max |G| / |G(f_min)|`` [dB], ``ok`` (1: every frequency
+stayed finite and inside the spring's range)."""
+STUDIES = ("step", "bode")
+"""The studies a Monte Carlo run can make of every sample."""
 _UNITS = {"rise_time_s": "s", "settling_time_s": "s", "overshoot_pct": "%",
           "steady_state_error_Nm": "Nm"}  # fmt: skip
 
@@ -172,14 +190,133 @@ def _labels(config: Config) -> list[tuple[str, float, float]]:
     return [(c, float(a), float(b)) for c in config.step.controllers for a, b in lv]
 
 
+def _bode_labels(config: Config) -> list[tuple[str, float]]:
+    offsets = np.asarray(config.tracking.offsets_Nm, dtype=float)
+    return [(c, float(o)) for c in config.step.controllers for o in offsets]
+
+
+def parse_studies(studies: str | Sequence[str]) -> tuple[str, ...]:
+    """``"step"``, ``"bode"``, ``"step,bode"`` (or a sequence of names) as the studies to run,
+    in the order of :data:`STUDIES`.
+
+    Examples
+    --------
+    >>> parse_studies("bode,step"), parse_studies(["step"])
+    (('step', 'bode'), ('step',))
+    """
+    names = [s.strip() for s in studies.split(",")] if isinstance(studies, str) else studies
+    names = [str(s) for s in names if str(s)]
+    if not names or any(s not in STUDIES for s in names):
+        raise ConfigError("studies", f"{','.join(names)!r} is not a list of studies",
+                          "step, bode or step,bode", "--studies")  # fmt: skip
+    return tuple(s for s in STUDIES if s in names)
+
+
+def _sample_plants(config: Config, factors: np.ndarray) -> list[ComparisonPlant]:
+    """Every sample's actuator with every step controller, sample-major."""
+    profile = profile_from_config(config)
+    ctrls = list(controllers_from_config(config, config.step.controllers, profile=profile).values())
+    models = sample_models(config, factors, profile)
+    return [ComparisonPlant(f"nonlinear_{c.name}", m, c) for m in models for c in ctrls]
+
+
+def sample_bode_metrics(config: Config, factors: np.ndarray) -> np.ndarray:
+    """The bode study of each sample: ``(n_samples, n_bode_labels, len(BODE_METRICS))``.
+
+    Every sample's actuator under every ``[experiments.step]`` controller tracks
+    ``offset + amplitude sin(2 pi f t)`` at every ``[experiments.tracking]`` offset and
+    frequency, output fixed, in one compiled batch: the scenarios of
+    :func:`~nsea_control.experiments.tracking_study` with ``controllers=`` on the sample's
+    plant (periodic start from its own linearised loop), so a sample's bandwidth is that study's
+    of the perturbed config. Labels are controller-major, then offset (:func:`_bode_labels`).
+    """
+    tp = config.tracking
+    offsets = np.asarray(tp.offsets_Nm, dtype=float)
+    freqs = np.asarray(tp.freqs(), dtype=float)
+    plants = _sample_plants(config, factors)
+    sim, response = sine_tracking(config, plants, offsets, np.full(offsets.size, tp.amplitude_Nm),
+                                  freqs, progress=False)  # fmt: skip
+    gain = np.abs(response)  # (n_samples x controllers, offsets, freqs)
+    flagged = (sim.hit_range_limit | sim.nonfinite).reshape(gain.shape).any(axis=-1)
+    bw = np.where(flagged, np.nan, np.asarray(bandwidth(freqs, gain)).reshape(flagged.shape))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        peak = 20.0 * np.log10(np.max(gain, axis=-1) / gain[..., 0])
+    out = np.stack([bw, np.where(flagged, np.nan, peak), (~flagged).astype(float)], axis=-1)
+    return out.reshape(factors.shape[0], -1, len(BODE_METRICS))
+
+
+def sample_metrics(config: Config, factors: np.ndarray, studies: Sequence[str] = ("step",)):
+    """A chunk's result: per sample, the step metrics then the bode metrics, flattened,
+    ``ndarray, shape (n_samples, n_columns)`` (what a chunk stores on disk)."""
+    n = factors.shape[0]
+    parts = [np.zeros((n, 0))]
+    if "step" in studies:
+        parts.append(sample_step_metrics(config, factors).reshape(n, -1))
+    if "bode" in studies:
+        parts.append(sample_bode_metrics(config, factors).reshape(n, -1))
+    return np.concatenate(parts, axis=1)
+
+
+def _check_bode(config: Config, factors: np.ndarray) -> None:
+    """Refuse, before anything runs, a bode study the simulator would refuse in some chunk: an
+    offset +- amplitude outside the spring's torque range, or a sine step that fixed-step RK4
+    cannot take on some sample's loop (the guard of :func:`~nsea_control.sim.simulate`, taken
+    on the window of the largest reference ``2 (|offset| + amplitude) + 2`` Nm at the longest
+    step of the frequency grid, so never less strict than the guard)."""
+    tp = config.tracking
+    profile = profile_from_config(config)
+    for o in tp.offsets_Nm:
+        _check_torques(profile, [o - tp.amplitude_Nm, o + tp.amplitude_Nm],
+                       "experiments.tracking.offsets_Nm", config.origin("experiments.tracking"),
+                       f"offset {o:g} Nm +- amplitude: torque")  # fmt: skip
+    spans = np.ceil(2.0 * (np.abs(np.asarray(tp.offsets_Nm, dtype=float)) + tp.amplitude_Nm) + 2)
+    freqs = np.asarray(tp.freqs(), dtype=float)
+    for j, p in enumerate(_sample_plants(config, factors)):
+        dt = float(np.max(_sine_grid(config, freqs, [p.controller] * freqs.size)[0]))
+        pole = float(np.max(fastest_poles(p.model, p.controller, spans)))
+        if pole * dt > RK4_STABLE_STEP:
+            raise ConfigError(
+                "simulation.sine_max_dt_s",
+                f"sample {j // len(config.step.controllers)}: the bode study's {dt:.3g} s step "
+                f"is too large for fixed-step RK4 on controller '{p.controller.name}', whose "
+                f"fastest closed-loop pole is {pole:.4g} rad/s",
+                f"sine_max_dt_s <= {RK4_STABLE_STEP / pole:.3g} s",
+                config.origin("simulation.sine_max_dt_s"),
+            )
+
+
+def _rank_correlation(x: np.ndarray, values: np.ndarray) -> float:
+    """Spearman's rho of ``x`` with each column of ``values`` (n_samples, n_labels), the largest
+    in magnitude (0 where no column varies)."""
+    from scipy.stats import rankdata
+
+    best, x = 0.0, rankdata(x)
+    for y in values.T:
+        keep = np.isfinite(y)
+        if keep.sum() < 3 or np.ptp(y[keep]) == 0:
+            continue
+        rho = float(np.corrcoef(x[keep], rankdata(y[keep]))[0, 1])
+        best = rho if abs(rho) > abs(best) else best
+    return best
+
+
+def _stats(v: np.ndarray) -> dict[str, float]:
+    """Mean, standard deviation and 5/50/95 % quantiles of the finite values."""
+    v = v[np.isfinite(v)]
+    stats = (np.mean(v), np.std(v), *np.quantile(v, [0.05, 0.5, 0.95])) if v.size \
+        else (np.nan,) * 5  # fmt: skip
+    return {k: float(x) for k, x in zip(("mean", "sd", "p5", "p50", "p95"), stats, strict=True)}
+
+
 @dataclass(frozen=True)
 class MonteCarloStudy:
-    """Samples, their factors and their step metrics, with the run's provenance."""
+    """Samples, their factors and their step (and bode) metrics, with the run's provenance."""
 
     factors: np.ndarray
     """Factors on the nominal parameters, ``(n_samples, len(PARAMETERS))``."""
     metrics: np.ndarray
-    """``(n_samples, n_labels, len(METRICS))``."""
+    """Step metrics, ``(n_samples, n_labels, len(METRICS))`` (``n_labels = 0`` without the
+    step study)."""
     labels: tuple[tuple[str, float, float], ...]
     """``(controller, tau_from, tau_to)`` of each label."""
     config: Config
@@ -192,10 +329,23 @@ class MonteCarloStudy:
     runtime_s: float
     metric_names: tuple[str, ...] = METRICS
     """Names of the last axis of :attr:`metrics`."""
+    studies: tuple[str, ...] = ("step",)
+    """The studies run on every sample (:data:`STUDIES`)."""
+    bode_metrics: np.ndarray | None = None
+    """Bode metrics, ``(n_samples, n_bode_labels, len(BODE_METRICS))``; ``None`` without the
+    bode study."""
+    bode_labels: tuple[tuple[str, float], ...] = ()
+    """``(controller, offset [Nm])`` of each bode label."""
 
     @property
     def n_samples(self) -> int:
         return self.factors.shape[0]
+
+    @property
+    def n_scenarios(self) -> int:
+        """Simulated scenarios: samples x (step labels + bode labels x frequencies)."""
+        n_f = self.config.tracking.n_freqs if self.bode_metrics is not None else 0
+        return self.n_samples * (len(self.labels) + len(self.bode_labels) * n_f)
 
     def varied(self) -> list[str]:
         """Parameters with a spread."""
@@ -212,25 +362,31 @@ class MonteCarloStudy:
                     & (m[..., 1] <= u.max_settling_time_s)
                     & (np.abs(m[..., 3]) <= u.max_steady_state_error_Nm))  # fmt: skip
 
+    def bode_passes(self) -> np.ndarray:
+        """Per sample and bode label: the loop stayed finite and in range at every frequency
+        and its bandwidth reaches ``[uncertainty] min_bandwidth_hz`` (a bandwidth above the
+        grid, NaN, does); shape (n_samples, n_bode_labels), empty without the bode study."""
+        if self.bode_metrics is None:
+            return np.ones((self.n_samples, 0), dtype=bool)
+        b = self.bode_metrics
+        with np.errstate(invalid="ignore"):
+            reach = np.isnan(b[..., 0]) | (b[..., 0] >= self.config.uncertainty.min_bandwidth_hz)
+        return (b[..., 2] == 1.0) & reach
+
+    def _metric_values(self) -> list[tuple[str, np.ndarray]]:
+        """``(metric, values (n_samples, n_labels))`` of every metric of the studies run."""
+        out = [(m, self.metrics[:, :, j]) for j, m in enumerate(METRICS[:4]) if self.labels]
+        if self.bode_metrics is not None:
+            out += [(m, self.bode_metrics[:, :, j]) for j, m in enumerate(BODE_METRICS[:2])]
+        return out
+
     def sensitivity(self) -> dict[str, dict[str, float]]:
         """Spearman rank correlation of each varied parameter with each metric, the largest in
         magnitude over the labels: ``{metric: {parameter: rho}}``."""
-        from scipy.stats import rankdata
-
         out: dict[str, dict[str, float]] = {}
-        for j, metric in enumerate(METRICS[:4]):
-            row = {}
-            for p in self.varied():
-                x = rankdata(self.factors[:, PARAMETERS.index(p)])
-                best = 0.0
-                for s in range(len(self.labels)):
-                    y = self.metrics[:, s, j]
-                    keep = np.isfinite(y)
-                    if keep.sum() < 3 or np.ptp(y[keep]) == 0:
-                        continue
-                    rho = float(np.corrcoef(x[keep], rankdata(y[keep]))[0, 1])
-                    best = rho if abs(rho) > abs(best) else best
-                row[p] = best
+        for metric, values in self._metric_values():
+            row = {p: _rank_correlation(self.factors[:, PARAMETERS.index(p)], values)
+                   for p in self.varied()}  # fmt: skip
             out[metric] = dict(sorted(row.items(), key=lambda kv: -abs(kv[1])))
         return out
 
@@ -240,29 +396,44 @@ class MonteCarloStudy:
         for s, (ctrl, a, b) in enumerate(self.labels):
             row: dict[str, Any] = {"controller": ctrl, "tau_from_Nm": a, "tau_to_Nm": b}
             for j, metric in enumerate(METRICS[:4]):
-                v = self.metrics[:, s, j]
-                v = v[np.isfinite(v)]
-                stats = (np.mean(v), np.std(v), *np.quantile(v, [0.05, 0.5, 0.95])) if v.size \
-                    else (np.nan,) * 5  # fmt: skip
-                for name, x in zip(("mean", "sd", "p5", "p50", "p95"), stats, strict=True):
-                    row[f"{metric}_{name}"] = float(x)
+                row.update({f"{metric}_{k}": v for k, v in _stats(self.metrics[:, s, j]).items()})
             row["settled_pct"] = 100.0 * float(np.mean(self.metrics[:, s, 4]))
             row["yield_pct"] = 100.0 * float(np.mean(passes[:, s]))
             rows.append(row)
         return rows
 
+    def bode_distributions(self) -> list[dict[str, Any]]:
+        """Per bode label (controller, offset): statistics of the bandwidth and the resonance
+        peak, the share of loops that stayed stable and in range, and the yield."""
+        rows, passes = [], self.bode_passes()
+        b = self.bode_metrics if self.bode_metrics is not None else np.zeros((0, 0, 3))
+        for s, (ctrl, offset) in enumerate(self.bode_labels):
+            row: dict[str, Any] = {"controller": ctrl, "offset_Nm": offset}
+            for j, metric in enumerate(BODE_METRICS[:2]):
+                row.update({f"{metric}_{k}": x for k, x in _stats(b[:, s, j]).items()})
+            ok = b[:, s, 2] == 1.0
+            row["above_grid_pct"] = 100.0 * float(np.mean(ok & np.isnan(b[:, s, 0])))
+            row["stable_pct"] = 100.0 * float(np.mean(ok))
+            row["yield_pct"] = 100.0 * float(np.mean(passes[:, s]))
+            rows.append(row)
+        return rows
+
     def yield_pct(self) -> float:
-        """Samples whose every scenario meets the limits [%]."""
-        return 100.0 * float(np.mean(np.all(self.passes(), axis=1)))
+        """Samples whose every scenario (steps and bode) meets the limits [%]."""
+        every = np.all(self.passes(), axis=1) & np.all(self.bode_passes(), axis=1)
+        return 100.0 * float(np.mean(every))
 
     def sample_rows(self) -> tuple[list[str], np.ndarray]:
         """``samples.csv``: one row per sample, its factors and every metric of every label."""
         head = ["sample", *(f"{p}_factor" for p in PARAMETERS)]
         for ctrl, a, b in self.labels:
             head += [f"{ctrl}_{a:g}to{b:g}Nm_{m}" for m in METRICS]
-        body = np.column_stack([np.arange(self.n_samples), self.factors,
-                                self.metrics.reshape(self.n_samples, -1)])  # fmt: skip
-        return head, body
+        cols = [np.arange(self.n_samples), self.factors, self.metrics.reshape(self.n_samples, -1)]
+        if self.bode_metrics is not None:
+            for ctrl, o in self.bode_labels:
+                head += [f"{ctrl}_bode_{o:g}Nm_{m}" for m in BODE_METRICS]
+            cols.append(self.bode_metrics.reshape(self.n_samples, -1))
+        return head, np.column_stack(cols)
 
     def summary(self) -> dict[str, Any]:
         u = self.config.uncertainty
@@ -270,7 +441,8 @@ class MonteCarloStudy:
         return {
             "config_name": self.config.name,
             "n_samples": self.n_samples,
-            "n_scenarios": self.n_samples * len(self.labels),
+            "n_scenarios": self.n_scenarios,
+            "studies": list(self.studies),
             "seed": self.seed,
             "scheduler": self.scheduler,
             "chunks": self.chunks,
@@ -283,22 +455,29 @@ class MonteCarloStudy:
                 "max_overshoot_pct": u.max_overshoot_pct,
                 "max_settling_time_s": u.max_settling_time_s,
                 "max_steady_state_error_Nm": u.max_steady_state_error_Nm,
+                "min_bandwidth_hz": u.min_bandwidth_hz,
             },
             "distributions": self.distributions(),
+            "bode_distributions": self.bode_distributions(),
             "sensitivity": sens,
             "most_sensitive": {m: next(iter(r), None) for m, r in sens.items()},
         }
 
     def headline(self) -> str:
         most = self.summary()["most_sensitive"]
-        return (f"{self.n_samples} samples x {len(self.labels)} steps: yield "
-                f"{self.yield_pct():.1f} % against the limits; settling time moves most with "
-                f"{most['settling_time_s'] or 'nothing (no spread)'}")  # fmt: skip
+        key = "settling_time_s" if self.labels else "bandwidth_hz"
+        what = (f"{len(self.labels)} steps" if self.labels else "") + (
+            f"{' + ' if self.labels else ''}{len(self.bode_labels)} bode loops"
+            if self.bode_metrics is not None else "")  # fmt: skip
+        return (f"{self.n_samples} samples x {what}: yield {self.yield_pct():.1f} % against the "
+                f"limits; {key.removesuffix('_s').replace('_', ' ')} moves most with "
+                f"{most[key] or 'nothing (no spread)'}")  # fmt: skip
 
     def plot(self):
-        from ..plotting.montecarlo import plot_montecarlo
+        """CDFs of the step metrics (of the bode metrics without the step study)."""
+        from ..plotting.montecarlo import plot_montecarlo, plot_montecarlo_bode
 
-        return plot_montecarlo(self)
+        return plot_montecarlo(self) if self.labels else plot_montecarlo_bode(self)
 
 
 class _ChunkStore:
@@ -332,10 +511,47 @@ class _ChunkStore:
         shutil.rmtree(self.directory, ignore_errors=True)
 
 
-def _run_key(config: Config, n_samples: int, seed: int) -> dict[str, Any]:
+def _run_key(config: Config, n_samples: int, seed: int, studies: Sequence[str]) -> dict[str, Any]:
     text = json.dumps(config.to_dict(), sort_keys=True, default=str)
-    return {"config": hashlib.sha256(text.encode()).hexdigest(), "n_samples": n_samples,
-            "seed": seed, "chunk_samples": config.uncertainty.chunk_samples}  # fmt: skip
+    key = {"config": hashlib.sha256(text.encode()).hexdigest(), "n_samples": n_samples,
+           "seed": seed, "chunk_samples": config.uncertainty.chunk_samples}  # fmt: skip
+    if tuple(studies) != ("step",):  # a step-only run keeps the key of the runs before bode
+        key["studies"] = list(studies)
+    return key
+
+
+def _check_spreads(config: Config) -> None:
+    """Refuse spreads that the config's composition cannot take, naming the field."""
+    u = config.uncertainty
+    if u.delay_samples_max > 0 and not config.controller.sampled:
+        raise ConfigError("uncertainty.delay_samples_max",
+                          f"{u.delay_samples_max} delays the readings of a "
+                          "continuous controller ([controller] sampled = false)",
+                          "0, or a sampled controller",
+                          config.origin("uncertainty.delay_samples_max"))  # fmt: skip
+    if u.friction_rel > 0 and config.friction.tau_s_Nm == 0:
+        raise ConfigError("uncertainty.friction_rel",
+                          f"{u.friction_rel:g} spreads a friction the config "
+                          "does not have ([friction] tau_s_Nm = 0)",
+                          "0, or [friction] tau_c_Nm / tau_s_Nm above 0",
+                          config.origin("uncertainty.friction_rel"))  # fmt: skip
+
+
+def _run_stored(chunks, sched: Scheduler, box: _ChunkStore, progress) -> tuple:
+    """Run the chunks not yet in ``box`` and return every chunk's result and the count of
+    chunks found done."""
+    done = box.done(len(chunks))
+    todo = [i for i in range(len(chunks)) if i not in set(done)]
+    finished = [len(done)]
+
+    def on_done(i: int, result: np.ndarray) -> None:
+        box.save(i, result)
+        finished[0] += 1
+        if progress is not None:
+            progress(finished[0], len(chunks))
+
+    run_chunks(sample_metrics, chunks, sched, on_done, todo=todo)
+    return np.concatenate([box.load(i) for i in range(len(chunks))], axis=0), len(done)
 
 
 def montecarlo_study(
@@ -347,13 +563,16 @@ def montecarlo_study(
     store: str | Path | None = None,
     resume: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    studies: str | Sequence[str] = ("step",),
 ) -> MonteCarloStudy:
-    """Run the step study over ``n_samples`` draws of the plant's parameters.
+    """Run the step study (and the bode study) over ``n_samples`` draws of the plant's
+    parameters.
 
     Parameters
     ----------
     config : Config, or a config path or shipped name
-        ``[uncertainty]`` (spreads, limits, chunk size), the step levels and controllers.
+        ``[uncertainty]`` (spreads, limits, chunk size), the step levels and controllers,
+        ``[experiments.tracking]`` (offsets, amplitude, frequencies) for the bode study.
     n_samples : int
         Samples, >= 1.
     seed : int
@@ -365,9 +584,11 @@ def montecarlo_study(
         It is removed when the run completes.
     resume : bool
         Keep the chunks found in ``store`` from an interrupted run of the same config, sample
-        count and seed (else they are discarded).
+        count, seed and studies (else they are discarded).
     progress : callable, optional
         ``progress(done, total)`` after each chunk [chunks].
+    studies : str or sequence of str
+        ``"step"`` (default), ``"bode"`` or ``"step,bode"`` (:func:`parse_studies`).
 
     Returns
     -------
@@ -387,44 +608,31 @@ def montecarlo_study(
     if isinstance(n_samples, bool) or not isinstance(n_samples, int | np.integer) or n_samples < 1:
         raise ConfigError("samples", f"{n_samples!r} is not a positive integer", ">= 1",
                           "argument")  # fmt: skip
+    studies = parse_studies(studies)
     sched = scheduler if isinstance(scheduler, Scheduler) else parse_scheduler(scheduler)
-    if config.uncertainty.delay_samples_max > 0 and not config.controller.sampled:
-        raise ConfigError("uncertainty.delay_samples_max",
-                          f"{config.uncertainty.delay_samples_max} delays the readings of a "
-                          "continuous controller ([controller] sampled = false)",
-                          "0, or a sampled controller",
-                          config.origin("uncertainty.delay_samples_max"))  # fmt: skip
-    if config.uncertainty.friction_rel > 0 and config.friction.tau_s_Nm == 0:
-        raise ConfigError("uncertainty.friction_rel",
-                          f"{config.uncertainty.friction_rel:g} spreads a friction the config "
-                          "does not have ([friction] tau_s_Nm = 0)",
-                          "0, or [friction] tau_c_Nm / tau_s_Nm above 0",
-                          config.origin("uncertainty.friction_rel"))  # fmt: skip
+    _check_spreads(config)
     factors = draw_factors(config, int(n_samples), seed)
     sample_models(config, factors[:1])  # refuse a composition that cannot run, before running
+    if "bode" in studies:
+        _check_bode(config, factors)
     size = config.uncertainty.chunk_samples
     edges = [*range(0, n_samples, size), n_samples]
-    chunks = [(config, factors[a:b]) for a, b in itertools.pairwise(edges)]
+    chunks = [(config, factors[a:b], studies) for a, b in itertools.pairwise(edges)]
     if store is None:
         import tempfile
 
         store = Path(tempfile.mkdtemp(prefix="nsea-mc-")) / "chunks"
-    box = _ChunkStore(Path(store), _run_key(config, int(n_samples), seed), resume)
-    done = box.done(len(chunks))
-    todo = [i for i in range(len(chunks)) if i not in set(done)]
-    finished = [len(done)]
-
-    def on_done(i: int, result: np.ndarray) -> None:
-        box.save(i, result)
-        finished[0] += 1
-        if progress is not None:
-            progress(finished[0], len(chunks))
-
-    run_chunks(sample_step_metrics, chunks, sched, on_done, todo=todo)
-    metrics = np.concatenate([box.load(i) for i in range(len(chunks))], axis=0)
+    box = _ChunkStore(Path(store), _run_key(config, int(n_samples), seed, studies), resume)
+    flat, resumed = _run_stored(chunks, sched, box, progress)
     box.remove()
+    labels, bode_labels = tuple(_labels(config)), tuple(_bode_labels(config))
+    n_step = len(labels) * len(METRICS) if "step" in studies else 0
     return MonteCarloStudy(
-        factors=factors, metrics=metrics, labels=tuple(_labels(config)), config=config,
-        seed=seed, scheduler=sched.describe(), chunks=len(chunks), chunks_resumed=len(done),
-        runtime_s=time.perf_counter() - started,
+        factors=factors, metrics=flat[:, :n_step].reshape(n_samples, -1, len(METRICS)),
+        labels=labels if "step" in studies else (), config=config, seed=seed,
+        scheduler=sched.describe(), chunks=len(chunks), chunks_resumed=resumed,
+        runtime_s=time.perf_counter() - started, studies=studies,
+        bode_metrics=flat[:, n_step:].reshape(n_samples, -1, len(BODE_METRICS))
+        if "bode" in studies else None,
+        bode_labels=bode_labels if "bode" in studies else (),
     )  # fmt: skip
