@@ -200,6 +200,7 @@ if numba.config.DISABLE_JIT:  # interpreted (tests of the Python semantics): tab
 ROW16 = (0.0,) * 16
 ROW32 = (0.0,) * 32
 ROW48 = (0.0,) * 48
+ROW56 = (0.0,) * 56
 
 
 @njit_inline

@@ -563,6 +563,9 @@ def extensions_text(config: Config | str | Path) -> str:
                 what.append(f"torque noise {f['torque_noise_Nm']:g} Nm")
             if f["delay_samples"]:
                 what.append(f"delay {f['delay_samples']} samples")
+            if f.get("torque_offset_Nm") or f.get("deflection_offset_rad"):
+                what.append(f"offsets {f.get('torque_offset_Nm', 0.0):g} Nm, "
+                            f"{f.get('deflection_offset_rad', 0.0):g} rad")  # fmt: skip
             parts.append(", ".join(what))
         elif name == "gearbox":
             parts.append(f"gearbox efficiency {f['efficiency']:g}, backlash "
@@ -590,7 +593,8 @@ def sensors_from_config(config: Config | str | Path, spring: Profile | None = No
     Refused (one :class:`ConfigError` naming the field and the bound): encoders whose deflection
     step ``2 pi/(n motor_cpr) + 2 pi/output_cpr`` exceeds ``alpha_max / 20`` of the plant's
     spring (the message names the coarser encoder and the fewest counts that would do), and
-    torque noise or a delay with a continuous controller (``controller.sampled = false``).
+    torque noise, a torque offset or a delay with a continuous controller
+    (``controller.sampled = false``).
 
     Parameters
     ----------
@@ -620,7 +624,8 @@ def sensors_from_config(config: Config | str | Path, spring: Profile | None = No
     sp, n = config.sensors, config.actuator.n
     sensors = Sensors(motor_cpr=sp.motor_cpr, output_cpr=sp.output_cpr,
                       torque_noise=sp.torque_noise_Nm, noise_seed=sp.noise_seed,
-                      delay_samples=sp.delay_samples)  # fmt: skip
+                      delay_samples=sp.delay_samples, torque_offset=sp.torque_offset_Nm,
+                      alpha_offset=sp.deflection_offset_rad)  # fmt: skip
     budget = spring.alpha_max / ALPHA_RESOLUTION
     step = sensors.alpha_quantum(n)
     if step > budget:
@@ -642,7 +647,8 @@ def sensors_from_config(config: Config | str | Path, spring: Profile | None = No
                           f"2 pi/output_cpr) is above alpha_max/{ALPHA_RESOLUTION} = "
                           f"{budget:.3g} rad", allowed, config.origin(key))  # fmt: skip
     if sensors.sampled_only and not config.controller.sampled:
-        name = "torque_noise_Nm" if sp.torque_noise_Nm > 0 else "delay_samples"
+        name = ("torque_noise_Nm" if sp.torque_noise_Nm > 0 else "delay_samples"
+                if sp.delay_samples else "torque_offset_Nm")  # fmt: skip
         key = f"sensors.{name}"
         raise ConfigError(key, f"{getattr(sp, name):g} acts at controller samples, but the "
                           "controller is continuous", "controller.sampled = true",

@@ -577,12 +577,25 @@ class SensorsParams(_Params):
         "true)",
     )  # fmt: skip
     """Delay of the sensed signals [controller samples]."""
+    torque_offset_Nm: float = _param(
+        0.0, lo=-100, hi=100, unit="Nm",
+        doc="zero error of the torque reading, added at every controller sample (needs "
+        "controller.sampled = true)",
+    )  # fmt: skip
+    """Offset (zero error) of the torque reading [Nm]."""
+    deflection_offset_rad: float = _param(
+        0.0, lo=-0.05, hi=0.05, unit="rad",
+        doc="zero error of the deflection reading, added to the sensed deflection",
+    )  # fmt: skip
+    """Offset (zero error) of the deflection reading [rad]; the controller's torque and
+    stiffness estimates are its belief at the offset deflection."""
 
     @property
     def on(self) -> bool:
         """Whether the sensors differ from exact sensing."""
         return bool(self.motor_cpr or self.output_cpr or self.torque_noise_Nm > 0
-                    or self.delay_samples)  # fmt: skip
+                    or self.delay_samples or self.torque_offset_Nm
+                    or self.deflection_offset_rad)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -1117,6 +1130,24 @@ class UncertaintyParams(_Params):
     )
     """Largest delay of the sensors' readings [controller samples]: each sample's delay is a
     whole number drawn uniformly from ``0 .. delay_samples_max`` (needs a sampled controller)."""
+    torque_offset_Nm: float = _param(
+        0.0, lo=0, hi=10, unit="Nm",
+        doc="spread of the torque reading's offset: uniform on +-this, or normal with this sd "
+        "(needs a sampled controller)",
+    )  # fmt: skip
+    """Spread of the torque sensor's zero error [Nm], added to ``[sensors] torque_offset_Nm``:
+    uniform on ``+-torque_offset_Nm`` or normal with that standard deviation (truncated at 3
+    sd); it enters the torque reading at every controller sample (needs a sampled
+    controller)."""
+    deflection_offset_rad: float = _param(
+        0.0, lo=0, hi=0.05, unit="rad",
+        doc="spread of the deflection reading's offset: uniform on +-this, or normal with this "
+        "sd",
+    )  # fmt: skip
+    """Spread of the deflection sensor's (encoders') zero error [rad], added to ``[sensors]
+    deflection_offset_rad`` (uniform or normal like ``torque_offset_Nm``); the controller's
+    torque and stiffness estimates are its belief at the offset deflection. Its support must
+    stay within a quarter of the spring's range ``alpha_max``."""
     max_overshoot_pct: float = _param(20.0, lo=0, hi=1e3, unit="%", doc="yield: largest overshoot")
     """Yield limit: largest overshoot of any step [%]."""
     max_settling_time_s: float = _param(

@@ -19,6 +19,7 @@ from nsea_control.studies.executor import parse_scheduler
 from nsea_control.studies.montecarlo import (
     BODE_METRICS,
     METRICS,
+    PARAMETERS,
     draw_factors,
     montecarlo_study,
     sample_models,
@@ -359,3 +360,74 @@ def test_a_bode_step_too_long_for_a_sample_is_refused_before_running_naming_the_
         montecarlo_study(cfg, 4, seed=1, studies="step,bode")
     with pytest.raises(ConfigError, match=r"studies: 'step,nyquist'"):
         montecarlo_study(cfg, 4, seed=1, studies="step,nyquist")
+
+
+def test_a_deflection_offset_moves_the_rest_state_where_the_rest_equation_puts_it():
+    """A zero error d of the deflection reading: at rest ``g n i = tau(alpha)`` and the law reads
+    ``tau(alpha + d)``, so ``tau(alpha) = g n (N_FF r - N1 tau(alpha + d))``, solved here for
+    alpha by bracketing (independent of the simulator). A sample is also the step study of the
+    config whose ``[sensors]`` carries its offset."""
+    from scipy.optimize import brentq
+
+    cfg = _config("uncertainty.deflection_offset_rad=0.004", "experiments.step.controllers=['gs']",
+                  "experiments.step.duration_s=0.6")  # fmt: skip
+    st = montecarlo_study(cfg, 5, seed=2)
+    d = st.factors[:, PARAMETERS.index("deflection_offset_rad")]
+    assert np.ptp(d) > 0.004
+    assert np.all(np.abs(d) <= 0.004)
+    assert st.varied() == ["deflection_offset_rad"]
+    gs = controllers_from_config(cfg, ["gs"])["gs"]
+    tau, gn = profile_from_config(cfg).tau, cfg.actuator.g_m * cfg.actuator.n
+
+    def rest(a, r, di):
+        return tau(a) - gn * (gs.N_FF * r - gs.N1 * tau(a + di))
+
+    for i in range(st.n_samples):
+        for s, (_, _, r) in enumerate(st.labels):
+            alpha = brentq(rest, -0.17, 0.17, args=(r, d[i]), xtol=1e-15)
+            final = st.metrics[i, s, METRICS.index("steady_state_error_Nm")] + r
+            assert final == pytest.approx(float(tau(alpha)), rel=1e-6, abs=1e-7)
+    one = step_study(_config("experiments.step.controllers=['gs']",
+                             "experiments.step.duration_s=0.6",
+                             f"sensors.deflection_offset_rad={float(d[0])!r}"),
+                     record=False)  # fmt: skip
+    np.testing.assert_allclose(st.metrics[0, :, 1], one.metrics.settling_time_s, rtol=1e-12)
+
+
+def test_a_torque_offset_leaves_the_closed_form_steady_state_error():
+    """A zero error e of the torque reading of a sampled controller: at rest
+    ``tau = g n (N_FF r - N1 (tau + e))`` with eq 9's ``N_FF = N1 + 1/(g n)``, so the torque
+    settles ``e g n N1 / (1 + g n N1)`` below the reference, at every level."""
+    cfg = _config("controller.sampled=true", "uncertainty.torque_offset_Nm=0.05",
+                  "experiments.step.controllers=['gs']", "experiments.step.duration_s=0.6",
+                  "experiments.step.levels_Nm=[[0, 1], [-5, -4]]")  # settled at 0.6 s  # fmt: skip
+    st = montecarlo_study(cfg, 4, seed=8)
+    e = st.factors[:, PARAMETERS.index("torque_offset_Nm")]
+    gs = controllers_from_config(cfg, ["gs"])["gs"]
+    gn = cfg.actuator.g_m * cfg.actuator.n
+    predicted = -e * gn * gs.N1 / (1.0 + gn * gs.N1)
+    sse = st.metrics[..., METRICS.index("steady_state_error_Nm")]
+    np.testing.assert_allclose(sse, np.repeat(predicted[:, None], 2, axis=1), rtol=1e-5, atol=1e-7)
+    assert st.summary()["most_sensitive"]["steady_state_error_Nm"] == "torque_offset_Nm"
+
+
+def test_sensor_offsets_come_from_their_own_stream_and_bad_ones_are_refused():
+    base = draw_factors(_config("uncertainty.I_m_rel=0.1", "uncertainty.remanence_rel=0.02"), 40, 7)
+    more = draw_factors(_config("uncertainty.I_m_rel=0.1", "uncertainty.remanence_rel=0.02",
+                                "uncertainty.torque_offset_Nm=0.1",
+                                "uncertainty.deflection_offset_rad=0.001"), 40, 7)  # fmt: skip
+    np.testing.assert_array_equal(base[:, :7], more[:, :7])
+    assert np.all(base[:, 7:] == 0.0)
+    assert 0.1 < np.ptp(more[:, 7]) <= 0.2
+    with pytest.raises(ConfigError, match=r"uncertainty.torque_offset_Nm.*continuous"):
+        montecarlo_study(_config("uncertainty.torque_offset_Nm=0.1"), 2, seed=1)
+    with pytest.raises(ConfigError, match=r"uncertainty.deflection_offset_rad: .*quarter"):
+        montecarlo_study(_config('uncertainty.distribution="normal"',
+                                 "uncertainty.deflection_offset_rad=0.015"), 2, seed=1)  # fmt: skip
+    bad_values = [
+        ("uncertainty.torque_offset_Nm=-0.1", "uncertainty.torque_offset_Nm"),
+        ("sensors.deflection_offset_rad=0.2", "sensors.deflection_offset_rad"),
+    ]
+    for bad, key in bad_values:
+        with pytest.raises(ConfigError, match=rf"--set: {key}: .*\(allowed: "):
+            load_config("paper_sim", overrides=[bad])

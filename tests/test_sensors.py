@@ -47,14 +47,14 @@ def _model(**sensors):
 # --- the default -------------------------------------------------------------------------------
 def test_sensing_is_exact_unless_the_sensors_section_turns_it_on():
     """Off by default: the config's model reads exactly and leaves the sensors' slots of its
-    parameter row (38-47) at zero, so every golden output is unchanged
+    parameter row (38-48) at zero, so every golden output is unchanged
     (``tests/test_golden.py`` pins them)."""
     model = actuator_model(CFG)
     assert model.sensors == ExactSensing()
     assert not CFG.sensors.on
     pf = model.pack(Blob())
-    assert pf.size == N_PF == 48
-    assert np.all(pf[38:48] == 0.0)
+    assert pf.size == N_PF == 56
+    assert np.all(pf[38:49] == 0.0)
 
 
 def test_sensors_with_nothing_on_give_the_exact_run_bit_for_bit():

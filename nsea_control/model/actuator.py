@@ -29,7 +29,7 @@ import control as ct
 import numpy as np
 
 from .._jit import (
-    ROW48,
+    ROW56,
     njit,
     njit_inline,
     padded_tuple,
@@ -145,7 +145,7 @@ def plant_eval(pf, blob, x, u, q, q_dot, template, dx, out):
     """Array form of :func:`plant_rhs` for Python callers: fills ``dx`` (the plant's states) and
     ``out = [tau, *sensed]``."""
     blob = tables_address(blob)
-    p = row_tuple(pf, ROW48)
+    p = row_tuple(pf, ROW56)
     n = x.size
     s = padded_tuple(x, n, template)
     ds, tau, _, _ = plant_rhs(p, blob, s, u, q, q_dot)

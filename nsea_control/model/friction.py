@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._jit import ROW48, njit, njit_inline, row_tuple
+from .._jit import ROW56, njit, njit_inline, row_tuple
 from .layout import N_PF, PF_FRICTION, PF_INV_W_EPS, PF_INV_W_S, PF_R_M, PF_TAU_C, PF_TAU_SC
 
 __all__ = [
@@ -128,7 +128,7 @@ def _tanh(x):
 
 @njit
 def _friction_eval(pf, omega, out):
-    p = row_tuple(pf, ROW48)
+    p = row_tuple(pf, ROW56)
     for j in range(omega.size):
         out[j] = friction_torque(p, omega[j])
 

@@ -63,6 +63,7 @@ __all__ = [
     "N_Z",
     "PF_ALPHA_MAX",
     "PF_ALPHA_MIN",
+    "PF_ALPHA_OFFSET",
     "PF_BACKLASH_HALF",
     "PF_B_L",
     "PF_DELAY",
@@ -106,6 +107,7 @@ __all__ = [
     "PF_TAU_D",
     "PF_TAU_SC",
     "PF_TORQUE_NOISE",
+    "PF_TORQUE_OFFSET",
     "PF_V_BUS",
     "PF_X_I",
     "SPRING_SLOTS",
@@ -184,7 +186,7 @@ PF_GEAR_LOSS_1 = 34  # gearbox efficiency: (1/eta - eta)/2, the odd part of the 
 PF_GEAR_LOSS_2 = 35  # gearbox efficiency: (1/eta + eta)/2 - 1, the even part [-]
 PF_GEAR_INV_W_EPS = 36  # 1 / speed scale of the power-flow regularisation [s/rad]
 PF_BACKLASH_HALF = 37  # half the backlash, output side [rad] (0: none)
-# 38-47: sensors
+# 38-48: sensors
 PF_SENSORS = 38  # 0 exact sensing, 1 encoders / torque noise / delay (the Sensors component)
 PF_MOTOR_QUANTUM = 39  # motor encoder step 2 pi / motor_cpr [rad] (0: exact)
 PF_OUTPUT_QUANTUM = 40  # output encoder step 2 pi / output_cpr [rad] (0: exact)
@@ -194,7 +196,9 @@ PF_DELAY = 43  # delay of the readings in whole controller samples
 PF_SCENARIO = 44  # index of the scenario in its batch (set per run; keys the noise)
 PF_INV_MOTOR_QUANTUM = 45  # motor_cpr / (2 pi) [1/rad]
 PF_INV_OUTPUT_QUANTUM = 46  # output_cpr / (2 pi) [1/rad]
-N_PF = 48
+PF_ALPHA_OFFSET = 47  # zero error of the deflection reading [rad] (added to the sensed alpha)
+PF_TORQUE_OFFSET = 48  # zero error of the torque reading [Nm] (added with the noise, sampled)
+N_PF = 56
 
 SPRING_SLOTS = 6
 N_Z = 2

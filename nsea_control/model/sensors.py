@@ -18,15 +18,21 @@ changes, only what it is given:
   come from a counter-based generator (:func:`standard_normal`: splitmix64 of the key
   ``(seed, scenario index in the batch, sample index)``, Box-Muller), so a run is the same
   whatever the number of threads, the batch's slicing or the order the scenarios run in;
+- offsets (zero errors): ``alpha_offset`` [rad] is added to the sensed deflection wherever the
+  controller reads it (continuous and sampled laws; the torque and stiffness estimates are the
+  belief at the offset deflection), ``torque_offset`` [Nm] to the torque reading at every
+  controller sample, with the noise (sampled controllers only: a continuous law reads no
+  torque, it estimates it from the deflection);
 - delay: the controller reads at sample ``k`` the sensed signals (and the noisy torque) of
   sample ``k - N``, ``N`` whole controller samples, at most :data:`DELAY_MAX` (sampled
   controllers only). Before the run the sensors have read the rest state: the first ``N``
   samples see the reading at ``t = 0`` (with the noise of the sample indices ``-N .. -1``).
 
 Linearisation (:meth:`~nsea_control.model.actuator.ActuatorModel.linearize`, the step guard, the
-rest-state solver) takes the sensors as exact: the quantiser linearises to identity (its mean
+rest-state solver) takes the encoders as exact: the quantiser linearises to identity (its mean
 gain for signals large beside a count), the noise is zero-mean and the delay belongs to the
-sampled loop (``z^-N`` at the controller rate), not to the continuous plant.
+sampled loop (``z^-N`` at the controller rate), not to the continuous plant. The offsets stay:
+they move the rest state (the steady-state error they cause), not the loop's slopes.
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ from .._jit import njit_inline, tuple_setitem
 from .gearbox import deflection
 from .layout import (
     N_Y,
+    PF_ALPHA_OFFSET,
     PF_DELAY,
     PF_INV_MOTOR_QUANTUM,
     PF_INV_N,
@@ -51,6 +58,7 @@ from .layout import (
     PF_SCENARIO,
     PF_SENSORS,
     PF_TORQUE_NOISE,
+    PF_TORQUE_OFFSET,
     X_DELTA,
     X_OMEGA,
 )
@@ -121,6 +129,10 @@ class Sensors:
     """Seed of the noise, ``0 <= seed < 2**32`` [-]."""
     delay_samples: int = 0
     """Delay of every reading in whole controller samples, ``0 .. DELAY_MAX`` [-]."""
+    torque_offset: float = 0.0
+    """Zero error of the torque reading, added at every controller sample [Nm]."""
+    alpha_offset: float = 0.0
+    """Zero error of the deflection reading, added to the sensed deflection [rad]."""
 
     def __post_init__(self) -> None:
         from ..exceptions import ConfigError
@@ -140,11 +152,16 @@ class Sensors:
         if not (self.torque_noise >= 0.0 and math.isfinite(self.torque_noise)):
             raise ConfigError("torque_noise", f"{self.torque_noise!r} must be >= 0 and finite",
                               "0 <= torque_noise [Nm]", "argument")  # fmt: skip
+        for key in ("torque_offset", "alpha_offset"):
+            if not math.isfinite(getattr(self, key)):
+                raise ConfigError(key, f"{getattr(self, key)!r} is not finite", "a finite number",
+                                  "argument")  # fmt: skip
 
     @property
     def sampled_only(self) -> bool:
-        """Whether these sensors need a sampled controller (noise or delay act per sample)."""
-        return self.torque_noise > 0.0 or self.delay_samples > 0
+        """Whether these sensors need a sampled controller (noise, torque offset and delay act
+        per sample)."""
+        return self.torque_noise > 0.0 or self.delay_samples > 0 or self.torque_offset != 0.0
 
     @property
     def quantises(self) -> bool:
@@ -172,6 +189,8 @@ class Sensors:
         pf[PF_TORQUE_NOISE] = self.torque_noise
         pf[PF_NOISE_SEED] = float(self.noise_seed)
         pf[PF_DELAY] = float(self.delay_samples)
+        pf[PF_ALPHA_OFFSET] = self.alpha_offset
+        pf[PF_TORQUE_OFFSET] = self.torque_offset
 
 
 def exact_rows(pf: np.ndarray) -> np.ndarray:
@@ -205,6 +224,7 @@ def sense(p, s, q, q_dot):
         theta = quantise(theta, mq, p[PF_INV_MOTOR_QUANTUM])
         q = quantise(q, oq, p[PF_INV_OUTPUT_QUANTUM])
         alpha = theta * p[PF_INV_N] - q
+    alpha = alpha + p[PF_ALPHA_OFFSET]
     return (alpha, omega * p[PF_INV_N] - q_dot, omega, theta, q, q_dot)
 
 
@@ -243,12 +263,13 @@ def standard_normal(seed, scenario, counter):
 
 @njit_inline
 def _noise(p, k):
-    """The torque-reading noise [Nm] of the reading taken at controller sample ``k``."""
+    """The torque-reading error [Nm] of the reading taken at controller sample ``k``: the
+    noise plus the offset."""
     std = p[PF_TORQUE_NOISE]
     if std > 0.0:
-        return std * standard_normal(p[PF_NOISE_SEED], p[PF_SCENARIO],
-                                     k + NOISE_COUNTER_OFFSET)  # fmt: skip
-    return 0.0
+        return p[PF_TORQUE_OFFSET] + std * standard_normal(p[PF_NOISE_SEED], p[PF_SCENARIO],
+                                                           k + NOISE_COUNTER_OFFSET)  # fmt: skip
+    return p[PF_TORQUE_OFFSET]
 
 
 @njit_inline

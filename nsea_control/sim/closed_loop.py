@@ -15,6 +15,7 @@ import numpy as np
 
 from .._jit import (
     ROW48,
+    ROW56,
     njit,
     njit_inline,
     padded_tuple,
@@ -79,7 +80,7 @@ def closed_loop_batch(pf, cf, blob, X, Z, signals, hold, template, DS, OUT):
     and ``OUT`` (m, 6) with ``(tau, i, u, q, q_dot, v)``.
     """
     blob = tables_address(blob)
-    p, c = row_tuple(pf, ROW48), row_tuple(cf, ROW48)
+    p, c = row_tuple(pf, ROW56), row_tuple(cf, ROW48)
     n = X.shape[1]
     zi = len(template) - 2
     for row in range(X.shape[0]):
@@ -101,7 +102,7 @@ def closed_loop_scenarios(pf, cf, blob, X, signals, template, DS):
     blob = tables_address(blob)
     n = X.shape[1]
     for row in range(X.shape[0]):
-        p, c = row_tuple(pf[row], ROW48), row_tuple(cf[row], ROW48)
+        p, c = row_tuple(pf[row], ROW56), row_tuple(cf[row], ROW48)
         s = padded_tuple(X[row], n, template)
         ds = closed_loop_derivative(p, c, blob, s, signals[row, 0], signals[row, 1],
                                     signals[row, 2], (False, 0.0, False, 0.0))[0]  # fmt: skip
@@ -116,7 +117,7 @@ def drive_sample_row(pf, cf, blob, x, z, signals, hold, template, out):
     (tau_ref, q, q_dot)``: fills ``out`` with the plant state after the sample, returns the
     voltage to hold [V]."""
     blob = tables_address(blob)
-    p, c = row_tuple(pf, ROW48), row_tuple(cf, ROW48)
+    p, c = row_tuple(pf, ROW56), row_tuple(cf, ROW48)
     n = x.size
     s = tuple_setitem(padded_tuple(x, n, template), len(template) - 2, z)
     u = loop_command(p, c, blob, s, signals[0], signals[1], signals[2], hold)[0]

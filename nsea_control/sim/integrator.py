@@ -31,6 +31,7 @@ import numpy as np
 from .._jit import (
     ROW16,
     ROW48,
+    ROW56,
     axpy,
     njit,
     njit_inline,
@@ -256,7 +257,7 @@ def _finite(s):
 def _start(bt, b, state):
     """Tuples of a scenario: parameters, signals, initial state, controller states, the
     sensors' delay line."""
-    p, c, sig = row_tuple(bt.pf[b], ROW48), row_tuple(bt.cf[b], ROW48), row_tuple(bt.sf[b], ROW16)
+    p, c, sig = row_tuple(bt.pf[b], ROW56), row_tuple(bt.cf[b], ROW48), row_tuple(bt.sf[b], ROW16)
     s = padded_tuple(bt.x0[b], int(p[PF_N_X]), state)
     q0, qd0 = motion_value(sig, 0.0)
     q0, qd0 = output_motion(p, s, q0, qd0)

@@ -113,10 +113,12 @@ def _same_springs(models, ctrls) -> np.ndarray:
 
 
 def _check_sensors(models, ctrls) -> None:
-    """Torque noise and delay act at controller samples: refuse them with a continuous law."""
+    """Torque noise, torque offset and delay act at controller samples: refuse them with a
+    continuous law."""
     for m, c in zip(models, ctrls, strict=True):
         if m.sensors.sampled_only and not c.sampled:
-            key = "torque_noise_Nm" if m.sensors.torque_noise > 0 else "delay_samples"
+            key = ("torque_noise_Nm" if m.sensors.torque_noise > 0 else "delay_samples"
+                   if m.sensors.delay_samples else "torque_offset_Nm")  # fmt: skip
             raise ConfigError(f"sensors.{key}", "acts at controller samples, but the controller "
                               f"{c.name!r} is continuous", "controller.sampled = true")  # fmt: skip
 

@@ -58,10 +58,14 @@ __all__ = [
     "sample_step_metrics",
 ]
 
-PARAMETERS = ("I_m", "R_m", "g_m", "profile_scale", "friction", "remanence", "delay_samples")
-"""Factors a sample draws, in column order; ``[uncertainty] <name>_rel`` sets each spread
-(``delay_samples`` is the reading delay itself, a whole number of samples, not a factor)."""
-NOMINAL = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0)
+PARAMETERS = ("I_m", "R_m", "g_m", "profile_scale", "friction", "remanence", "delay_samples",
+              "torque_offset_Nm", "deflection_offset_rad")  # fmt: skip
+"""Factors a sample draws, in column order; ``[uncertainty] <name>_rel`` sets each spread.
+:data:`ADDITIVE` are values, not factors: the reading delay (whole samples,
+``delay_samples_max``) and the sensor offsets [Nm], [rad] (``[uncertainty] <name>``)."""
+ADDITIVE = ("delay_samples", "torque_offset_Nm", "deflection_offset_rad")
+"""Parameters drawn as values added to the nominal (0), not as factors."""
+NOMINAL = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0)
 """The nominal value of each of :data:`PARAMETERS`."""
 METRICS = ("rise_time_s", "settling_time_s", "overshoot_pct", "steady_state_error_Nm", "ok")
 """Per-scenario figures, in the order of the last axis of :attr:`MonteCarloStudy.metrics`."""
@@ -88,11 +92,12 @@ def draw_factors(config: Config, n_samples: int, seed: int) -> np.ndarray:
     >>> cfg = load_config("paper_sim", overrides=["uncertainty.I_m_rel=0.1"])
     >>> f = draw_factors(cfg, 1000, seed=1)
     >>> f.shape, bool(f[:, 0].min() >= 0.9), bool(np.all(f[:, 1:6] == 1.0)), float(f[0, 6])
-    ((1000, 7), True, True, 0.0)
+    ((1000, 9), True, True, 0.0)
 
     The first four factors come from ``default_rng(seed)``, friction and remanence from
-    ``default_rng([seed, 1])``, the delay from ``default_rng([seed, 2])``: adding a parameter
-    did not change the draws of the others.
+    ``default_rng([seed, 1])``, the delay from ``default_rng([seed, 2])``, the sensor offsets
+    (``spread x`` the same standard draw, added to 0) from ``default_rng([seed, 3])``: adding
+    a parameter did not change the draws of the others.
     """
     u = config.uncertainty
     rel = np.array([u.I_m_rel, u.R_m_rel, u.g_m_rel, u.profile_scale_rel])
@@ -101,7 +106,9 @@ def draw_factors(config: Config, n_samples: int, seed: int) -> np.ndarray:
     z2 = _standard(u.distribution, np.random.default_rng([seed, 1]), (n_samples, extra.size))
     delay = np.random.default_rng([seed, 2]).integers(0, u.delay_samples_max + 1, n_samples)
     factors = 1.0 + np.concatenate([rel, extra]) * np.concatenate([z, z2], axis=1)
-    return np.column_stack([factors, delay.astype(float)])
+    offsets = np.array([u.torque_offset_Nm, u.deflection_offset_rad])
+    z3 = _standard(u.distribution, np.random.default_rng([seed, 3]), (n_samples, offsets.size))
+    return np.column_stack([factors, delay.astype(float), offsets * z3])
 
 
 def _standard(distribution: str, rng: np.random.Generator, shape) -> np.ndarray:
@@ -114,8 +121,8 @@ def sample_models(config: Config, factors: np.ndarray, profile: Profile | None =
     """The actuator of each sample: the config's whole composition (drive, friction, gearbox,
     load, sensors, the ``[plant]`` spring) with ``I_m``, ``R_m``, ``g_m`` (and a current loop's
     back-EMF constant, which is ``g_m``), the Coulomb and Stribeck torques and the spring torque
-    (``profile_scale x remanence^2``) scaled by the sample's factors, and the sensors' reading
-    delay set to the sample's ``delay_samples``.
+    (``profile_scale x remanence^2``) scaled by the sample's factors, the sensors' reading
+    delay set to the sample's ``delay_samples`` and its sensor offsets added to the config's.
 
     Examples
     --------
@@ -139,19 +146,30 @@ def sample_models(config: Config, factors: np.ndarray, profile: Profile | None =
         if hasattr(friction, "tau_c"):
             friction = dataclasses.replace(friction, tau_c=friction.tau_c * f[4],
                                            tau_s=friction.tau_s * f[4])  # fmt: skip
-        sensors = base.sensors
-        if f[6] > 0:
-            sensors = (
-                dataclasses.replace(sensors, delay_samples=int(f[6]))
-                if isinstance(sensors, Sensors)
-                else Sensors(delay_samples=int(f[6]))
-            )
+        sensors = _sample_sensors(base.sensors, f)
         models.append(base.replace(
             motor=dataclasses.replace(base.motor, I_m=base.motor.I_m * f[0],
                                       g_m=base.motor.g_m * f[2]),
             friction=friction, drive=drive, sensors=sensors,
             spring=scaled_profile(base.spring, f[3] * f[5] ** 2)))  # fmt: skip
     return models
+
+
+def _sample_sensors(sensors, f: list[float]):
+    """The sensors of a sample: the reading delay set to ``f[6]`` (when above 0), the sample's
+    offsets ``f[7]`` [Nm], ``f[8]`` [rad] added to the config's."""
+    change: dict[str, Any] = {}
+    if f[6] > 0:
+        change["delay_samples"] = int(f[6])
+    if f[7] != 0.0 or f[8] != 0.0:
+        exact = not isinstance(sensors, Sensors)
+        change["torque_offset"] = (0.0 if exact else sensors.torque_offset) + f[7]
+        change["alpha_offset"] = (0.0 if exact else sensors.alpha_offset) + f[8]
+    if not change:
+        return sensors
+    if isinstance(sensors, Sensors):
+        return dataclasses.replace(sensors, **change)
+    return Sensors(**change)
 
 
 def sample_step_metrics(config: Config, factors: np.ndarray) -> np.ndarray:
@@ -351,7 +369,8 @@ class MonteCarloStudy:
         """Parameters with a spread."""
         u = self.config.uncertainty
         spread = {p: getattr(u, f"{p}_rel", 0.0) for p in PARAMETERS}
-        spread["delay_samples"] = u.delay_samples_max
+        spread.update(delay_samples=u.delay_samples_max, torque_offset_Nm=u.torque_offset_Nm,
+                      deflection_offset_rad=u.deflection_offset_rad)  # fmt: skip
         return [p for p in PARAMETERS if spread[p] > 0]
 
     def passes(self) -> np.ndarray:
@@ -425,7 +444,7 @@ class MonteCarloStudy:
 
     def sample_rows(self) -> tuple[list[str], np.ndarray]:
         """``samples.csv``: one row per sample, its factors and every metric of every label."""
-        head = ["sample", *(f"{p}_factor" for p in PARAMETERS)]
+        head = ["sample", *(p if p in ADDITIVE else f"{p}_factor" for p in PARAMETERS)]
         for ctrl, a, b in self.labels:
             head += [f"{ctrl}_{a:g}to{b:g}Nm_{m}" for m in METRICS]
         cols = [np.arange(self.n_samples), self.factors, self.metrics.reshape(self.n_samples, -1)]
@@ -529,6 +548,21 @@ def _check_spreads(config: Config) -> None:
                           "continuous controller ([controller] sampled = false)",
                           "0, or a sampled controller",
                           config.origin("uncertainty.delay_samples_max"))  # fmt: skip
+    if u.torque_offset_Nm > 0 and not config.controller.sampled:
+        raise ConfigError("uncertainty.torque_offset_Nm",
+                          f"{u.torque_offset_Nm:g} Nm offsets the torque reading of a continuous "
+                          "controller ([controller] sampled = false), which reads no torque",
+                          "0, or a sampled controller",
+                          config.origin("uncertainty.torque_offset_Nm"))  # fmt: skip
+    reach = (3.0 if u.distribution == "normal" else 1.0) * u.deflection_offset_rad
+    alpha_max = profile_from_config(config).alpha_max
+    if reach + abs(config.sensors.deflection_offset_rad) >= 0.25 * alpha_max:
+        raise ConfigError("uncertainty.deflection_offset_rad",
+                          f"{u.deflection_offset_rad:g} rad puts offsets of {reach:.3g} rad in the "
+                          f"support of the {u.distribution} distribution (with [sensors] "
+                          f"deflection_offset_rad {config.sensors.deflection_offset_rad:g} rad)",
+                          f"support below a quarter of the spring's range, {0.25 * alpha_max:.4g} "
+                          "rad", config.origin("uncertainty.deflection_offset_rad"))  # fmt: skip
     if u.friction_rel > 0 and config.friction.tau_s_Nm == 0:
         raise ConfigError("uncertainty.friction_rel",
                           f"{u.friction_rel:g} spreads a friction the config "
