@@ -1148,6 +1148,18 @@ class UncertaintyParams(_Params):
     deflection_offset_rad`` (uniform or normal like ``torque_offset_Nm``); the controller's
     torque and stiffness estimates are its belief at the offset deflection. Its support must
     stay within a quarter of the spring's range ``alpha_max``."""
+    gap_offset_mm: float = _param(
+        0.0, lo=0, hi=5, unit="mm",
+        doc="spread of the magnets' position error as an offset of every pair's gap: uniform on "
+        "+-this, or normal with this sd (needs [profile] kind = 'element')",
+    )  # fmt: skip
+    """Spread of the magnets' position error [mm], as one offset added to the gap of every
+    repelling pair (both sides): uniform on ``+-gap_offset_mm`` or normal with that standard
+    deviation. Each sample's spring is the slice model of the ``[element]`` with its offset
+    (:func:`~nsea_control.element.gap_offset_profiles`): a positive offset keeps the faces
+    apart (softer), a negative one closes them before ``alpha_max`` (stiffer, shorter range;
+    the support must keep at least half the range). Needs ``[profile] kind = "element"`` and
+    the plant's spring the element (``[plant] profile = "model"``)."""
     max_overshoot_pct: float = _param(20.0, lo=0, hi=1e3, unit="%", doc="yield: largest overshoot")
     """Yield limit: largest overshoot of any step [%]."""
     max_settling_time_s: float = _param(

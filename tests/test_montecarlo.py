@@ -431,3 +431,82 @@ def test_sensor_offsets_come_from_their_own_stream_and_bad_ones_are_refused():
     for bad, key in bad_values:
         with pytest.raises(ConfigError, match=rf"--set: {key}: .*\(allowed: "):
             load_config("paper_sim", overrides=[bad])
+
+
+class _ShiftedForce:
+    """The pair force at every gap ``g`` wider: ``F(d + g)`` (the reference for a gap offset)."""
+
+    def __init__(self, force, g):
+        self.force, self.g = force, g
+
+    def __call__(self, d):
+        return self.force(np.asarray(d) + self.g)
+
+    def dF(self, d):
+        return self.force.dF(np.asarray(d) + self.g)
+
+
+GAP = ["experiments.step.duration_s=0.3", "experiments.step.levels_Nm=[[0, 1], [4, 5]]",
+       "experiments.step.controllers=['gs']"]  # fmt: skip
+
+
+def test_a_gap_offset_gives_each_sample_the_slice_model_of_its_wider_or_narrower_gaps():
+    """Each sample's spring is the element's slice model (``slice_torque``) with the pair force
+    read ``g`` further out, times the remanence factor squared; a negative offset closes the
+    innermost edge R1 early: ``2 R1 sin((alpha_max - alpha_c)/2) = -g``."""
+    from nsea_control.element import slice_torque
+
+    cfg = load_config("prototype_box", [*GAP, "uncertainty.gap_offset_mm=0.2"])
+    nominal = profile_from_config(cfg)
+    g = nominal.geometry
+    F = np.tile(np.array([1.0, 1, 1, 1, 1, 1.02, 0, 0, 0, 0]), (3, 1))
+    F[:, PARAMETERS.index("gap_offset_mm")] = [0.15, -0.2, 1e-12]
+    wide, narrow, same = (m.spring for m in sample_models(cfg, F))
+    alpha = np.linspace(-0.95, 0.95, 13) * g.alpha_max
+    tau, k = slice_torque(alpha, g, _ShiftedForce(nominal.force, 0.15e-3))
+    np.testing.assert_allclose(wide.tau(alpha), 1.02**2 * tau, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(wide.k(alpha), 1.02**2 * k, rtol=1e-4)
+    np.testing.assert_allclose(same.tau(alpha), 1.02**2 * nominal.tau(alpha), rtol=1e-5,
+                               atol=1e-6)  # fmt: skip
+    assert narrow.alpha_max < g.alpha_max
+    assert 2 * g.R1 * np.sin((g.alpha_max - narrow.alpha_max) / 2) == pytest.approx(0.2e-3)
+    assert narrow.k(0.0) > same.k(0.0) > wide.k(0.0)
+    with pytest.raises(ConfigError, match=r"uncertainty.gap_offset_mm: .*not a magnet"):
+        montecarlo_study(_config("uncertainty.gap_offset_mm=0.1"), 2, seed=1)
+    with pytest.raises(ConfigError, match=r"uncertainty.gap_offset_mm: .*half the range"):
+        montecarlo_study(load_config("prototype_box", ['uncertainty.distribution="normal"',
+                                                       "uncertainty.gap_offset_mm=1.5"]),
+                         2, seed=1)  # fmt: skip
+    with pytest.raises(ConfigError, match=r"--set: uncertainty.gap_offset_mm: .*\(allowed: "):
+        load_config("prototype_box", ["uncertainty.gap_offset_mm=-0.1"])
+
+
+def test_a_gap_offset_leaves_the_steady_state_of_the_mismatched_rest_equation():
+    """The controller believes the nominal element: at rest ``tau_g(alpha) = g n (N_FF r - N1
+    tau(alpha))`` with ``tau_g`` the slice model at the sample's gap offset, solved by
+    bracketing; the gap offset is what moves the steady-state error most."""
+    from scipy.optimize import brentq
+
+    from nsea_control.element import slice_torque
+
+    cfg = load_config("prototype_box", [*GAP, "uncertainty.gap_offset_mm=0.1",
+                                        "uncertainty.I_m_rel=0.1",
+                                        "experiments.step.duration_s=1.0"])  # settled  # fmt: skip
+    st = montecarlo_study(cfg, 4, seed=4)
+    nominal = profile_from_config(cfg)
+    gs = controllers_from_config(cfg, ["gs"])["gs"]
+    gn = cfg.actuator.g_m * cfg.actuator.n
+    offsets = st.factors[:, PARAMETERS.index("gap_offset_mm")]
+    assert np.ptp(offsets) > 0.05
+    for i, off in enumerate(offsets):
+        shifted = _ShiftedForce(nominal.force, 1e-3 * off)
+
+        def tau_g(a, shifted=shifted):
+            return float(slice_torque(a, nominal.geometry, shifted)[0])
+
+        for s, (_, _, r) in enumerate(st.labels):
+            alpha = brentq(lambda a, r=r, tau_g=tau_g: tau_g(a) - gn * (
+                gs.N_FF * r - gs.N1 * float(nominal.tau(a))), 0.0, 0.15, xtol=1e-14)  # fmt: skip
+            final = st.metrics[i, s, METRICS.index("steady_state_error_Nm")] + r
+            assert final == pytest.approx(tau_g(alpha), rel=1e-5)
+    assert st.summary()["most_sensitive"]["steady_state_error_Nm"] == "gap_offset_mm"

@@ -30,8 +30,10 @@ from .slice_model import (
     K_MAX_MARGIN,
     ElementMetrics,
     ElementProfile,
+    contact_deflection,
     element_metrics,
     element_profile,
+    gap_offset_profiles,
     slice_torque,
 )
 
@@ -50,10 +52,12 @@ __all__ = [
     "box_max_thickness",
     "box_pair_force",
     "cache_dir",
+    "contact_deflection",
     "element_force_curve",
     "element_geometry",
     "element_metrics",
     "element_profile",
+    "gap_offset_profiles",
     "physics_force_curve",
     "slice_torque",
     "vendor_force_curve",

@@ -23,6 +23,7 @@ reported as ``k_max = k(alpha_max - 0.5 deg)``.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -31,7 +32,7 @@ import numpy as np
 
 from .._version import __version__
 from ..exceptions import DesignFieldError
-from ..profile import Profile
+from ..profile import HermiteProfile, Profile
 from .force import ForceCurve
 from .geometry import ElementGeometry
 
@@ -40,7 +41,9 @@ __all__ = [
     "K_MAX_MARGIN",
     "ElementMetrics",
     "ElementProfile",
+    "contact_deflection",
     "element_metrics",
+    "gap_offset_profiles",
     "slice_torque",
 ]
 
@@ -54,10 +57,19 @@ _N_SLICES = 48
 _TABLE_POINTS = 2001
 
 
+@functools.lru_cache(maxsize=8)
+def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights on [-1, 1] (computed once per ``n``: the quadrature's
+    eigenvalue problem cost more than a whole slice-model evaluation of a few deflections)."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    x.flags.writeable = w.flags.writeable = False
+    return x, w
+
+
 def _slices(geometry: ElementGeometry, n: int, c: float) -> tuple[np.ndarray, np.ndarray]:
     """Radii [m] and weights ``N r w(r) dr`` [m] of Gauss-Legendre slices, shape (n,)."""
     g = geometry
-    x, wq = np.polynomial.legendre.leggauss(n)
+    x, wq = _gauss(int(n))
     r = 0.5 * (g.R2 + g.R1) + 0.5 * (g.R2 - g.R1) * x
     dr = 0.5 * (g.R2 - g.R1) * wq
     if g.shape == "box":
@@ -246,7 +258,8 @@ class ElementProfile(Profile):
         out = self._spline()[which](a)
         outside = np.abs(a) > self.alpha_max
         if np.any(outside):  # extrapolation: the slice model itself (gaps clipped to contact)
-            out = np.where(outside, self.torque_stiffness(a)[which], out)
+            out = np.array(out, dtype=float)
+            out[outside] = self.torque_stiffness(a[outside])[which]
         return out
 
     def _tau(self, alpha: np.ndarray) -> np.ndarray:
@@ -293,6 +306,70 @@ def element_profile(element, *, use_cache: bool = True, cache_dir=None) -> Eleme
         directory=cache_dir,
     )
     return ElementProfile(g, force)
+
+
+def contact_deflection(geometry: ElementGeometry, gap_offset: float) -> float:
+    """Deflection [rad] at which a pair closes with every gap ``gap_offset`` [m] larger:
+    ``alpha_max`` for an offset >= 0 (the faces no longer touch), else where the innermost
+    edge ``R1`` closes, ``alpha_max - 2 asin(-gap_offset / (2 R1))``."""
+    if gap_offset >= 0.0:
+        return geometry.alpha_max
+    return geometry.alpha_max - 2.0 * math.asin(min(1.0, -gap_offset / (2.0 * geometry.R1)))
+
+
+def gap_offset_profiles(
+    profile: ElementProfile, gap_offsets, scales=None, *, n_nodes: int = 401
+) -> list[HermiteProfile]:
+    """The element with every pair's gap offset, one cubic Hermite table per offset.
+
+    The slice model (eqs 4-6) with ``d(alpha, r) = 2 r sin((alpha_max - alpha)/2) + g`` on
+    both sides (magnets placed ``g`` further apart, or closer for ``g < 0``: a position error
+    of the magnets). The range shrinks to :func:`contact_deflection` for ``g < 0``; gaps beyond
+    the force table's reach are held at its last value (the far side's small force).
+
+    Parameters
+    ----------
+    profile : ElementProfile
+        The nominal element (geometry, pair force, slices).
+    gap_offsets : array_like, shape (n,)
+        Gap offsets [m].
+    scales : array_like, shape (n,), optional
+        Factors on each table's torque and stiffness (remanence, profile scale); default 1.
+    n_nodes : int
+        Nodes per table, clustered towards contact like the element's own table.
+
+    Returns
+    -------
+    list of HermiteProfile
+        Exact slice-model torque and stiffness at the nodes.
+
+    Examples
+    --------
+    >>> from nsea_control.params import ElementParams
+    >>> p = element_profile(ElementParams(a_mm=12, b_mm=30, h_mm=12, quoted_max_force_N=90),
+    ...                     use_cache=False)
+    >>> wide, same = gap_offset_profiles(p, [0.5e-3, 0.0])
+    >>> bool(wide.k(0.0) < p.k(0.0)), abs(float(same.k(0.0) / p.k(0.0)) - 1) < 1e-9
+    (True, True)
+    """
+    g = profile.geometry
+    offsets = np.atleast_1d(np.asarray(gap_offsets, dtype=float))
+    scales = np.ones(offsets.size) if scales is None else np.broadcast_to(scales, offsets.shape)
+    r, wr = _slices(g, profile.n_slices, profile.arc_coefficient)
+    u = np.sin(0.5 * np.pi * np.linspace(-1.0, 1.0, n_nodes))
+    out = []
+    for off, scale in zip(offsets.tolist(), np.asarray(scales, dtype=float).tolist(), strict=True):
+        a_end = contact_deflection(g, off)
+        alpha = a_end * u
+        alpha[0], alpha[-1] = -a_end, a_end
+        half = 0.5 * (g.alpha_max - np.stack([alpha, -alpha])[..., None])  # (2, m, S)
+        d = 2 * r * np.sin(half) + off
+        side = profile.force(d) @ wr
+        dside = (profile.force.dF(d) * (-r * np.cos(half))) @ wr
+        source = f"element with gap offset {1e3 * off:.6g} mm"
+        out.append(HermiteProfile(alpha, scale * (side[0] - side[1]),
+                                  scale * (dside[0] + dside[1]), source=source))  # fmt: skip
+    return out
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ import dataclasses
 import hashlib
 import itertools
 import json
+import math
 import os
 import shutil
 import time
@@ -59,13 +60,14 @@ __all__ = [
 ]
 
 PARAMETERS = ("I_m", "R_m", "g_m", "profile_scale", "friction", "remanence", "delay_samples",
-              "torque_offset_Nm", "deflection_offset_rad")  # fmt: skip
+              "torque_offset_Nm", "deflection_offset_rad", "gap_offset_mm")  # fmt: skip
 """Factors a sample draws, in column order; ``[uncertainty] <name>_rel`` sets each spread.
 :data:`ADDITIVE` are values, not factors: the reading delay (whole samples,
-``delay_samples_max``) and the sensor offsets [Nm], [rad] (``[uncertainty] <name>``)."""
-ADDITIVE = ("delay_samples", "torque_offset_Nm", "deflection_offset_rad")
+``delay_samples_max``), the sensor offsets [Nm], [rad] and the magnets' gap offset [mm]
+(``[uncertainty] <name>``)."""
+ADDITIVE = ("delay_samples", "torque_offset_Nm", "deflection_offset_rad", "gap_offset_mm")
 """Parameters drawn as values added to the nominal (0), not as factors."""
-NOMINAL = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0)
+NOMINAL = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0)
 """The nominal value of each of :data:`PARAMETERS`."""
 METRICS = ("rise_time_s", "settling_time_s", "overshoot_pct", "steady_state_error_Nm", "ok")
 """Per-scenario figures, in the order of the last axis of :attr:`MonteCarloStudy.metrics`."""
@@ -92,12 +94,13 @@ def draw_factors(config: Config, n_samples: int, seed: int) -> np.ndarray:
     >>> cfg = load_config("paper_sim", overrides=["uncertainty.I_m_rel=0.1"])
     >>> f = draw_factors(cfg, 1000, seed=1)
     >>> f.shape, bool(f[:, 0].min() >= 0.9), bool(np.all(f[:, 1:6] == 1.0)), float(f[0, 6])
-    ((1000, 9), True, True, 0.0)
+    ((1000, 10), True, True, 0.0)
 
     The first four factors come from ``default_rng(seed)``, friction and remanence from
     ``default_rng([seed, 1])``, the delay from ``default_rng([seed, 2])``, the sensor offsets
-    (``spread x`` the same standard draw, added to 0) from ``default_rng([seed, 3])``: adding
-    a parameter did not change the draws of the others.
+    (``spread x`` the same standard draw, added to 0) from ``default_rng([seed, 3])``, the gap
+    offset from ``default_rng([seed, 4])``: adding a parameter did not change the draws of the
+    others.
     """
     u = config.uncertainty
     rel = np.array([u.I_m_rel, u.R_m_rel, u.g_m_rel, u.profile_scale_rel])
@@ -108,7 +111,8 @@ def draw_factors(config: Config, n_samples: int, seed: int) -> np.ndarray:
     factors = 1.0 + np.concatenate([rel, extra]) * np.concatenate([z, z2], axis=1)
     offsets = np.array([u.torque_offset_Nm, u.deflection_offset_rad])
     z3 = _standard(u.distribution, np.random.default_rng([seed, 3]), (n_samples, offsets.size))
-    return np.column_stack([factors, delay.astype(float), offsets * z3])
+    z4 = _standard(u.distribution, np.random.default_rng([seed, 4]), (n_samples, 1))
+    return np.column_stack([factors, delay.astype(float), offsets * z3, u.gap_offset_mm * z4])
 
 
 def _standard(distribution: str, rng: np.random.Generator, shape) -> np.ndarray:
@@ -122,7 +126,9 @@ def sample_models(config: Config, factors: np.ndarray, profile: Profile | None =
     load, sensors, the ``[plant]`` spring) with ``I_m``, ``R_m``, ``g_m`` (and a current loop's
     back-EMF constant, which is ``g_m``), the Coulomb and Stribeck torques and the spring torque
     (``profile_scale x remanence^2``) scaled by the sample's factors, the sensors' reading
-    delay set to the sample's ``delay_samples`` and its sensor offsets added to the config's.
+    delay set to the sample's ``delay_samples`` and its sensor offsets added to the config's;
+    with a gap offset the spring is the ``[element]``'s slice model with the sample's offset
+    (:func:`~nsea_control.element.gap_offset_profiles`, the factors on top).
 
     Examples
     --------
@@ -136,9 +142,11 @@ def sample_models(config: Config, factors: np.ndarray, profile: Profile | None =
     """
     profile = profile if profile is not None else profile_from_config(config)
     base = actuator_model(config, spring=plant_profile(config, profile))
+    F = np.asarray(factors, dtype=float).reshape(-1, np.shape(factors)[-1])
+    F = np.column_stack([F, np.tile(NOMINAL[F.shape[1] :], (F.shape[0], 1))])  # older runs
+    springs = _sample_springs(base.spring, F)
     models = []
-    for f in np.asarray(factors, dtype=float).tolist():
-        f = [*f, *NOMINAL[len(f) :]]  # an older run's factors: the later ones nominal
+    for f, spring in zip(F.tolist(), springs, strict=True):
         drive = base.drive
         if hasattr(drive, "k_e"):
             drive = dataclasses.replace(drive, k_e=drive.k_e * f[2])
@@ -150,9 +158,23 @@ def sample_models(config: Config, factors: np.ndarray, profile: Profile | None =
         models.append(base.replace(
             motor=dataclasses.replace(base.motor, I_m=base.motor.I_m * f[0],
                                       g_m=base.motor.g_m * f[2]),
-            friction=friction, drive=drive, sensors=sensors,
-            spring=scaled_profile(base.spring, f[3] * f[5] ** 2)))  # fmt: skip
+            friction=friction, drive=drive, sensors=sensors, spring=spring))  # fmt: skip
     return models
+
+
+def _sample_springs(spring: Profile, F: np.ndarray) -> list[Profile]:
+    """Each sample's plant spring: ``spring`` times ``profile_scale x remanence^2`` or, with
+    gap offsets, the element's slice model at each offset times that factor."""
+    scale = F[:, 3] * F[:, 5] ** 2
+    if not np.any(F[:, 9] != 0.0):
+        return [scaled_profile(spring, s) for s in scale.tolist()]
+    from ..element import ElementProfile, gap_offset_profiles
+
+    if not isinstance(spring, ElementProfile):
+        raise ConfigError("uncertainty.gap_offset_mm", "offsets the gaps of a spring that is not "
+                          "a magnet element", '[profile] kind = "element", [plant] profile = '
+                          '"model"', "argument")  # fmt: skip
+    return gap_offset_profiles(spring, 1e-3 * F[:, 9], scale)
 
 
 def _sample_sensors(sensors, f: list[float]):
@@ -370,7 +392,8 @@ class MonteCarloStudy:
         u = self.config.uncertainty
         spread = {p: getattr(u, f"{p}_rel", 0.0) for p in PARAMETERS}
         spread.update(delay_samples=u.delay_samples_max, torque_offset_Nm=u.torque_offset_Nm,
-                      deflection_offset_rad=u.deflection_offset_rad)  # fmt: skip
+                      deflection_offset_rad=u.deflection_offset_rad,
+                      gap_offset_mm=u.gap_offset_mm)  # fmt: skip
         return [p for p in PARAMETERS if spread[p] > 0]
 
     def passes(self) -> np.ndarray:
@@ -571,6 +594,33 @@ def _check_spreads(config: Config) -> None:
                           config.origin("uncertainty.friction_rel"))  # fmt: skip
 
 
+def _check_gap(config: Config) -> None:
+    """Refuse a gap-offset spread without a magnet element as the plant's spring, or whose
+    support closes the gaps before half the spring's range."""
+    u, key = config.uncertainty, "uncertainty.gap_offset_mm"
+    if u.gap_offset_mm == 0.0:
+        return
+    if config.element is None or config.profile.kind != "element" or \
+            config.plant.profile != "model":  # fmt: skip
+        raise ConfigError(key, f"{u.gap_offset_mm:g} mm offsets the magnets' gaps, but the "
+                          "plant's spring is not a magnet [element]", '[profile] kind = '
+                          '"element" with an [element] section and [plant] profile = "model"',
+                          config.origin(key))  # fmt: skip
+    from ..element import contact_deflection
+
+    g = profile_from_config(config).geometry
+    factor = 3.0 if u.distribution == "normal" else 1.0
+    closes = contact_deflection(g, -factor * 1e-3 * u.gap_offset_mm)
+    if closes < 0.5 * g.alpha_max:
+        most = 2e3 * g.R1 * math.sin(0.25 * g.alpha_max) / factor
+        raise ConfigError(key, f"{u.gap_offset_mm:g} mm closes the gaps at "
+                          f"{math.degrees(closes):.3g} deg in the support of the "
+                          f"{u.distribution} distribution, less than half the range "
+                          f"({math.degrees(g.alpha_max):.3g} deg)",
+                          f"gap_offset_mm < {most:.3g} for {u.distribution}",
+                          config.origin(key))  # fmt: skip
+
+
 def _run_stored(chunks, sched: Scheduler, box: _ChunkStore, progress) -> tuple:
     """Run the chunks not yet in ``box`` and return every chunk's result and the count of
     chunks found done."""
@@ -645,6 +695,7 @@ def montecarlo_study(
     studies = parse_studies(studies)
     sched = scheduler if isinstance(scheduler, Scheduler) else parse_scheduler(scheduler)
     _check_spreads(config)
+    _check_gap(config)
     factors = draw_factors(config, int(n_samples), seed)
     sample_models(config, factors[:1])  # refuse a composition that cannot run, before running
     if "bode" in studies:
