@@ -576,7 +576,7 @@ def _sine_grid(config: Config, freqs: np.ndarray, ctrls: Sequence[Controller]):
 
 
 def _run_sines(config, plants, levels, freqs, *, tracking: bool, amplitude, progress,
-               f_key: str):  # fmt: skip
+               f_key: str, scenario_ids=None):  # fmt: skip
     """One batch over plants x levels x freqs; returns the simulation and the phasors.
     ``amplitude``: one for every level, or one per level (shape (n_levels,))."""
     n_p, n_l, n_f = len(plants), len(levels), len(freqs)
@@ -601,6 +601,7 @@ def _run_sines(config, plants, levels, freqs, *, tracking: bool, amplitude, prog
         config, models, ctrls, ref, motion=motion, x0=x0, n_steps=n_steps, dt=dt, record=(),
         fundamentals=FundamentalSpec((channel,), f, t_start),
         labels=[plants[p].name for p in P], progress=progress, dt_key="simulation.sine_max_dt_s",
+        scenario_ids=scenario_ids,
     )  # fmt: skip
     _, phasor = sim.fundamentals[channel]
     shape = (n_p, n_l, n_f)
@@ -615,6 +616,7 @@ def sine_tracking(
     freqs_hz,
     *,
     progress: bool = True,
+    scenario_ids=None,
 ):
     """Torque tracking of sines ``level_j + amplitude_j sin(2 pi f t)`` for every plant, level
     and frequency, in one batch (what the Bode study and the datasheet's torque-bandwidth map
@@ -628,6 +630,9 @@ def sine_tracking(
         Preloads [Nm] and their sine amplitudes [Nm].
     freqs_hz : array_like, shape (n_freqs,)
     progress : bool
+    scenario_ids : ndarray of int, shape (n_plants * n_levels * n_freqs,), optional
+        Keys of the scenarios' sensor noise, plant-major (:func:`~nsea_control.sim.simulate`);
+        default their index in the batch.
 
     Returns
     -------
@@ -641,7 +646,8 @@ def sine_tracking(
         raise ConfigError("freqs_hz", "needs positive frequencies", "f > 0 [Hz]", "argument")
     sim, phasor, _ = _run_sines(config, list(plants), np.asarray(levels, dtype=float), freqs,
                                 tracking=True, amplitude=amplitudes, progress=progress,
-                                f_key="experiments.tracking.f_min_hz")  # fmt: skip
+                                f_key="experiments.tracking.f_min_hz",
+                                scenario_ids=scenario_ids)  # fmt: skip
     return sim, phasor / (-1j * amplitudes[None, :, None])
 
 

@@ -510,3 +510,15 @@ def test_a_gap_offset_leaves_the_steady_state_of_the_mismatched_rest_equation():
             final = st.metrics[i, s, METRICS.index("steady_state_error_Nm")] + r
             assert final == pytest.approx(tau_g(alpha), rel=1e-5)
     assert st.summary()["most_sensitive"]["steady_state_error_Nm"] == "gap_offset_mm"
+
+
+def test_sensor_noise_is_keyed_by_the_sample_not_by_its_place_in_a_chunk():
+    """With torque-sensor noise, chunks of 1 and of 3 give the same numbers bit for bit, and the
+    samples draw different noise (each chunk's first sample used to repeat the same noise)."""
+    cfg = [*SHORT, "controller.sampled=true", "sensors.torque_noise_Nm=0.01",
+           "experiments.step.controllers=['gs']",
+           "experiments.step.levels_Nm=[[0, 1]]"]  # fmt: skip
+    a = montecarlo_study(_config(*cfg, "uncertainty.chunk_samples=1"), 3, seed=1)
+    b = montecarlo_study(_config(*cfg, "uncertainty.chunk_samples=3"), 3, seed=1)
+    np.testing.assert_array_equal(a.metrics, b.metrics)
+    assert np.unique(a.metrics[:, 0, METRICS.index("steady_state_error_Nm")]).size == 3

@@ -40,10 +40,10 @@ class _Scenario:
     sampled controller's states advance at its samples.
     """
 
-    def __init__(self, model, ctrl, tau_ref, motion, b: int, B: int) -> None:
+    def __init__(self, model, ctrl, tau_ref, motion, b: int, B: int, key: int) -> None:
         blob = Blob()
         self.pf = model.pack(blob)
-        self.pf[PF_SCENARIO] = b
+        self.pf[PF_SCENARIO] = key
         self.pf_exact = exact_rows(self.pf)
         self.p = tuple(float(v) for v in self.pf)
         self.buf = BUFFER_ZERO
@@ -174,8 +174,9 @@ def _integrate(sc: _Scenario, s: np.ndarray, t_eval: np.ndarray, dt: float):
 
 
 def simulate_reference(models, ctrls, tau_ref, motion, *, n_steps, dt, x0, record, record_every,
-                       step, fundamentals, labels) -> SimulationResult:  # fmt: skip
-    """The scipy reference of :func:`nsea_control.sim.simulate` (same arguments, packed)."""
+                       step, fundamentals, labels, keys) -> SimulationResult:  # fmt: skip
+    """The scipy reference of :func:`nsea_control.sim.simulate` (same arguments, packed;
+    ``keys`` the scenarios' noise keys)."""
     B = len(models)
     steps = np.arange(0, n_steps + 1, record_every)
     if steps[-1] != n_steps:
@@ -184,7 +185,7 @@ def simulate_reference(models, ctrls, tau_ref, motion, *, n_steps, dt, x0, recor
     t_fail = np.full(B, np.nan)
     q0, qd0 = motion(np.zeros(B))
     for b in range(B):
-        sc = _Scenario(models[b], ctrls[b], tau_ref, motion, b, B)
+        sc = _Scenario(models[b], ctrls[b], tau_ref, motion, b, B, int(keys[b]))
         r0 = sc.signals(0.0)[0]
         if x0 is None:
             xb = equilibrium_state(models[b], ctrls[b], r0, float(np.broadcast_to(q0, (B,))[b]),

@@ -279,6 +279,7 @@ def simulate(
     labels: Sequence[str] | None = None,
     method: str = "rk4",
     progress: bool = False,
+    scenario_ids: np.ndarray | None = None,
 ) -> SimulationResult:
     """Simulate a batch of closed-loop scenarios.
 
@@ -316,6 +317,11 @@ def simulate(
         The compiled fixed-step RK4, or the scipy reference (``solve_ivp`` DOP853).
     progress : bool
         Progress bar on a terminal for large batches.
+    scenario_ids : ndarray of int, shape (n_scenarios,), optional
+        What keys each scenario's sensor noise (with ``noise_seed``); default its index in
+        the batch. A caller that cuts one set of scenarios into batches (the Monte Carlo's
+        chunks) passes each scenario's index in the whole set, so that its noise does not
+        depend on the batch it lands in. Non-negative integers below ``2**53``.
 
     Returns
     -------
@@ -364,29 +370,35 @@ def simulate(
             "torque; an imposed motion needs the output side ImposedMotion"
         )
     record = tuple(record)
+    ids = np.arange(B) if scenario_ids is None else np.asarray(scenario_ids, dtype=np.int64)
+    if ids.shape != (B,) or np.any(ids < 0) or np.any(ids >= 2**53):
+        raise SimulationError(f"scenario_ids: {B} non-negative integers below 2**53 needed")
     _check_sensors(models, ctrls)
     if method == "solve_ivp":
         from .reference import simulate_reference
 
         return simulate_reference(models, ctrls, tau_ref, motion, n_steps=n_steps, dt=dt_arr,
                                   x0=x0, record=record or CHANNELS[:4], record_every=record_every,
-                                  step=step, fundamentals=fundamentals, labels=labels)  # fmt: skip
+                                  step=step, fundamentals=fundamentals, labels=labels,
+                                  keys=ids)  # fmt: skip
     _check_step(models, ctrls, dt_arr, tau_ref, n_steps)
-    batch = _pack_batch(models, ctrls, tau_ref, motion, dt_arr, x0)
+    batch = _pack_batch(models, ctrls, tau_ref, motion, dt_arr, x0, ids)
     size = len(state_template(max(m.n_states for m in models)))
     out = _outputs(B, n_steps, record, record_every, step, fundamentals, dt_arr)
     _run_chunks(batch, out, n_steps, size, progress)
     return _result(out, batch, n_steps, labels, fundamentals)
 
 
-def _pack_batch(models, ctrls, tau_ref: Signal, motion: Signal, dt: np.ndarray, x0) -> Batch:
-    """The rows, tables, steps and initial states of every scenario."""
+def _pack_batch(models, ctrls, tau_ref: Signal, motion: Signal, dt: np.ndarray, x0,
+                ids: np.ndarray) -> Batch:  # fmt: skip
+    """The rows, tables, steps and initial states of every scenario; ``ids`` key the
+    sensors' noise."""
     B = len(models)
     blob = Blob()
     pf = _rows(models, blob)
     cf = _rows(ctrls, blob)
     cf[:, CF_SAME_SPRING] = _same_springs(models, ctrls)
-    pf[:, PF_SCENARIO] = np.arange(B)  # keys the sensors' noise: the same whatever the slicing
+    pf[:, PF_SCENARIO] = ids  # keys the sensors' noise: the same whatever the slicing
     sf = np.zeros((B, N_SF))
     tau_ref.pack(sf, SLOT_REF, blob)
     motion.pack(sf, SLOT_MOTION, blob)

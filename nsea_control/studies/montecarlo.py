@@ -194,12 +194,14 @@ def _sample_sensors(sensors, f: list[float]):
     return Sensors(**change)
 
 
-def sample_step_metrics(config: Config, factors: np.ndarray) -> np.ndarray:
+def sample_step_metrics(config: Config, factors: np.ndarray, first: int = 0) -> np.ndarray:
     """The step study of each sample: ``(n_samples, n_labels, len(METRICS))``.
 
     One compiled batch of ``n_samples x controllers x levels`` scenarios; labels are
     controller-major (:func:`_labels`). ``ok`` is 1 for a scenario that settled inside the run
-    without leaving the spring's range or diverging, else 0 (its times are then NaN).
+    without leaving the spring's range or diverging, else 0 (its times are then NaN). The
+    samples are those from index ``first`` of the run: it keys their sensor noise, so that a
+    sample's noise does not depend on the chunk it lands in.
     """
     profile = profile_from_config(config)
     ctrls = list(controllers_from_config(config, config.step.controllers, profile=profile).values())
@@ -213,6 +215,7 @@ def sample_step_metrics(config: Config, factors: np.ndarray) -> np.ndarray:
         [m for m in models for _ in range(S)], batch_ctrls * n,
         StepSignal(tau_from, tau_to, t_step), n_steps=n_steps, dt=dt, n_scenarios=n * S,
         record=(), step=StepSpec(t_step, tau_from, tau_to), method=config.simulation.method,
+        scenario_ids=first * S + np.arange(n * S),
     )  # fmt: skip
     f = sim.step
     size = np.abs(tau_to - tau_from)
@@ -260,7 +263,7 @@ def _sample_plants(config: Config, factors: np.ndarray) -> list[ComparisonPlant]
     return [ComparisonPlant(f"nonlinear_{c.name}", m, c) for m in models for c in ctrls]
 
 
-def sample_bode_metrics(config: Config, factors: np.ndarray) -> np.ndarray:
+def sample_bode_metrics(config: Config, factors: np.ndarray, first: int = 0) -> np.ndarray:
     """The bode study of each sample: ``(n_samples, n_bode_labels, len(BODE_METRICS))``.
 
     Every sample's actuator under every ``[experiments.step]`` controller tracks
@@ -269,13 +272,16 @@ def sample_bode_metrics(config: Config, factors: np.ndarray) -> np.ndarray:
     :func:`~nsea_control.experiments.tracking_study` with ``controllers=`` on the sample's
     plant (periodic start from its own linearised loop), so a sample's bandwidth is that study's
     of the perturbed config. Labels are controller-major, then offset (:func:`_bode_labels`).
+    ``first``: the run's index of the first sample (it keys the sensor noise).
     """
     tp = config.tracking
     offsets = np.asarray(tp.offsets_Nm, dtype=float)
     freqs = np.asarray(tp.freqs(), dtype=float)
     plants = _sample_plants(config, factors)
+    total = len(plants) * offsets.size * freqs.size  # scenarios, sample-major
+    keys = first * (total // factors.shape[0]) + np.arange(total)
     sim, response = sine_tracking(config, plants, offsets, np.full(offsets.size, tp.amplitude_Nm),
-                                  freqs, progress=False)  # fmt: skip
+                                  freqs, progress=False, scenario_ids=keys)  # fmt: skip
     gain = np.abs(response)  # (n_samples x controllers, offsets, freqs)
     flagged = (sim.hit_range_limit | sim.nonfinite).reshape(gain.shape).any(axis=-1)
     bw = np.where(flagged, np.nan, np.asarray(bandwidth(freqs, gain)).reshape(flagged.shape))
@@ -285,15 +291,17 @@ def sample_bode_metrics(config: Config, factors: np.ndarray) -> np.ndarray:
     return out.reshape(factors.shape[0], -1, len(BODE_METRICS))
 
 
-def sample_metrics(config: Config, factors: np.ndarray, studies: Sequence[str] = ("step",)):
+def sample_metrics(config: Config, factors: np.ndarray, studies: Sequence[str] = ("step",),
+                   first: int = 0):  # fmt: skip
     """A chunk's result: per sample, the step metrics then the bode metrics, flattened,
-    ``ndarray, shape (n_samples, n_columns)`` (what a chunk stores on disk)."""
+    ``ndarray, shape (n_samples, n_columns)`` (what a chunk stores on disk); the chunk's
+    samples start at the run's sample ``first``."""
     n = factors.shape[0]
     parts = [np.zeros((n, 0))]
     if "step" in studies:
-        parts.append(sample_step_metrics(config, factors).reshape(n, -1))
+        parts.append(sample_step_metrics(config, factors, first).reshape(n, -1))
     if "bode" in studies:
-        parts.append(sample_bode_metrics(config, factors).reshape(n, -1))
+        parts.append(sample_bode_metrics(config, factors, first).reshape(n, -1))
     return np.concatenate(parts, axis=1)
 
 
@@ -559,6 +567,8 @@ def _run_key(config: Config, n_samples: int, seed: int, studies: Sequence[str]) 
            "seed": seed, "chunk_samples": config.uncertainty.chunk_samples}  # fmt: skip
     if tuple(studies) != ("step",):  # a step-only run keeps the key of the runs before bode
         key["studies"] = list(studies)
+    if config.sensors.torque_noise_Nm > 0:  # chunks of runs before the noise was keyed by sample
+        key["noise_keys"] = "run"
     return key
 
 
@@ -702,7 +712,7 @@ def montecarlo_study(
         _check_bode(config, factors)
     size = config.uncertainty.chunk_samples
     edges = [*range(0, n_samples, size), n_samples]
-    chunks = [(config, factors[a:b], studies) for a, b in itertools.pairwise(edges)]
+    chunks = [(config, factors[a:b], studies, a) for a, b in itertools.pairwise(edges)]
     if store is None:
         import tempfile
 
