@@ -23,20 +23,22 @@ from ._common import (
 NAME = "montecarlo"
 HELP = "Monte Carlo of the step and bode studies over the plant's parameter spread ([uncertainty])"
 DESCRIPTION = """\
-Draws --samples sets of factors on the plant's I_m, R_m, g_m and spring torque from the
-config's [uncertainty] section (uniform 1 +- rel, or normal with relative sd rel truncated at
-3 sd; `nsea config --fields` lists them), keeps the controllers at their nominal design (what is
-flashed), and runs every [experiments.step] level under every compared controller for every
-sample: samples x levels x controllers scenarios of the compiled simulator, cut into chunks of
-[uncertainty] chunk_samples samples. --studies step,bode adds the bode study: every controller
-tracks offset + amplitude sin(2 pi f t) at every [experiments.tracking] offset and frequency
-(output fixed, as in `nsea bode`), giving per sample the -3 dB bandwidth and the resonance peak
-per controller and offset; it costs about 20 times the step study per sample (paper_sim: 30
-frequencies x 2 offsets per controller, 6 periods each), so it is off by default.
-Execution (--scheduler): local (this process, every core; default), local:N (a Dask
-LocalCluster of N worker processes), tcp://HOST:PORT (an existing Dask cluster). The same
---seed gives the same numbers, bit for bit, on any scheduler. Finished chunks are kept beside
-DIR while the run lasts; --resume continues an interrupted run without redoing them.
+Draws --samples sets of factors on the plant's I_m, R_m, g_m, spring torque, friction and
+magnet remanence, and values of the reading delay, the torque and deflection sensor offsets and
+the magnets' gap offset, from the config's [uncertainty] section (uniform 1 +- rel or +- value,
+or normal with sd rel or value truncated at 3 sd; `nsea config --fields` lists them), keeps the
+controllers at their nominal design (what is flashed), and runs every [experiments.step] level
+under every compared controller for every sample: samples x levels x controllers scenarios of
+the compiled simulator, cut into chunks of [uncertainty] chunk_samples samples. --studies
+step,bode adds the bode study: every controller tracks offset + amplitude sin(2 pi f t) at
+every [experiments.tracking] offset and frequency (output fixed, as in `nsea bode`), giving per
+sample the -3 dB bandwidth and the resonance peak per controller and offset; it costs 5-26
+times the step study per sample (paper_sim: 30 frequencies x 2 offsets per controller, 6
+periods each; BENCHMARKS.md), so it is off by default. Execution (--scheduler): local (this
+process, every core; default), local:N (a Dask LocalCluster of N worker processes),
+tcp://HOST:PORT (an existing Dask cluster). The same --seed gives the same numbers, bit for
+bit, on any scheduler. Finished chunks are kept beside DIR while the run lasts; --resume
+continues an interrupted run without redoing them.
 Writes into DIR:
   samples.csv        one row per sample: its factors and, per controller and step, rise time
                      [s], settling time [s], overshoot [%], steady-state error [Nm], ok (1: the
@@ -64,7 +66,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "tcp://HOST:PORT (an existing Dask cluster)")  # fmt: skip
     parser.add_argument("--studies", default="step", metavar="LIST",
                         help="step (default), bode or step,bode: the studies run on every "
-                        "sample (bode: about 20x the step study's cost)")  # fmt: skip
+                        "sample (bode: 5-26x the step study's cost per sample)")  # fmt: skip
     parser.add_argument("--resume", action="store_true",
                         help="keep the finished chunks of an interrupted run of the same config, "
                         "samples and seed")  # fmt: skip

@@ -382,14 +382,14 @@ def simulate(
                                   step=step, fundamentals=fundamentals, labels=labels,
                                   keys=ids)  # fmt: skip
     _check_step(models, ctrls, dt_arr, tau_ref, n_steps)
-    batch = _pack_batch(models, ctrls, tau_ref, motion, dt_arr, x0, ids)
+    batch = _pack_batch(models, ctrls, tau_ref, motion, dt_arr, x0, ids=ids)
     size = len(state_template(max(m.n_states for m in models)))
     out = _outputs(B, n_steps, record, record_every, step, fundamentals, dt_arr)
     _run_chunks(batch, out, n_steps, size, progress)
     return _result(out, batch, n_steps, labels, fundamentals)
 
 
-def _pack_batch(models, ctrls, tau_ref: Signal, motion: Signal, dt: np.ndarray, x0,
+def _pack_batch(models, ctrls, tau_ref: Signal, motion: Signal, dt: np.ndarray, x0, *,
                 ids: np.ndarray) -> Batch:  # fmt: skip
     """The rows, tables, steps and initial states of every scenario; ``ids`` key the
     sensors' noise."""

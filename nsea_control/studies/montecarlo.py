@@ -7,7 +7,7 @@ as flashed. Every sample runs the config's step levels under every compared cont
 step study) and, with ``studies=("step", "bode")``, the stepped-sine torque tracking of
 :func:`~nsea_control.experiments.tracking_study` under the same controllers at every
 ``[experiments.tracking]`` offset (the bode study: -3 dB bandwidth and resonance peak per
-controller and preload; about 20 times the step study's cost per sample). The samples are
+controller and preload; 5 to 26 times the step study's cost per sample). The samples are
 drawn at once from one seed, then cut into chunks of ``chunk_samples``; each chunk is one
 compiled batch per study (:func:`nsea_control.sim.simulate`) run where the scheduler says
 (:mod:`.executor`) and stored on disk as it finishes, so that an interrupted run resumes
