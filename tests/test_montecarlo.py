@@ -11,19 +11,23 @@ import json
 import numpy as np
 import pytest
 
-from nsea_control import ConfigError, load_config, step_study
+from nsea_control import ConfigError, load_config, step_study, tracking_study
 from nsea_control.build import actuator_model, controllers_from_config, profile_from_config
 from nsea_control.cli import main
 from nsea_control.model import CurrentLoopDrive, StribeckFriction
 from nsea_control.studies.executor import parse_scheduler
 from nsea_control.studies.montecarlo import (
+    BODE_METRICS,
     METRICS,
+    PARAMETERS,
     draw_factors,
     montecarlo_study,
     sample_models,
 )
 
 SHORT = ["experiments.step.duration_s=0.3", "experiments.step.levels_Nm=[[0, 1], [9, 10]]"]
+BODE = ["experiments.tracking.n_freqs=8", "experiments.tracking.f_min_hz=2",
+        "experiments.step.controllers=['gs', 'high']"]  # fmt: skip
 
 
 def _config(*overrides):
@@ -84,18 +88,53 @@ def test_a_torque_constant_below_nominal_leaves_a_proportional_steady_state_erro
     assert np.all(np.sign(sse[np.abs(f - 1) > 0.01]) == np.sign(f[np.abs(f - 1) > 0.01] - 1))
 
 
-def test_the_same_seed_gives_the_same_numbers_on_any_chunking_and_a_two_worker_cluster(tmp_path):
+def _kill_a_busy_worker(store, calls, killed):
+    """A progress callback that, once all but the last chunk are stored, kills (SIGKILL) a
+    worker process of the run's Dask cluster that is running a chunk (any worker when none
+    is). (Killing later than the first chunk keeps the test fast: the lost chunk goes to the
+    surviving worker, not to the replacement, which would import the package again.)"""
+    import os
+    import signal
+
+    from distributed import default_client
+
+    def progress(done, total):
+        calls.append(done)
+        if killed or done < total - 1:
+            return
+        assert len(list(store.glob("chunk_*.npy"))) == done  # stored as soon as it finished
+        client = default_client()
+        busy = [w for w, keys in client.processing().items() if keys]
+        victim = (busy or list(client.scheduler_info()["workers"]))[0]
+        os.kill(client.run(os.getpid, workers=[victim])[victim], signal.SIGKILL)
+        killed.append(victim)
+
+    return progress
+
+
+def test_same_seed_same_numbers_on_any_chunking_and_on_two_workers_one_killed_mid_run(tmp_path):
+    """Local in chunks of 5 against a real two-worker LocalCluster in chunks of 3, one of whose
+    workers is killed mid-run: Dask runs the lost chunk again elsewhere, the chunks stored
+    before stay, every chunk is stored once, and the step and bode numbers are the same bit for
+    bit."""
     base = [
         "uncertainty.I_m_rel=0.2",
         "uncertainty.R_m_rel=0.3",
         "uncertainty.profile_scale_rel=0.05",
+        *BODE,
     ]
-    a = montecarlo_study(_config(*base, "uncertainty.chunk_samples=5"), 12, seed=9)
+    a = montecarlo_study(_config(*base, "uncertainty.chunk_samples=5"), 12, seed=9,
+                         studies="step,bode")  # fmt: skip
+    store, calls, killed = tmp_path / "chunks", [], []
     b = montecarlo_study(_config(*base, "uncertainty.chunk_samples=3"), 12, seed=9,
-                         scheduler="local:2", store=tmp_path / "chunks")  # fmt: skip
+                         scheduler="local:2", store=store, studies="step,bode",
+                         progress=_kill_a_busy_worker(store, calls, killed))  # fmt: skip
     assert b.scheduler.startswith("dask LocalCluster of 2")
+    assert len(killed) == 1
+    assert calls == [1, 2, 3, 4]  # each chunk stored once, none lost
     np.testing.assert_array_equal(a.factors, b.factors)
     np.testing.assert_array_equal(a.metrics, b.metrics)  # bit for bit, NaN where not settled
+    np.testing.assert_array_equal(a.bode_metrics, b.bode_metrics)
     c = montecarlo_study(_config(*base, "uncertainty.chunk_samples=5"), 12, seed=10)
     assert not np.array_equal(a.factors, c.factors)
 
@@ -270,3 +309,216 @@ def test_a_reading_delay_spread_gives_whole_sample_delays_and_slows_the_sampled_
 def test_a_delay_spread_on_a_continuous_controller_is_refused_naming_the_field():
     with pytest.raises(ConfigError, match=r"uncertainty.delay_samples_max.*continuous"):
         montecarlo_study(_config("uncertainty.delay_samples_max=2"), 2, seed=1)
+
+
+def test_a_samples_bandwidth_is_the_tracking_study_of_its_perturbed_config():
+    """The bode study of a sample is :func:`tracking_study` (``controllers=``, the nominal
+    design) of the config with that sample's inertia: the same scenarios, bit for bit, and the
+    bandwidth falls as the inertia rises."""
+    cfg = _config("uncertainty.I_m_rel=0.2", *BODE)
+    st = montecarlo_study(cfg, 3, seed=3, studies="step,bode")
+    assert st.bode_labels == (("gs", 0.0), ("gs", 9.0), ("high", 0.0), ("high", 9.0))
+    assert st.bode_metrics.shape == (3, 4, len(BODE_METRICS))
+    assert st.metrics.shape == (3, 4, len(METRICS))  # the step study as before
+    ctrls = list(controllers_from_config(cfg, cfg.step.controllers).values())
+    for i in (0, 2):
+        I_m = float(cfg.actuator.I_m * st.factors[i, 0])
+        ref = tracking_study(_config(*BODE, f"actuator.I_m={I_m!r}"), controllers=ctrls,
+                             progress=False)  # fmt: skip
+        np.testing.assert_array_equal(st.bode_metrics[i, :, 0], ref.bandwidth_hz.ravel())
+    bw = st.bode_metrics[:, 0, BODE_METRICS.index("bandwidth_hz")]
+    assert np.all(np.diff(bw[np.argsort(st.factors[:, 0])]) < 0)
+    sens = st.summary()["sensitivity"]["bandwidth_hz"]
+    assert sens["I_m"] == pytest.approx(-1.0)
+
+
+def test_bode_alone_yields_against_the_least_bandwidth_and_writes_its_columns(tmp_path):
+    out = tmp_path / "mc"
+    sets = [a for o in [*SHORT, *BODE, "uncertainty.I_m_rel=0.2",
+                        "uncertainty.min_bandwidth_hz=7.25"] for a in ("--set", o)]  # fmt: skip
+    assert main(["montecarlo", "--samples", "4", "--seed", "3", "--studies", "bode", "--out",
+                 str(out), "--no-progress", *sets]) == 0  # fmt: skip
+    rows = list(csv.DictReader((out / "samples.csv").read_text().splitlines()))
+    bw = np.array([float(r["gs_bode_0Nm_bandwidth_hz"]) for r in rows])
+    assert "gs_0to1Nm_rise_time_s" not in rows[0]  # no step study
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["studies"] == ["bode"]
+    assert summary["n_scenarios"] == 4 * 4 * 8
+    assert 0 < np.sum(bw >= 7.25) < 4  # the limit splits the samples
+    others = np.array([[float(r[f"{c}_bode_{o}Nm_bandwidth_hz"]) for c, o in
+                        [("gs", 9), ("high", 0), ("high", 9)]] for r in rows])  # fmt: skip
+    assert np.all(others >= 7.25)
+    assert summary["yield_pct"] == pytest.approx(100.0 * np.mean(bw >= 7.25))
+    assert (out / "montecarlo_bode.png").is_file()
+    assert (out / "bode_distributions.csv").is_file()
+
+
+def test_a_bode_step_too_long_for_a_sample_is_refused_before_running_naming_the_field():
+    cfg = _config("uncertainty.I_m_rel=0.2", "experiments.step.controllers=['low']",
+                  "experiments.tracking.n_freqs=4")  # fmt: skip
+    with pytest.raises(ConfigError, match=r"simulation.sine_max_dt_s: sample \d+: .*'low'"):
+        montecarlo_study(cfg, 4, seed=1, studies="step,bode")
+    with pytest.raises(ConfigError, match=r"studies: 'step,nyquist'"):
+        montecarlo_study(cfg, 4, seed=1, studies="step,nyquist")
+
+
+def test_a_deflection_offset_moves_the_rest_state_where_the_rest_equation_puts_it():
+    """A zero error d of the deflection reading: at rest ``g n i = tau(alpha)`` and the law reads
+    ``tau(alpha + d)``, so ``tau(alpha) = g n (N_FF r - N1 tau(alpha + d))``, solved here for
+    alpha by bracketing (independent of the simulator). A sample is also the step study of the
+    config whose ``[sensors]`` carries its offset."""
+    from scipy.optimize import brentq
+
+    cfg = _config("uncertainty.deflection_offset_rad=0.004", "experiments.step.controllers=['gs']",
+                  "experiments.step.duration_s=0.6")  # fmt: skip
+    st = montecarlo_study(cfg, 5, seed=2)
+    d = st.factors[:, PARAMETERS.index("deflection_offset_rad")]
+    assert np.ptp(d) > 0.004
+    assert np.all(np.abs(d) <= 0.004)
+    assert st.varied() == ["deflection_offset_rad"]
+    gs = controllers_from_config(cfg, ["gs"])["gs"]
+    tau, gn = profile_from_config(cfg).tau, cfg.actuator.g_m * cfg.actuator.n
+
+    def rest(a, r, di):
+        return tau(a) - gn * (gs.N_FF * r - gs.N1 * tau(a + di))
+
+    for i in range(st.n_samples):
+        for s, (_, _, r) in enumerate(st.labels):
+            alpha = brentq(rest, -0.17, 0.17, args=(r, d[i]), xtol=1e-15)
+            final = st.metrics[i, s, METRICS.index("steady_state_error_Nm")] + r
+            assert final == pytest.approx(float(tau(alpha)), rel=1e-6, abs=1e-7)
+    one = step_study(_config("experiments.step.controllers=['gs']",
+                             "experiments.step.duration_s=0.6",
+                             f"sensors.deflection_offset_rad={float(d[0])!r}"),
+                     record=False)  # fmt: skip
+    np.testing.assert_allclose(st.metrics[0, :, 1], one.metrics.settling_time_s, rtol=1e-12)
+
+
+def test_a_torque_offset_leaves_the_closed_form_steady_state_error():
+    """A zero error e of the torque reading of a sampled controller: at rest
+    ``tau = g n (N_FF r - N1 (tau + e))`` with eq 9's ``N_FF = N1 + 1/(g n)``, so the torque
+    settles ``e g n N1 / (1 + g n N1)`` below the reference, at every level."""
+    cfg = _config("controller.sampled=true", "uncertainty.torque_offset_Nm=0.05",
+                  "experiments.step.controllers=['gs']", "experiments.step.duration_s=0.6",
+                  "experiments.step.levels_Nm=[[0, 1], [-5, -4]]")  # settled at 0.6 s  # fmt: skip
+    st = montecarlo_study(cfg, 4, seed=8)
+    e = st.factors[:, PARAMETERS.index("torque_offset_Nm")]
+    gs = controllers_from_config(cfg, ["gs"])["gs"]
+    gn = cfg.actuator.g_m * cfg.actuator.n
+    predicted = -e * gn * gs.N1 / (1.0 + gn * gs.N1)
+    sse = st.metrics[..., METRICS.index("steady_state_error_Nm")]
+    np.testing.assert_allclose(sse, np.repeat(predicted[:, None], 2, axis=1), rtol=1e-5, atol=1e-7)
+    assert st.summary()["most_sensitive"]["steady_state_error_Nm"] == "torque_offset_Nm"
+
+
+def test_sensor_offsets_come_from_their_own_stream_and_bad_ones_are_refused():
+    base = draw_factors(_config("uncertainty.I_m_rel=0.1", "uncertainty.remanence_rel=0.02"), 40, 7)
+    more = draw_factors(_config("uncertainty.I_m_rel=0.1", "uncertainty.remanence_rel=0.02",
+                                "uncertainty.torque_offset_Nm=0.1",
+                                "uncertainty.deflection_offset_rad=0.001"), 40, 7)  # fmt: skip
+    np.testing.assert_array_equal(base[:, :7], more[:, :7])
+    assert np.all(base[:, 7:] == 0.0)
+    assert 0.1 < np.ptp(more[:, 7]) <= 0.2
+    with pytest.raises(ConfigError, match=r"uncertainty.torque_offset_Nm.*continuous"):
+        montecarlo_study(_config("uncertainty.torque_offset_Nm=0.1"), 2, seed=1)
+    with pytest.raises(ConfigError, match=r"uncertainty.deflection_offset_rad: .*quarter"):
+        montecarlo_study(_config('uncertainty.distribution="normal"',
+                                 "uncertainty.deflection_offset_rad=0.015"), 2, seed=1)  # fmt: skip
+    bad_values = [
+        ("uncertainty.torque_offset_Nm=-0.1", "uncertainty.torque_offset_Nm"),
+        ("sensors.deflection_offset_rad=0.2", "sensors.deflection_offset_rad"),
+    ]
+    for bad, key in bad_values:
+        with pytest.raises(ConfigError, match=rf"--set: {key}: .*\(allowed: "):
+            load_config("paper_sim", overrides=[bad])
+
+
+class _ShiftedForce:
+    """The pair force at every gap ``g`` wider: ``F(d + g)`` (the reference for a gap offset)."""
+
+    def __init__(self, force, g):
+        self.force, self.g = force, g
+
+    def __call__(self, d):
+        return self.force(np.asarray(d) + self.g)
+
+    def dF(self, d):
+        return self.force.dF(np.asarray(d) + self.g)
+
+
+GAP = ["experiments.step.duration_s=0.3", "experiments.step.levels_Nm=[[0, 1], [4, 5]]",
+       "experiments.step.controllers=['gs']"]  # fmt: skip
+
+
+def test_a_gap_offset_gives_each_sample_the_slice_model_of_its_wider_or_narrower_gaps():
+    """Each sample's spring is the element's slice model (``slice_torque``) with the pair force
+    read ``g`` further out, times the remanence factor squared; a negative offset closes the
+    innermost edge R1 early: ``2 R1 sin((alpha_max - alpha_c)/2) = -g``."""
+    from nsea_control.element import slice_torque
+
+    cfg = load_config("prototype_box", [*GAP, "uncertainty.gap_offset_mm=0.2"])
+    nominal = profile_from_config(cfg)
+    g = nominal.geometry
+    F = np.tile(np.array([1.0, 1, 1, 1, 1, 1.02, 0, 0, 0, 0]), (3, 1))
+    F[:, PARAMETERS.index("gap_offset_mm")] = [0.15, -0.2, 1e-12]
+    wide, narrow, same = (m.spring for m in sample_models(cfg, F))
+    alpha = np.linspace(-0.95, 0.95, 13) * g.alpha_max
+    tau, k = slice_torque(alpha, g, _ShiftedForce(nominal.force, 0.15e-3))
+    np.testing.assert_allclose(wide.tau(alpha), 1.02**2 * tau, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(wide.k(alpha), 1.02**2 * k, rtol=1e-4)
+    np.testing.assert_allclose(same.tau(alpha), 1.02**2 * nominal.tau(alpha), rtol=1e-5,
+                               atol=1e-6)  # fmt: skip
+    assert narrow.alpha_max < g.alpha_max
+    assert 2 * g.R1 * np.sin((g.alpha_max - narrow.alpha_max) / 2) == pytest.approx(0.2e-3)
+    assert narrow.k(0.0) > same.k(0.0) > wide.k(0.0)
+    with pytest.raises(ConfigError, match=r"uncertainty.gap_offset_mm: .*not a magnet"):
+        montecarlo_study(_config("uncertainty.gap_offset_mm=0.1"), 2, seed=1)
+    with pytest.raises(ConfigError, match=r"uncertainty.gap_offset_mm: .*half the range"):
+        montecarlo_study(load_config("prototype_box", ['uncertainty.distribution="normal"',
+                                                       "uncertainty.gap_offset_mm=1.5"]),
+                         2, seed=1)  # fmt: skip
+    with pytest.raises(ConfigError, match=r"--set: uncertainty.gap_offset_mm: .*\(allowed: "):
+        load_config("prototype_box", ["uncertainty.gap_offset_mm=-0.1"])
+
+
+def test_a_gap_offset_leaves_the_steady_state_of_the_mismatched_rest_equation():
+    """The controller believes the nominal element: at rest ``tau_g(alpha) = g n (N_FF r - N1
+    tau(alpha))`` with ``tau_g`` the slice model at the sample's gap offset, solved by
+    bracketing; the gap offset is what moves the steady-state error most."""
+    from scipy.optimize import brentq
+
+    from nsea_control.element import slice_torque
+
+    cfg = load_config("prototype_box", [*GAP, "uncertainty.gap_offset_mm=0.1",
+                                        "uncertainty.I_m_rel=0.1",
+                                        "experiments.step.duration_s=1.0"])  # settled  # fmt: skip
+    st = montecarlo_study(cfg, 4, seed=4)
+    nominal = profile_from_config(cfg)
+    gs = controllers_from_config(cfg, ["gs"])["gs"]
+    gn = cfg.actuator.g_m * cfg.actuator.n
+    offsets = st.factors[:, PARAMETERS.index("gap_offset_mm")]
+    assert np.ptp(offsets) > 0.05
+    for i, off in enumerate(offsets):
+        shifted = _ShiftedForce(nominal.force, 1e-3 * off)
+
+        def tau_g(a, shifted=shifted):
+            return float(slice_torque(a, nominal.geometry, shifted)[0])
+
+        for s, (_, _, r) in enumerate(st.labels):
+            alpha = brentq(lambda a, r=r, tau_g=tau_g: tau_g(a) - gn * (
+                gs.N_FF * r - gs.N1 * float(nominal.tau(a))), 0.0, 0.15, xtol=1e-14)  # fmt: skip
+            final = st.metrics[i, s, METRICS.index("steady_state_error_Nm")] + r
+            assert final == pytest.approx(tau_g(alpha), rel=1e-5)
+    assert st.summary()["most_sensitive"]["steady_state_error_Nm"] == "gap_offset_mm"
+
+
+def test_sensor_noise_is_keyed_by_the_sample_not_by_its_place_in_a_chunk():
+    """With torque-sensor noise, chunks of 1 and of 3 give the same numbers bit for bit, and the
+    samples draw different noise (each chunk's first sample used to repeat the same noise)."""
+    cfg = [*SHORT, "controller.sampled=true", "sensors.torque_noise_Nm=0.01",
+           "experiments.step.controllers=['gs']",
+           "experiments.step.levels_Nm=[[0, 1]]"]  # fmt: skip
+    a = montecarlo_study(_config(*cfg, "uncertainty.chunk_samples=1"), 3, seed=1)
+    b = montecarlo_study(_config(*cfg, "uncertainty.chunk_samples=3"), 3, seed=1)
+    np.testing.assert_array_equal(a.metrics, b.metrics)
+    assert np.unique(a.metrics[:, 0, METRICS.index("steady_state_error_Nm")]).size == 3
