@@ -5,8 +5,10 @@ schedulers are refused with one line."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
+import socket
 
 import numpy as np
 import pytest
@@ -112,11 +114,22 @@ def _kill_a_busy_worker(store, calls, killed):
     return progress
 
 
+@contextlib.contextmanager
+def _port_taken(port):
+    """Hold ``port`` with a listening socket (when it is free; else somebody holds it)."""
+    with socket.socket() as sock:
+        with contextlib.suppress(OSError):
+            sock.bind(("", port))
+            sock.listen()
+        yield
+
+
 def test_same_seed_same_numbers_on_any_chunking_and_on_two_workers_one_killed_mid_run(tmp_path):
     """Local in chunks of 5 against a real two-worker LocalCluster in chunks of 3, one of whose
     workers is killed mid-run: Dask runs the lost chunk again elsewhere, the chunks stored
     before stay, every chunk is stored once, and the step and bode numbers are the same bit for
-    bit."""
+    bit. Dask's default dashboard port is taken meanwhile: the cluster takes a free one
+    (no "already in use" warning)."""
     base = [
         "uncertainty.I_m_rel=0.2",
         "uncertainty.R_m_rel=0.3",
@@ -126,9 +139,10 @@ def test_same_seed_same_numbers_on_any_chunking_and_on_two_workers_one_killed_mi
     a = montecarlo_study(_config(*base, "uncertainty.chunk_samples=5"), 12, seed=9,
                          studies="step,bode")  # fmt: skip
     store, calls, killed = tmp_path / "chunks", [], []
-    b = montecarlo_study(_config(*base, "uncertainty.chunk_samples=3"), 12, seed=9,
-                         scheduler="local:2", store=store, studies="step,bode",
-                         progress=_kill_a_busy_worker(store, calls, killed))  # fmt: skip
+    with _port_taken(8787):  # Dask's default dashboard port, as when another run is going on
+        b = montecarlo_study(_config(*base, "uncertainty.chunk_samples=3"), 12, seed=9,
+                             scheduler="local:2", store=store, studies="step,bode",
+                             progress=_kill_a_busy_worker(store, calls, killed))  # fmt: skip
     assert b.scheduler.startswith("dask LocalCluster of 2")
     assert len(killed) == 1
     assert calls == [1, 2, 3, 4]  # each chunk stored once, none lost

@@ -97,8 +97,10 @@ def run_chunks(
 
     cluster = None
     if scheduler.kind == "cluster":
+        # a free port for the scheduler's HTTP server (None still binds 8787, and a second run
+        # beside the first warned "Port 8787 is already in use" on stderr)
         cluster = LocalCluster(n_workers=scheduler.workers, threads_per_worker=1,
-                               processes=True, dashboard_address=None)  # fmt: skip
+                               processes=True, dashboard_address=":0")  # fmt: skip
         client = Client(cluster)
     else:
         client = Client(scheduler.address)
