@@ -187,13 +187,80 @@ def fundamental(
     return mean, phasor
 
 
+def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Derivatives ``dy/dx`` at the knots of the monotone cubic (PCHIP) through ``(x, y)``.
+
+    The Fritsch-Carlson weighted harmonic mean inside, Moler's shape-preserving three-point
+    formula at the ends: the derivatives of ``scipy.interpolate.PchipInterpolator``, written
+    out so that a bandwidth needs numpy only (scipy.interpolate takes about a second to import).
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Increasing knots, n >= 2.
+    y : ndarray, shape (n,)
+        Values at the knots.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Derivatives at the knots [unit of y / unit of x].
+    """
+    h = np.diff(x)
+    m = np.diff(y) / h
+    if x.size == 2:
+        return np.array([m[0], m[0]])
+    d = np.zeros_like(y)
+    w1, w2 = 2 * h[1:] + h[:-1], h[1:] + 2 * h[:-1]
+    flat = (np.sign(m[1:]) != np.sign(m[:-1])) | (m[1:] == 0) | (m[:-1] == 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inner = (w1 + w2) / (w1 / m[:-1] + w2 / m[1:])
+    d[1:-1] = np.where(flat, 0.0, inner)
+    for end, (h0, h1, m0, m1) in ((0, (h[0], h[1], m[0], m[1])),
+                                  (-1, (h[-1], h[-2], m[-1], m[-2]))):  # fmt: skip
+        e = ((2 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+        if np.sign(e) != np.sign(m0):
+            e = 0.0
+        elif np.sign(m0) != np.sign(m1) and abs(e) > 3 * abs(m0):
+            e = 3 * m0
+        d[end] = e
+    return d
+
+
+def _hermite_root(x0: float, x1: float, y0: float, y1: float, d0: float, d1: float) -> float:
+    """The zero in ``[x0, x1]`` of the cubic Hermite segment with values ``y0 >= 0 > y1`` and
+    end slopes ``d0, d1`` (monotone there, as a PCHIP segment is), by bisection to the last bit.
+
+    Returns
+    -------
+    float
+        The crossing, in the unit of ``x``.
+    """
+    h = x1 - x0
+
+    def value(s: float) -> float:
+        s2, s3 = s * s, s * s * s
+        return ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h * d0
+                + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h * d1)  # fmt: skip
+
+    lo, hi = 0.0, 1.0
+    for _ in range(60):  # 2**-60 of the segment: below the spacing of doubles near x
+        mid = 0.5 * (lo + hi)
+        if value(mid) >= 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return x0 + 0.5 * (lo + hi) * h
+
+
 def bandwidth(
     freqs_hz: np.ndarray, gain: np.ndarray, *, level_db: float = -3.0
 ) -> np.ndarray | float:
     """First frequency where the gain falls ``level_db`` below the lowest-frequency gain.
 
-    The gain in dB is interpolated over ``log f`` with a monotone cubic (PCHIP) and the crossing
-    is solved between the grid points that bracket it.
+    The gain in dB is interpolated over ``log f`` with a monotone cubic (PCHIP, the same
+    curve as ``scipy.interpolate.PchipInterpolator``) and the crossing is solved between the
+    grid points that bracket it. numpy only.
 
     Parameters
     ----------
@@ -216,9 +283,6 @@ def bandwidth(
     >>> round(float(bandwidth(f, g)), 2)
     9.98
     """
-    from scipy.interpolate import PchipInterpolator  # here: step figures need numpy only
-    from scipy.optimize import brentq
-
     f = np.asarray(freqs_hz, dtype=float)
     g = np.asarray(gain, dtype=float)
     flat = g.reshape(-1, f.size)
@@ -228,15 +292,13 @@ def bandwidth(
         if not np.all(np.isfinite(row)) or row[0] <= 0:
             continue
         with np.errstate(divide="ignore"):
-            db = 20.0 * np.log10(row / row[0]) - level_db
+            db = np.maximum(20.0 * np.log10(row / row[0]) - level_db, -1e3)
         below = np.flatnonzero(db < 0)
-        if below.size == 0:
+        if below.size == 0 or below[0] == 0:
             continue
         i = int(below[0])
-        if i == 0:
-            continue
-        spline = PchipInterpolator(logf, np.maximum(db, -1e3))
-        root = brentq(spline, logf[i - 1], logf[i], xtol=1e-12)
+        d = _pchip_slopes(logf, db)
+        root = _hermite_root(logf[i - 1], logf[i], db[i - 1], db[i], d[i - 1], d[i])
         out[b] = float(np.exp(root))
     out = out.reshape(g.shape[:-1])
     return float(out) if out.ndim == 0 else out

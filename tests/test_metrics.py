@@ -76,3 +76,39 @@ def test_bandwidth_is_nan_when_the_gain_never_drops_3_db():
     out = bandwidth(f, np.stack([np.ones(10), np.linspace(1.0, 0.1, 10)]))
     assert np.isnan(out[0])
     assert np.isfinite(out[1])
+
+
+def _scipy_bandwidth(f, gain, level_db=-3.0):
+    """The bandwidth as it was computed with scipy: PCHIP over log f, brentq on the bracket."""
+    from scipy.interpolate import PchipInterpolator
+    from scipy.optimize import brentq
+
+    db = 20.0 * np.log10(gain / gain[0]) - level_db
+    i = int(np.flatnonzero(db < 0)[0])
+    spline = PchipInterpolator(np.log(f), np.maximum(db, -1e3))
+    return float(np.exp(brentq(spline, np.log(f[i - 1]), np.log(f[i]), xtol=1e-14)))
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_bandwidth_pchip_crossing_in_numpy_equals_scipy_pchip_and_brentq(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 25))
+    f = np.sort(rng.uniform(0.5, 80.0, n))
+    f = f[np.concatenate([[True], np.diff(f) > 1e-3])]
+    # a noisy low pass (non-monotone gains, resonances, flat stretches): every PCHIP case
+    corner = rng.uniform(2.0, 40.0)
+    zeta = rng.uniform(0.05, 1.5)
+    s = 1j * f / corner
+    gain = np.abs(1.0 / (s**2 + 2 * zeta * s + 1)) * (1 + 0.2 * rng.normal(size=f.size))
+    gain = np.abs(gain)
+    if seed % 5 == 0:
+        gain[1:3] = gain[0]  # equal neighbours: zero slopes
+    assert np.any(20 * np.log10(gain / gain[0]) < -3.0)  # every case has a crossing
+    assert bandwidth(f, gain) == pytest.approx(_scipy_bandwidth(f, gain), rel=1e-12)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_bandwidth_on_two_or_three_points_equals_scipy(n):
+    f = np.array([1.0, 10.0, 30.0])[:n]
+    gain = np.array([1.0, 0.5, 0.2])[:n]
+    assert bandwidth(f, gain) == pytest.approx(_scipy_bandwidth(f, gain), rel=1e-12)
