@@ -127,7 +127,8 @@ class CsvTable:
     names: tuple[str, ...]
     """Names of the columns read, in column order (stripped)."""
     data: np.ndarray
-    """Values, shape (n_rows, n_columns) (NaN and inf kept as written)."""
+    """Values, shape (n_rows, n_columns) (NaN and inf kept as written), column-major: each
+    column contiguous."""
     header_line: int
     """File line (1-based) of the header."""
     source: str
@@ -278,6 +279,7 @@ def read_csv_table(
         data = data[:, keep]
     if data.shape[0] < min_rows:
         raise ConfigError("", f"has {data.shape[0]} data rows", f">= {min_rows} rows", src)
+    data = np.asfortranarray(data)  # each column contiguous: what the callers read
     return CsvTable(names=tuple(names[j] for j in keep), data=data, header_line=h_idx + 1,
                     source=src, header=tuple(names), _lines=lines_of)  # fmt: skip
 

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..exceptions import ConfigError
 from ..metrics import fundamental
-from .filters import swing_extrema
+from .filters import median, swing_extrema
 from .resample import UniformLog
 
 __all__ = [
@@ -251,7 +251,7 @@ def _extrema(t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.n
     d = np.abs(np.diff(x))
     quantum = float(d[d > 0].min())
     d2 = np.diff(x, 2)
-    sigma = 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / np.sqrt(6.0)
+    sigma = 1.4826 * float(median(np.abs(d2 - median(d2)))) / np.sqrt(6.0)
     prom = max(6.0 * sigma, 3.0 * quantum, 1e-4 * float(np.ptp(x)))
     pos, values, sign = swing_extrema(x, prom)
     dt = (t[-1] - t[0]) / (t.size - 1)
@@ -292,7 +292,7 @@ def _constant_segments(times, values) -> tuple[list[_Segment], np.ndarray]:
         swing = np.abs(np.diff(v))
         mid = 0.5 * (v[1:] + v[:-1])
         segments.append(_Segment(times[a], times[b], float(freq),
-                                 float(np.median(mid)), float(0.5 * np.median(swing))))  # fmt: skip
+                                 float(median(mid)), float(0.5 * median(swing))))  # fmt: skip
     return segments, f
 
 
@@ -345,10 +345,10 @@ def _periodic_tests(t, x, i0, i1, kind, level=None) -> tuple[list[LogTest], list
     if not segments:
         if kind == "sine" and _is_sweep(f):
             v = values
-            amp = float(0.5 * np.median(np.abs(np.diff(v))))
+            amp = float(0.5 * median(np.abs(np.diff(v))))
             f_a, f_b = _sweep_ends(times, f)
             tests.append(ChirpTest(i0, i1, min(f_a, f_b), max(f_a, f_b),
-                                   _snap(float(np.median(0.5 * (v[1:] + v[:-1]))), amp, 1e-3),
+                                   _snap(float(median(0.5 * (v[1:] + v[:-1]))), amp, 1e-3),
                                    amp))  # fmt: skip
         else:
             notes.append(f"{what} {span}: moves, but neither at a constant frequency for two "
@@ -406,7 +406,7 @@ def detect_tests(log: UniformLog) -> Detection:
     flats = flat_runs(ref, tol=tol, min_len=min_flat)
     tests: list[LogTest] = []
     notes: list[str] = []
-    levels = [float(np.median(ref[a:b])) for a, b in flats]
+    levels = [median(ref[a:b]) for a, b in flats]
     n_pre = max(1, round(PRE_STEP_S / dt))
     min_hold = max(20, round(MIN_HOLD_S / dt))
     # steps between holds; moving stretches between holds that are not steps
@@ -458,13 +458,13 @@ def detect_tests(log: UniformLog) -> Detection:
         dq = np.abs(np.diff(q))
         quantum = float(dq[dq > 0].min()) if np.any(dq > 0) else 0.0
         d2 = np.diff(q, 2)
-        sigma = 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / np.sqrt(6.0)
+        sigma = 1.4826 * float(median(np.abs(d2 - median(d2)))) / np.sqrt(6.0)
         moving_q = max(1e-4, 5 * quantum, 10 * sigma)  # [rad]: beyond encoder steps and noise
         for a, b in flats:
             seg = q[a:b]
             if np.ptp(seg) > moving_q:
                 found, why = _periodic_tests(t, q, a, b, "transparency",
-                                             level=float(np.median(ref[a:b])))  # fmt: skip
+                                             level=median(ref[a:b]))  # fmt: skip
                 tests += found
                 notes += why
     if not tests:

@@ -1,6 +1,6 @@
-"""Two signal tools in numpy alone (``scipy.signal`` takes seconds to import, more than the
-whole analysis of a 10-minute log): extrema that swing by a threshold, and a zero-phase
-Savitzky-Golay smoother."""
+"""Signal tools in numpy alone (``scipy.signal`` takes seconds to import, more than the
+whole analysis of a 10-minute log): extrema that swing by a threshold, a zero-phase
+Savitzky-Golay smoother, and the median of a short record without ``np.median``'s overhead."""
 
 from __future__ import annotations
 
@@ -8,7 +8,39 @@ import functools
 
 import numpy as np
 
-__all__ = ["savgol_smooth", "swing_extrema"]
+__all__ = ["median", "savgol_smooth", "swing_extrema"]
+
+
+def median(x: np.ndarray) -> float:
+    """Median of a finite record: ``np.median(x)``, the same number, at a third of its cost.
+
+    ``np.median`` checks for NaN (its first call imports ``numpy.ma``, 50 ms) and goes through
+    the general reduction machinery: a detection takes the median of a thousand holds.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Finite values (validated at the boundary: a log holds no NaN).
+
+    Returns
+    -------
+    float
+        The middle value, or the mean of the two middle values for an even ``n`` (NaN for
+        an empty record).
+
+    Examples
+    --------
+    >>> median(np.array([3.0, 1.0, 2.0, 10.0]))
+    2.5
+    """
+    n = x.size
+    k = n // 2
+    if n == 0:
+        return float("nan")
+    if n % 2:
+        return float(np.partition(x, k)[k])
+    part = np.partition(x, [k - 1, k])
+    return float((part[k - 1] + part[k]) / 2)
 
 
 def _candidates(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

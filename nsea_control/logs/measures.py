@@ -30,7 +30,7 @@ import numpy as np
 
 from ..metrics import bandwidth, fundamental, step_metrics
 from .detect import ChirpTest, LogTest, MotionTest, SineTest, StepTest
-from .filters import savgol_smooth
+from .filters import median, savgol_smooth
 from .spectral import SpectralEstimate, band_average, h1_estimate
 
 __all__ = [
@@ -121,7 +121,7 @@ def noise_sigma(y: np.ndarray) -> float:
     d2 = np.diff(np.asarray(y, dtype=float), 2)
     if d2.size == 0:
         return 0.0
-    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / np.sqrt(6.0))
+    return float(1.4826 * median(np.abs(d2 - median(d2))) / np.sqrt(6.0))
 
 
 def _row_median(A: np.ndarray, mask: np.ndarray) -> np.ndarray:

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import ConfigError
+from .filters import median
 from .read import MeasuredLog
 
 __all__ = ["MAX_GAP_SAMPLES", "Resampling", "UniformLog", "resample_log"]
@@ -135,7 +136,7 @@ def resample_log(log: MeasuredLog, *, max_gap_samples: int = MAX_GAP_SAMPLES) ->
     """
     t = log.t
     steps = np.diff(t)
-    dt = float(np.median(steps))
+    dt = float(median(steps))
     lo, hi = float(steps.min()), float(steps.max())
     if hi > (max_gap_samples + 1) * dt:
         row = int(np.argmax(steps)) + 1

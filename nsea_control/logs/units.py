@@ -9,6 +9,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..exceptions import ConfigError
+from .filters import median
 
 __all__ = ["MAX_DT_S", "NMM_WITHOUT_CONFIG_NM", "check_units"]
 
@@ -74,7 +75,7 @@ def check_units(
         Naming the column (and the line of the offending value) and the conversion to make.
     """
     src = source
-    dt = float(np.median(np.diff(t)))
+    dt = float(median(np.diff(t)))
     if dt > MAX_DT_S:
         raise ConfigError("t_s", f"median sample interval {dt:g} s: looks like milliseconds, "
                           "convert to seconds (t_s = t_ms / 1000)",
