@@ -4,9 +4,11 @@ the model's prediction on the measurement."""
 
 from __future__ import annotations
 
+import matplotlib as mpl
 import numpy as np
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter, NullFormatter
+from matplotlib.ticker import FuncFormatter, NullLocator
 
 __all__ = [
     "plot_log_bode",
@@ -16,8 +18,9 @@ __all__ = [
 ]
 
 _KIND_COLOR = {"step": "C0", "sine": "C1", "chirp": "C2", "transparency": "C4"}
-_MAX_POINTS = 4000
-"""Samples drawn per line at most: longer records are drawn as their min/max envelope."""
+_MAX_POINTS = 2000
+"""Samples drawn per line at most: longer records are drawn as the min/max envelope of
+``_MAX_POINTS // 2`` blocks, about one per pixel column of a 9-inch figure at 130 dpi."""
 
 
 def _nm(value: float) -> str:
@@ -38,13 +41,41 @@ def _axes(ax, *, nrows=1, ncols=1, figsize=(7.0, 4.5), sharex=False, margins=Non
     return fig, axes
 
 
-def _plain_log(axes, *, y: bool = False) -> None:
-    """Log-axis ticks as plain numbers (1, 10, 100; 0.01, 0.1), no minor labels: the default
-    10^x labels are mathtext, whose parser alone costs a large part of drawing a figure."""
+def _title(ax, text: str, **kw) -> None:
+    """``ax.set_title`` at its default place, fixed: an automatic title is moved above any
+    tick labels on top at every draw, which lays out every tick of the axes once more (these
+    axes have none on top, so the title stays where it is)."""
+    ax.set_title(text, y=1.0, **kw)
+
+
+def _log_grid(axes, *, y: bool = False) -> None:
+    """Grid of log axes (x, and y with ``y``): major ticks labelled as plain numbers (1, 10,
+    100; 0.01, 0.1), and the minor grid (2..9 of each decade) as one line collection per axes
+    instead of minor ticks. Call it once the data is drawn (it reads the limits).
+
+    The default 10^x labels are mathtext, whose parser alone costs a large part of drawing a
+    figure; a minor tick is five artists laid out and drawn one by one, a hundred of them in a
+    Bode figure (a quarter of its drawing time). The minor grid looks the same without its
+    tick marks.
+    """
+    style = {"colors": mpl.rcParams["grid.color"], "linewidths": mpl.rcParams["grid.linewidth"],
+             "linestyles": mpl.rcParams["grid.linestyle"], "alpha": 0.3,
+             "zorder": 1.5}  # fmt: skip
     for a in np.atleast_1d(axes).ravel():
-        for axis in (a.xaxis, a.yaxis) if y else (a.xaxis,):
+        a.grid(True, alpha=0.3)
+        for which in ("x", "y") if y else ("x",):
+            axis = a.xaxis if which == "x" else a.yaxis
             axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-            axis.set_minor_formatter(NullFormatter())
+            axis.set_minor_locator(NullLocator())
+            lo, hi = sorted(a.get_xlim() if which == "x" else a.get_ylim())
+            decades = np.arange(np.floor(np.log10(lo)), np.ceil(np.log10(hi)) + 1)
+            minor = (np.arange(2, 10)[None, :] * 10.0 ** decades[:, None]).ravel()
+            minor = minor[(minor > lo) & (minor < hi)]
+            ends = np.zeros((minor.size, 2, 2))
+            ends[:, :, 0 if which == "x" else 1] = minor[:, None]
+            ends[:, 1, 1 if which == "x" else 0] = 1.0
+            transform = a.get_xaxis_transform() if which == "x" else a.get_yaxis_transform()
+            a.add_collection(LineCollection(ends, transform=transform, **style), autolim=False)
 
 
 def _envelope(t: np.ndarray, y: np.ndarray, n_max: int = _MAX_POINTS):
@@ -58,17 +89,27 @@ def _envelope(t: np.ndarray, y: np.ndarray, n_max: int = _MAX_POINTS):
     return tb, yb.min(axis=1), yb.max(axis=1)
 
 
-def _coverage(t: np.ndarray, tests) -> tuple[np.ndarray, np.ndarray]:
-    """``(t, inside)`` on the drawing grid: where one of ``tests`` has its window."""
-    delta = np.zeros(t.size + 1, dtype=np.int64)
-    np.add.at(delta, [x.i_start for x in tests], 1)
-    np.add.at(delta, [x.i_end for x in tests], -1)
-    inside = np.cumsum(delta[:-1]) > 0
-    tb, _, hi = _envelope(t, inside.astype(float))
-    return tb, hi > 0
+def _spans(t: np.ndarray, tests, n_max: int = _MAX_POINTS) -> list[tuple[float, float]]:
+    """``(start, width)`` [s] of the stretches of time covered by ``tests``' windows, windows
+    closer than a drawing block (:func:`_envelope`) merged into one stretch (a few rectangles
+    to shade, whatever the count)."""
+    if not tests:
+        return []
+    order = sorted((x.i_start, x.i_end) for x in tests)
+    gap = int(np.ceil(t.size / (n_max // 2)))  # samples per drawing block
+    merged = [list(order[0])]
+    for i0, i1 in order[1:]:
+        if i0 <= merged[-1][1] + gap:
+            merged[-1][1] = max(merged[-1][1], i1)
+        else:
+            merged.append([i0, i1])
+    last = t.size - 1
+    return [(float(t[i0]), float(t[min(i1, last)] - t[i0])) for i0, i1 in merged]
 
 
 def _line(ax, t, y, **kw) -> None:
+    """``y`` over ``t``; a long record as the band between the minimum and the maximum of each
+    block of samples (about one block per pixel column: every peak kept)."""
     tb, lo, hi = _envelope(t, y)
     if tb.size == t.size:
         ax.plot(t, y, **kw)
@@ -95,16 +136,16 @@ def plot_log_response(analysis, *, ax=None) -> Figure:
     _line(a, lg.t, lg.tau, color="C0", lw=0.8, label="tau (measured)")
     _line(a, lg.t, lg.tau_ref, color="k", lw=0.8, ls="--", label="tau_ref", alpha=0.5)
     for kind in analysis.detection.kinds:  # one shaded artist per kind, whatever the count
-        tb, inside = _coverage(lg.t, [x for x in analysis.detection.tests if x.kind == kind])
+        spans = _spans(lg.t, [x for x in analysis.detection.tests if x.kind == kind])
         for axis in axes:
-            axis.fill_between(tb, 0, 1, where=inside, step="post", lw=0, alpha=0.15,
-                              color=_KIND_COLOR[kind], transform=axis.get_xaxis_transform(),
-                              label=kind if axis is a else None)  # fmt: skip
+            axis.broken_barh(spans, (0, 1), lw=0, alpha=0.15, color=_KIND_COLOR[kind],
+                             transform=axis.get_xaxis_transform(),
+                             label=kind if axis is a else None)  # fmt: skip
     a.set_ylabel("torque [Nm]")
     a.legend(loc="best", fontsize="small")
     a.grid(True, alpha=0.3)
-    a.set_title(f"{lg.source}: {', '.join(analysis.detection.kinds)} "
-                f"({len(analysis.detection.tests)} tests)")  # fmt: skip
+    _title(a, f"{lg.source}: {', '.join(analysis.detection.kinds)} "
+              f"({len(analysis.detection.tests)} tests)")  # fmt: skip
     if lg.q is not None:
         _line(axes[1], lg.t, lg.q, color="C4", lw=0.8, label="q (measured)")
         axes[1].set_ylabel("output angle q [rad]")
@@ -151,12 +192,10 @@ def plot_log_bode(analysis, *, ax=None) -> Figure:
     ac.set_ylabel("coherence [-]")
     ac.set_ylim(0.0, 1.05)
     ac.set_xlabel("frequency [Hz]")
-    for a in axes:
-        a.grid(True, which="both", alpha=0.3)
-    _plain_log(axes)
+    _log_grid(axes)
     am.legend(loc="lower left", fontsize="x-small")
     ac.legend(loc="lower left", fontsize="x-small")
-    am.set_title("Frequency response from the log (dashed: model)")
+    _title(am, "Frequency response from the log (dashed: model)")
     return fig
 
 
@@ -180,10 +219,9 @@ def plot_log_transparency(analysis, *, ax=None) -> Figure:
                      label="model")  # fmt: skip
     a.set_xlabel("output motion frequency [Hz]")
     a.set_ylabel("torque error amplitude [Nm]")
-    a.grid(True, which="both", alpha=0.3)
-    _plain_log(a, y=True)
+    _log_grid(a, y=True)
     a.legend(loc="best", fontsize="small")
-    a.set_title("Transparency from the log (lower is more transparent)")
+    _title(a, "Transparency from the log (lower is more transparent)")
     return fig
 
 
@@ -216,7 +254,7 @@ def plot_log_overlay(analysis, *, ax=None, max_panels: int = 6) -> Figure:
         if mw is not None:
             a.plot(mw.t - t0, mw.tau, color="C3", lw=1.0, ls="--", label="model")
         a.plot(w.t - t0, w.tau_ref, color="k", lw=0.8, ls=":", label="tau_ref")
-        a.set_title(x.describe(), fontsize="small")
+        _title(a, x.describe(), fontsize="small")
         a.set_xlabel(f"time from {t0:.4g} s [s]")
         a.set_ylabel("torque [Nm]")
         a.grid(True, alpha=0.3)
