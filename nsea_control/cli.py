@@ -96,10 +96,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _headless() -> None:
-    """Draw with Agg (files only, no display): after parsing, so ``--help`` skips matplotlib."""
-    import matplotlib
+    """Draw with Agg (files only, no display), without importing matplotlib (half a second)
+    for a command that may not draw, or draws in a second process (``analyze``): matplotlib
+    reads ``MPLBACKEND`` when it is first imported; one already imported is switched."""
+    import os
 
-    matplotlib.use("Agg")
+    if "matplotlib" in sys.modules:
+        import matplotlib
+
+        matplotlib.use("Agg")
+    else:
+        os.environ["MPLBACKEND"] = "Agg"
 
 
 def main(argv: list[str] | None = None) -> int:

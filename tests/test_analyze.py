@@ -470,6 +470,98 @@ def test_with_a_config_the_model_of_the_same_reference_agrees_with_its_own_log(
     np.testing.assert_allclose(mc.error_amp, mm.error_amp, rtol=0.05)
 
 
+def _figure_hashes(out):
+    files = json.loads((out / "manifest.json").read_text())["files"]
+    return {name: f["sha256"] for name, f in files.items() if name.endswith(".png")}
+
+
+def _recording_draw(monkeypatch):
+    """Record the figures this process draws (a forked figure process records in its copy)."""
+    from nsea_control.commands import _figures
+
+    drawn = []
+    original = _figures.draw_figures
+
+    def draw(target, jobs):
+        drawn.extend(name for name, _ in jobs)
+        original(target, jobs)
+
+    monkeypatch.setattr(_figures, "draw_figures", draw)
+    return drawn
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="no fork: figures drawn here")
+def test_the_figures_drawn_by_the_figure_processes_equal_those_drawn_here(
+    sine_log, tmp_path, monkeypatch, capsys
+):
+    import functools
+
+    from nsea_control.commands import _figures
+
+    drawn = _recording_draw(monkeypatch)
+    assert main(["analyze", str(sine_log["path"]), "--out", str(tmp_path / "forked")]) == 0
+    assert drawn == []  # all drawn by the figure processes
+    monkeypatch.setattr(_figures, "FigureProcess",
+                        functools.partial(_figures.FigureProcess, enabled=False))  # fmt: skip
+    assert main(["analyze", str(sine_log["path"]), "--out", str(tmp_path / "here")]) == 0
+    assert drawn == ["plot_log_response", "plot_log_bode"]
+    forked, here = _figure_hashes(tmp_path / "forked"), _figure_hashes(tmp_path / "here")
+    assert set(forked) == {"log.png", "bode.png"}
+    assert forked == here  # the same bytes
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="no fork: figures drawn here")
+def test_figures_a_failed_figure_process_could_not_draw_are_drawn_here(
+    step_log, tmp_path, monkeypatch, capsys
+):
+    import os
+
+    from nsea_control.commands import _figures
+
+    drawn = _recording_draw(monkeypatch)
+
+    def die(target, jobs, n_procs):  # runs in the figure process
+        os._exit(3)
+
+    monkeypatch.setattr(_figures, "_draw_forked", die)
+    out = tmp_path / "out"
+    assert main(["analyze", str(step_log["path"]), "--out", str(out)]) == 0
+    assert drawn == ["plot_log_response"]
+    assert (out / "log.png").stat().st_size > 10_000
+    assert "log.png" in _figure_hashes(out)
+
+
+def test_the_command_imports_neither_matplotlib_nor_scipy_in_its_own_process(tmp_path):
+    """The speed of issue 10 (a 10-minute log in under 2 s): matplotlib is imported by the
+    figure processes while this one reads the log, and the analysis needs no scipy (1 s)."""
+    import subprocess
+    import sys
+
+    path = tmp_path / "log.csv"
+    path.write_text(GOOD)
+    code = ("import sys; from nsea_control.cli import main; "
+            f"status = main(['analyze', {str(path)!r}, '--out', {str(tmp_path / 'o')!r}]); "
+            "print(status, sorted({m.split('.')[0] for m in sys.modules} & "
+            "{'matplotlib', 'scipy'}))")  # fmt: skip
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)  # fmt: skip
+    status, imported = proc.stdout.splitlines()[-1].split(" ", 1)
+    assert status == "0", proc.stderr
+    expected = "['matplotlib']" if not hasattr(__import__("os"), "fork") else "[]"
+    assert imported == expected
+    assert (tmp_path / "o" / "log.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 7, 8, 500, 501])
+def test_median_is_numpys_median_to_the_bit(n):
+    from nsea_control.logs.filters import median
+
+    rng = np.random.default_rng(n)
+    for x in (rng.normal(size=n) * 1e3, np.round(rng.normal(size=n), 1), rng.integers(0, 5, n)):
+        assert median(x) == np.median(x)
+    assert math.isnan(median(np.empty(0)))
+
+
 # --- bad input --------------------------------------------------------------------------------
 GOOD = "t_s,tau_ref_Nm,tau_Nm\n" + "".join(
     f"{k * 1e-3:.3f},{0.0 if k < 50 else 1.0},{0.0 if k < 52 else 1.0}\n" for k in range(200)

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import time
+from pathlib import Path
 
-from ._common import add_out_argument, format_table, print_results_location, save_figure
+from ._common import add_out_argument, format_table, print_results_location
 
 NAME = "analyze"
 HELP = "a measured log: find its tests, compute the studies' metrics, compare with the model"
@@ -135,21 +137,40 @@ def _write_tables(out, result, data) -> None:
         out.write_text("comparison.csv", csv_text(_columns(rows, keys)))
 
 
-def _write_figures(out, result) -> None:
-    from ..plotting import (
-        plot_log_bode,
-        plot_log_overlay,
-        plot_log_response,
-        plot_log_transparency,
-    )
-
-    save_figure(out, "log.png", plot_log_response(result))
+def _figure_jobs(out, result) -> list[tuple[str, Path]]:
+    """The figures of a run: (function of :mod:`nsea_control.plotting`, staged PNG path)."""
+    names = [("plot_log_response", "log.png")]
     if result.measured.bode:
-        save_figure(out, "bode.png", plot_log_bode(result))
+        names.append(("plot_log_bode", "bode.png"))
     if result.measured.transparency:
-        save_figure(out, "transparency.png", plot_log_transparency(result))
+        names.append(("plot_log_transparency", "transparency.png"))
     if result.model is not None:
-        save_figure(out, "overlay.png", plot_log_overlay(result))
+        names.append(("plot_log_overlay", "overlay.png"))
+    return [(function, out.path_for(name)) for function, name in names]
+
+
+def _write_figures(out, result) -> None:
+    """Draw the run's figures in this process (:func:`run` draws them in a second one)."""
+    from ._figures import draw_figures
+
+    draw_figures(result, _figure_jobs(out, result))
+
+
+_NO_RUNTIME = '"runtime_s": null'
+"""``runtime_s`` in the summary's text until the run's time is known."""
+
+
+def _summary_text(out, summary) -> str:
+    """``summary.json`` of the run (as :func:`._common.write_summary` writes it) but for its
+    ``runtime_s``, left as :data:`_NO_RUNTIME` to fill in once the figures are drawn: the text of
+    a summary of 950 tests takes a fifth of a second to write, time the figures take anyway.
+    The header's ``runtime_s`` comes before every record, so it is the first occurrence (a
+    string value cannot hold it: its quotes would be escaped)."""
+    from .._io import json_text
+
+    summary["runtime_s"] = None
+    summary["files"] = [*out.written, "summary.json"]
+    return json_text(summary)
 
 
 _MAX_ROWS = 20
@@ -202,8 +223,8 @@ def run(args: argparse.Namespace) -> int:
     from .._io import check_output_dir
     from .._version import __version__
     from ..exceptions import ConfigError
-    from ..logs import analyze_log
-    from ._common import output_dir, print_model_line, summary_header, write_summary
+    from ._common import output_dir, print_model_line, summary_header
+    from ._figures import FigureProcess
 
     started = time.perf_counter()
     if not (0.0 < args.min_coherence <= 1.0):
@@ -211,20 +232,26 @@ def run(args: argparse.Namespace) -> int:
                           "--min-coherence")  # fmt: skip
     check_output_dir(args.out, flag="--out")
     config = _config(args)
-    result = analyze_log(args.log, config=config, controller=args.controller,
-                         min_coherence=args.min_coherence)  # fmt: skip
-    data = result.to_dict()
-    with output_dir(args) as out:
-        _write_tables(out, result, data)
-        _write_figures(out, result)
-        if config is not None:
-            summary = summary_header(config, NAME, started)
-        else:
-            summary = {"command": NAME, "config": None, "config_name": None,
-                       "version": __version__, "runtime_s": None, "extensions": {}}  # fmt: skip
-        summary.update(data)
-        summary["runtime_s"] = round(time.perf_counter() - started, 4)
-        write_summary(out, summary)
+    with FigureProcess() as figures:  # imports matplotlib while this process reads the log
+        from ..logs import analyze_log  # after the fork: the figure process does not need it
+
+        result = analyze_log(args.log, config=config, controller=args.controller,
+                             min_coherence=args.min_coherence)  # fmt: skip
+        data = result.to_dict()
+        with output_dir(args) as out:
+            _write_tables(out, result, data)
+            figures.submit(result, _figure_jobs(out, result))
+            if config is not None:
+                summary = summary_header(config, NAME, started)
+            else:
+                summary = {"command": NAME, "config": None, "config_name": None,
+                           "version": __version__, "runtime_s": None,
+                           "extensions": {}}  # fmt: skip
+            summary.update(data)
+            text = _summary_text(out, summary)  # while the figures are drawn
+            figures.wait()  # every figure written before the folder is published
+            runtime = json.dumps(round(time.perf_counter() - started, 4))
+            out.write_text("summary.json", text.replace(_NO_RUNTIME, f'"runtime_s": {runtime}', 1))
     _print_tables(result, data)
     if config is not None:
         print_model_line(config)
