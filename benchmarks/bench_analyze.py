@@ -2,14 +2,14 @@
 
 Target: issue 10, under 2 s for the whole command (imports, reading, detection, metrics, figures and
 files), run as a user runs it: ``python -m nsea_control.cli analyze LOG --out DIR`` in a subprocess,
-median of ``REPEATS`` runs after one warm-up; beside the wall time its CPU time (user + system: what
-a quiet machine's wall time would be, the command being one process on one core), since the shared
-machine's load stretches the wall time. The log is generated once (:func:`generate_log`, not timed):
-torque steps, stepped sines at two offsets, a chirp and an imposed output motion, through a second-
-order closed loop with the transparency error of a series-elastic actuator, torque noise 5 mNm and 2
-mNm quantisation. Also printed: the in-process breakdown of one run, and one run with ``--config
-paper_sim`` (the model simulated for every test; no target). ``main()`` returns 0 when the target is
-met.
+median of ``REPEATS`` runs after one warm-up; beside the wall time its CPU time (user + system of
+the command and of its figure processes, which import matplotlib and draw while the command reads
+the log: on two free cores the wall time is well under the CPU time, on a loaded machine it is
+not). The log is generated once (:func:`generate_log`, not timed): torque steps, stepped sines at
+two offsets, a chirp and an imposed output motion, through a second-order closed loop with the
+transparency error of a series-elastic actuator, torque noise 5 mNm and 2 mNm quantisation. Also
+printed: the in-process breakdown of one run, and one run with ``--config paper_sim`` (the model
+simulated for every test; no target). ``main()`` returns 0 when the target is met.
 """
 
 from __future__ import annotations
@@ -142,7 +142,7 @@ def _stages(log: Path, out: Path) -> dict[str, float]:
         times["CSV tables"] = clock() - t0
         t0 = clock()
         _write_figures(staged, result)
-        times["figures (3 PNG)"] = clock() - t0
+        times["figures (3 PNG, drawn here one after the other)"] = clock() - t0
     return times
 
 
@@ -157,10 +157,10 @@ def _import_seconds(code: str) -> float:
     return statistics.median(runs)
 
 
-BASE_IMPORTS = (
-    "import matplotlib; matplotlib.use('Agg'); import nsea_control.plotting, nsea_control.logs"
-)
-"""What every run imports before any work."""
+BASE_IMPORTS = "import numpy, nsea_control.cli, nsea_control.logs"
+"""What the command's own process imports before any work (no matplotlib, no scipy)."""
+FIGURE_IMPORTS = "import matplotlib; matplotlib.use('Agg'); import nsea_control.plotting"
+"""What its figure process imports on top, while the first one reads and analyses the log."""
 
 
 def main() -> int:
@@ -174,7 +174,7 @@ def main() -> int:
             walls.append(wall)
             cpus.append(cpu)
         imports = _import_seconds(BASE_IMPORTS)
-        scipy_s = _import_seconds(BASE_IMPORTS + "; import scipy.interpolate, scipy.optimize")
+        figure_imports = _import_seconds(BASE_IMPORTS + "; " + FIGURE_IMPORTS)
         stages = _stages(log, Path(tmp) / "inproc")
         cfg_wall, _, cfg_summary = _run(log, Path(tmp) / "cfg", "--config", "paper_sim")
         size_mb = log.stat().st_size / 1e6
@@ -193,10 +193,10 @@ def main() -> int:
     print(f"| whole command (wall, min {min(walls):.2f}, max {max(walls):.2f}) | {median:.2f} | "
           f"< {TARGET_S:g} s {'met' if ok else 'MISSED'} |")  # fmt: skip
     print(f"| whole command, CPU time (user + system) | {statistics.median(cpus):.2f} | |")
-    print(f"| imports: numpy, matplotlib, nsea_control.logs and .plotting (CPU) | {imports:.2f} "
-          "| |")  # fmt: skip
-    print(f"| import of scipy.interpolate and .optimize on top, for bandwidth() (CPU) | "
-          f"{max(scipy_s - imports, 0.0):.2f} | |")  # fmt: skip
+    print(f"| imports of the command's process: numpy, nsea_control.cli and .logs (CPU) | "
+          f"{imports:.2f} | |")  # fmt: skip
+    print(f"| imports of the figure process on top: matplotlib, nsea_control.plotting (CPU, "
+          f"during the reading) | {max(figure_imports - imports, 0.0):.2f} | |")  # fmt: skip
     for name, seconds in stages.items():
         print(f"| {name} (in-process, CPU) | {seconds:.2f} | |")
     print(f"| whole command with --config paper_sim (wall, one run) | {cfg_wall:.2f} | none |")

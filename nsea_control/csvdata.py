@@ -264,12 +264,14 @@ def read_csv_table(
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # "input contained no data": counted below
+                every = len(keep) == len(names)  # then loadtxt checks each row's field count
                 data = np.loadtxt(path, delimiter=",", skiprows=h_idx + 1, comments=None,
-                                  quotechar=None, ndmin=2, dtype=float, usecols=keep,
+                                  quotechar=None, ndmin=2, dtype=float,
+                                  usecols=None if every else keep,
                                   encoding="utf-8-sig")  # fmt: skip
             if data.size and data.shape[1] != len(keep):
                 data = None
-            elif data.size:  # usecols does not see a row with extra fields: check the count
+            elif data.size and not every:  # usecols does not see a row with extra fields
                 data = data if _field_counts_agree(body, len(names)) else None
         except ValueError:
             data = None

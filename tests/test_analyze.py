@@ -511,21 +511,28 @@ def test_the_figures_drawn_by_the_figure_processes_equal_those_drawn_here(
 
 
 @pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="no fork: figures drawn here")
+@pytest.mark.parametrize("failure", ["dies", "hangs"])
 def test_figures_a_failed_figure_process_could_not_draw_are_drawn_here(
-    step_log, tmp_path, monkeypatch, capsys
+    failure, step_log, tmp_path, monkeypatch, capsys
 ):
     import os
+    import time
 
     from nsea_control.commands import _figures
 
     drawn = _recording_draw(monkeypatch)
 
-    def die(target, jobs, n_procs):  # runs in the figure process
+    def fail(target, jobs, n_procs):  # runs in the figure process
+        if failure == "hangs":
+            time.sleep(60)
         os._exit(3)
 
-    monkeypatch.setattr(_figures, "_draw_forked", die)
+    monkeypatch.setattr(_figures, "_draw_forked", fail)
+    monkeypatch.setattr(_figures, "TIMEOUT_S", 2.0)
     out = tmp_path / "out"
+    started = time.perf_counter()
     assert main(["analyze", str(step_log["path"]), "--out", str(out)]) == 0
+    assert time.perf_counter() - started < 30  # a hung figure process is stopped
     assert drawn == ["plot_log_response"]
     assert (out / "log.png").stat().st_size > 10_000
     assert "log.png" in _figure_hashes(out)

@@ -4,16 +4,18 @@ Importing matplotlib (about a second on a slow machine) and drawing take longer 
 analysing a 10-minute log (issue 10: ``nsea analyze`` of such a log in under 2 s).
 :class:`FigureProcess` forks a process before the computation starts; it imports the plotting
 modules while this process reads and computes, then draws the figures it is given into the
-staged output directory, up to one process per core (it forks again once matplotlib is
-imported, which costs nothing). The object the figures are drawn from goes through an unlinked
-temporary file (pickle protocol 5, the arrays as raw buffers), not a pipe: the figure process
-reads it in one go once it is ready. Where ``fork`` is not available (Windows), or a figure
-process fails, the figures are drawn in this process: the same files either way, all written
-before :meth:`FigureProcess.wait` returns.
+staged output directory, one process per figure on a machine of two cores or more (it forks
+again once matplotlib is imported, which costs nothing; the main process only waits). The
+object the figures are drawn from goes through an unlinked temporary file (pickle protocol 5,
+the arrays as raw buffers), not a pipe: the figure process reads it in one go once it is
+ready. Where ``fork`` is not available (Windows), or a figure process fails, the figures are
+drawn in this process: the same files either way, all written before
+:meth:`FigureProcess.wait` returns.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle
 import signal
@@ -81,11 +83,20 @@ def _draw_forked(target: Any, jobs: Sequence[Job], n_procs: int) -> list[Job]:
     return failed
 
 
+TIMEOUT_S = 300.0
+"""A figure process that has not answered this long after :meth:`FigureProcess.wait` is
+stopped, and its figures are drawn by the main process [s]."""
+
+
 def _serve(fd: int, conn) -> None:  # pragma: no cover - runs in the fork
     """The figure process: import the plotting modules, wait for the jobs, draw them, and send
-    back the jobs that failed."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and stops us
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    back the jobs that failed. It leads a process group of its own and its forks (the main
+    process stops them all at once), ignores Ctrl-C (the main process handles it and stops
+    them), and may write to the terminal from the background."""
+    os.setpgid(0, 0)
+    for sig, action in ((signal.SIGINT, signal.SIG_IGN), (signal.SIGTERM, signal.SIG_DFL),
+                        (signal.SIGTTOU, signal.SIG_IGN)):  # fmt: skip
+        signal.signal(sig, action)
     from .. import plotting  # noqa: F401 - the import this process is for
 
     message = conn.recv()
@@ -101,7 +112,8 @@ class FigureProcess:
     """Figures drawn by a process forked now, which imports matplotlib while this one computes.
 
     Use as a context manager; :meth:`submit` the figures once their data is computed, then
-    :meth:`wait` before the output directory is published.
+    :meth:`wait` before the output directory is published. Leaving the block on an exception
+    stops the figure processes.
 
     Parameters
     ----------
@@ -119,9 +131,14 @@ class FigureProcess:
     def __enter__(self) -> FigureProcess:
         import multiprocessing
 
-        if not self._enabled or "fork" not in multiprocessing.get_all_start_methods():
-            return self
-        ctx = multiprocessing.get_context("fork")
+        if self._enabled and "fork" in multiprocessing.get_all_start_methods():
+            try:
+                self._start(multiprocessing.get_context("fork"))
+            except OSError:  # no temporary file or no process: the figures are drawn here
+                self._kill()
+        return self
+
+    def _start(self, ctx) -> None:
         self._file = tempfile.TemporaryFile()
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(target=_serve, args=(self._file.fileno(), child), daemon=True)
@@ -131,7 +148,8 @@ class FigureProcess:
             sys.stderr.flush()
             self._proc.start()
         child.close()
-        return self
+        with contextlib.suppress(OSError):  # also here: no race with the child's own call
+            os.setpgid(self._proc.pid, self._proc.pid)
 
     def submit(self, target: Any, jobs: Sequence[Job]) -> None:
         """Start drawing ``plotting.<name>(target)`` into each path (see :func:`draw_figures`)."""
@@ -148,9 +166,9 @@ class FigureProcess:
                 offsets.append((at, len(blob)))
                 at += len(blob)
             self._file.flush()
-            self._conn.send((offsets, jobs, _cores()))
+            self._conn.send((offsets, jobs, len(jobs) if _cores() > 1 else 1))
         except (OSError, pickle.PicklingError, TypeError, AttributeError):
-            self._stop()  # not picklable, or the process is gone: drawn here by wait()
+            self._kill()  # not picklable, or the process is gone: drawn here by wait()
 
     def wait(self) -> None:
         """Return when every submitted figure is written (those the figure processes could not
@@ -159,26 +177,36 @@ class FigureProcess:
             return
         target, jobs = self._pending
         self._pending = None
-        failed = jobs
-        if self._proc is not None and jobs:
-            try:
-                failed = self._conn.recv()
-            except (EOFError, OSError):
-                failed = jobs
-        self._stop()
+        failed = self._answer() if self._proc is not None else jobs
+        if failed is None:  # no answer: a process hung or died
+            self._kill()
+            failed = jobs
+        self._close()
         if failed:
             draw_figures(target, failed)
 
-    def _stop(self) -> None:
+    def _answer(self) -> list[Job] | None:
+        """The jobs the figure processes could not draw; ``None`` without an answer."""
+        try:
+            return self._conn.recv() if self._conn.poll(TIMEOUT_S) else None
+        except (EOFError, OSError):
+            return None
+
+    def _kill(self) -> None:
+        """Stop the figure process and its forks."""
         if self._proc is not None:
             try:
-                self._conn.send(None)
-            except OSError:
-                pass
-            self._proc.join(timeout=5.0)
-            if self._proc.is_alive():
+                os.killpg(self._proc.pid, signal.SIGKILL)
+            except OSError:  # not yet its own group
                 self._proc.kill()
-                self._proc.join()
+        self._close()
+
+    def _close(self) -> None:
+        """Reap the figure process (it exits once it has answered or been told to)."""
+        if self._proc is not None:
+            with contextlib.suppress(OSError):
+                self._conn.send(None)
+            self._proc.join()
             self._conn.close()
             self._proc = None
         if self._file is not None:
@@ -186,10 +214,7 @@ class FigureProcess:
             self._file = None
 
     def __exit__(self, *exc) -> None:
-        if exc[0] is not None and self._proc is not None:
-            self._proc.kill()  # the run failed: its figures are not wanted
-            self._proc.join()
-            self._conn.close()
-            self._proc = None
         self._pending = None
-        self._stop()
+        if exc[0] is not None:
+            self._kill()  # the run failed: its figures are not wanted
+        self._close()
