@@ -113,6 +113,7 @@ def _run(log: Path, out: Path, *extra: str) -> tuple[float, float, dict]:
 
 def _stages(log: Path, out: Path) -> dict[str, float]:
     """CPU time [s] of each stage of one run, in-process (imports excluded)."""
+    import nsea_control.plotting  # noqa: F401 - imported before the figures are timed
     from nsea_control._io import OutputDir
     from nsea_control.commands.analyze import _write_figures, _write_tables
     from nsea_control.logs import detect_tests, measure_tests, read_log, resample_log
