@@ -237,10 +237,10 @@ def run(args: argparse.Namespace) -> int:
 
         result = analyze_log(args.log, config=config, controller=args.controller,
                              min_coherence=args.min_coherence)  # fmt: skip
-        data = result.to_dict()
         with output_dir(args) as out:
+            figures.submit(result, _figure_jobs(out, result))  # first: they take longest
+            data = result.to_dict()
             _write_tables(out, result, data)
-            figures.submit(result, _figure_jobs(out, result))
             if config is not None:
                 summary = summary_header(config, NAME, started)
             else:
