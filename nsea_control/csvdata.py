@@ -127,7 +127,8 @@ class CsvTable:
     names: tuple[str, ...]
     """Names of the columns read, in column order (stripped)."""
     data: np.ndarray
-    """Values, shape (n_rows, n_columns) (NaN and inf kept as written)."""
+    """Values, shape (n_rows, n_columns) (NaN and inf kept as written), column-major: each
+    column contiguous."""
     header_line: int
     """File line (1-based) of the header."""
     source: str
@@ -263,12 +264,14 @@ def read_csv_table(
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # "input contained no data": counted below
+                every = len(keep) == len(names)  # then loadtxt checks each row's field count
                 data = np.loadtxt(path, delimiter=",", skiprows=h_idx + 1, comments=None,
-                                  quotechar=None, ndmin=2, dtype=float, usecols=keep,
+                                  quotechar=None, ndmin=2, dtype=float,
+                                  usecols=None if every else keep,
                                   encoding="utf-8-sig")  # fmt: skip
             if data.size and data.shape[1] != len(keep):
                 data = None
-            elif data.size:  # usecols does not see a row with extra fields: check the count
+            elif data.size and not every:  # usecols does not see a row with extra fields
                 data = data if _field_counts_agree(body, len(names)) else None
         except ValueError:
             data = None
@@ -278,6 +281,7 @@ def read_csv_table(
         data = data[:, keep]
     if data.shape[0] < min_rows:
         raise ConfigError("", f"has {data.shape[0]} data rows", f">= {min_rows} rows", src)
+    data = np.asfortranarray(data)  # each column contiguous: what the callers read
     return CsvTable(names=tuple(names[j] for j in keep), data=data, header_line=h_idx + 1,
                     source=src, header=tuple(names), _lines=lines_of)  # fmt: skip
 

@@ -1,0 +1,220 @@
+"""Figures drawn by second processes while this one computes.
+
+Importing matplotlib (about a second on a slow machine) and drawing take longer than reading and
+analysing a 10-minute log (issue 10: ``nsea analyze`` of such a log in under 2 s).
+:class:`FigureProcess` forks a process before the computation starts; it imports the plotting
+modules while this process reads and computes, then draws the figures it is given into the
+staged output directory, one process per figure on a machine of two cores or more (it forks
+again once matplotlib is imported, which costs nothing; the main process only waits). The
+object the figures are drawn from goes through an unlinked temporary file (pickle protocol 5,
+the arrays as raw buffers), not a pipe: the figure process reads it in one go once it is
+ready. Where ``fork`` is not available (Windows), or a figure process fails, the figures are
+drawn in this process: the same files either way, all written before
+:meth:`FigureProcess.wait` returns.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import pickle
+import signal
+import sys
+import tempfile
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = ["FigureProcess", "draw_figures"]
+
+Job = tuple[str, Path]
+"""A figure: the name of a function of :mod:`nsea_control.plotting` and the PNG to write."""
+
+
+def draw_figures(target: Any, jobs: Sequence[Job]) -> None:
+    """Draw ``plotting.<name>(target)`` into each job's path, here.
+
+    Parameters
+    ----------
+    target : object
+        What the plotting functions take (a ``LogAnalysis``).
+    jobs : sequence of (str, Path)
+        Function names of :mod:`nsea_control.plotting` and the PNG files to write.
+    """
+    from .. import plotting
+
+    for name, path in jobs:
+        plotting.save_figure(getattr(plotting, name)(target), path)
+
+
+def _cores() -> int:
+    """Cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _draw_forked(target: Any, jobs: Sequence[Job], n_procs: int) -> list[Job]:
+    """Draw ``jobs`` in up to ``n_procs`` processes (this one and forks of it, the jobs dealt
+    round-robin); returns the jobs of the processes that failed."""
+    groups = [list(jobs[k::n_procs]) for k in range(min(n_procs, len(jobs)))]
+    children = {}
+    for group in groups[1:]:
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover - runs in the fork (coverage does not follow it)
+            code = 1
+            try:
+                draw_figures(target, group)
+                code = 0
+            finally:
+                os._exit(code)
+        children[pid] = group
+    failed = []
+    try:
+        draw_figures(target, groups[0])
+    except Exception:
+        failed += groups[0]
+    for pid, group in children.items():
+        _, status = os.waitpid(pid, 0)
+        if status != 0:
+            failed += group
+    return failed
+
+
+TIMEOUT_S = 300.0
+"""A figure process that has not answered this long after :meth:`FigureProcess.wait` is
+stopped, and its figures are drawn by the main process [s]."""
+
+
+def _serve(fd: int, conn) -> None:  # pragma: no cover - runs in the fork
+    """The figure process: import the plotting modules, wait for the jobs, draw them, and send
+    back the jobs that failed. It leads a process group of its own and its forks (the main
+    process stops them all at once), ignores Ctrl-C (the main process handles it and stops
+    them), and may write to the terminal from the background."""
+    os.setpgid(0, 0)
+    for sig, action in ((signal.SIGINT, signal.SIG_IGN), (signal.SIGTERM, signal.SIG_DFL),
+                        (signal.SIGTTOU, signal.SIG_IGN)):  # fmt: skip
+        signal.signal(sig, action)
+    from .. import plotting  # noqa: F401 - the import this process is for
+
+    message = conn.recv()
+    if message is None:
+        return
+    offsets, jobs, n_procs = message
+    blobs = [os.pread(fd, n, at) for at, n in offsets]
+    target = pickle.loads(blobs[0], buffers=blobs[1:])
+    conn.send(_draw_forked(target, jobs, n_procs))
+
+
+class FigureProcess:
+    """Figures drawn by a process forked now, which imports matplotlib while this one computes.
+
+    Use as a context manager; :meth:`submit` the figures once their data is computed, then
+    :meth:`wait` before the output directory is published. Leaving the block on an exception
+    stops the figure processes.
+
+    Parameters
+    ----------
+    enabled : bool
+        Draw in a second process (where ``fork`` exists); ``False``: in this one.
+    """
+
+    def __init__(self, *, enabled: bool = True) -> None:
+        self._proc = None
+        self._conn = None
+        self._file = None
+        self._pending: tuple[Any, list[Job]] | None = None
+        self._enabled = enabled
+
+    def __enter__(self) -> FigureProcess:
+        import multiprocessing
+
+        if self._enabled and "fork" in multiprocessing.get_all_start_methods():
+            try:
+                self._start(multiprocessing.get_context("fork"))
+            except OSError:  # no temporary file or no process: the figures are drawn here
+                self._kill()
+        return self
+
+    def _start(self, ctx) -> None:
+        self._file = tempfile.TemporaryFile()
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_serve, args=(self._file.fileno(), child), daemon=True)
+        with warnings.catch_warnings():  # a fork of a process with (idle) BLAS threads: safe
+            warnings.simplefilter("ignore", DeprecationWarning)
+            sys.stdout.flush()
+            sys.stderr.flush()
+            self._proc.start()
+        child.close()
+        with contextlib.suppress(OSError):  # also here: no race with the child's own call
+            os.setpgid(self._proc.pid, self._proc.pid)
+
+    def submit(self, target: Any, jobs: Sequence[Job]) -> None:
+        """Start drawing ``plotting.<name>(target)`` into each path (see :func:`draw_figures`)."""
+        jobs = [(name, Path(path)) for name, path in jobs]
+        self._pending = (target, jobs)
+        if self._proc is None or not jobs:
+            return
+        buffers: list[pickle.PickleBuffer] = []
+        try:
+            meta = pickle.dumps(target, protocol=5, buffer_callback=buffers.append)
+            offsets, at = [], 0
+            for blob in (meta, *(b.raw() for b in buffers)):
+                self._file.write(blob)
+                offsets.append((at, len(blob)))
+                at += len(blob)
+            self._file.flush()
+            self._conn.send((offsets, jobs, len(jobs) if _cores() > 1 else 1))
+        except (OSError, pickle.PicklingError, TypeError, AttributeError):
+            self._kill()  # not picklable, or the process is gone: drawn here by wait()
+
+    def wait(self) -> None:
+        """Return when every submitted figure is written (those the figure processes could not
+        draw are drawn here, raising whatever the plotting raises)."""
+        if self._pending is None:
+            return
+        target, jobs = self._pending
+        self._pending = None
+        failed = self._answer() if self._proc is not None else jobs
+        if failed is None:  # no answer: a process hung or died
+            self._kill()
+            failed = jobs
+        self._close()
+        if failed:
+            draw_figures(target, failed)
+
+    def _answer(self) -> list[Job] | None:
+        """The jobs the figure processes could not draw; ``None`` without an answer."""
+        try:
+            return self._conn.recv() if self._conn.poll(TIMEOUT_S) else None
+        except (EOFError, OSError):
+            return None
+
+    def _kill(self) -> None:
+        """Stop the figure process and its forks."""
+        if self._proc is not None:
+            try:
+                os.killpg(self._proc.pid, signal.SIGKILL)
+            except OSError:  # not yet its own group
+                self._proc.kill()
+        self._close()
+
+    def _close(self) -> None:
+        """Reap the figure process (it exits once it has answered or been told to)."""
+        if self._proc is not None:
+            with contextlib.suppress(OSError):
+                self._conn.send(None)
+            self._proc.join()
+            self._conn.close()
+            self._proc = None
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+    def __exit__(self, *exc) -> None:
+        self._pending = None
+        if exc[0] is not None:
+            self._kill()  # the run failed: its figures are not wanted
+        self._close()
