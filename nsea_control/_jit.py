@@ -35,6 +35,7 @@ __all__ = [
     "njit_inline",
     "padded_tuple",
     "prange",
+    "prune_stale_caches",
     "rk4_combine",
     "row_tuple",
     "state_template",
@@ -71,7 +72,39 @@ def cache_dir() -> Path:
     return Path(base) / f"nsea-{_sources_hash()}"
 
 
+STALE_DAYS = 30
+"""A cache folder of other sources (an older version) unused for this many days is removed."""
+
+
+def prune_stale_caches(folder: Path, max_age_days: float = STALE_DAYS) -> list[Path]:
+    """Mark ``folder`` as used now and remove its sibling ``nsea-*`` folders unused for more
+    than ``max_age_days`` (each upgrade compiles into a new folder; without this the old ones
+    stay forever). Never raises: a read-only or shared cache is left as it is.
+
+    Returns
+    -------
+    list of Path
+        The folders removed.
+    """
+    import shutil
+    import time
+
+    removed = []
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        os.utime(folder)
+        limit = time.time() - 86400.0 * max_age_days
+        for other in folder.parent.glob("nsea-*"):
+            if other != folder and other.is_dir() and other.stat().st_mtime < limit:
+                shutil.rmtree(other, ignore_errors=True)
+                removed.append(other)
+    except OSError:
+        pass
+    return removed
+
+
 numba.config.CACHE_DIR = str(cache_dir())
+prune_stale_caches(cache_dir())
 njit = functools.partial(numba.njit, cache=True, error_model="numpy")
 """``numba.njit`` with ``cache=True`` into :func:`cache_dir` and numpy's error model."""
 njit_inline = functools.partial(njit, inline="always")

@@ -321,6 +321,32 @@ def test_a_second_process_loads_the_compiled_integrator_from_the_disk_cache(tmp_
     assert runs[1] == {"hits": 1, "misses": 0}
 
 
+def test_compiled_caches_of_other_sources_unused_for_a_month_are_removed(tmp_path):
+    """Each version compiles into its own folder; old ones go once unused for STALE_DAYS, the
+    current one and recently used ones stay, and a missing or read-only cache never raises."""
+    import os
+    import time
+
+    from nsea_control._jit import STALE_DAYS, prune_stale_caches
+
+    now = time.time()
+    current, recent, old = (tmp_path / f"nsea-{n}" for n in ("cur", "recent", "old"))
+    for folder, age_days in ((recent, STALE_DAYS - 1), (old, STALE_DAYS + 1)):
+        (folder / "sim").mkdir(parents=True)
+        os.utime(folder, (now - age_days * 86400, now - age_days * 86400))
+    (tmp_path / "sil").mkdir()  # the C libraries' cache: not a compiled-code folder
+    os.utime(tmp_path / "sil", (0, 0))
+    assert prune_stale_caches(current) == [old]
+    assert current.is_dir()
+    assert recent.is_dir()
+    assert (tmp_path / "sil").is_dir()
+    assert not old.exists()
+    assert current.stat().st_mtime >= now - 1
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    assert prune_stale_caches(blocked / "nsea-x") == []
+
+
 @pytest.mark.parametrize("scale", [0.9, 0.95, 1.05, 1.1])
 def test_the_rest_state_of_a_plant_stiffer_or_softer_than_the_controllers_spring_is_found(scale):
     """Model mismatch moves the rest state off the paper's guess; the batched Newton solve (and
