@@ -324,6 +324,10 @@ def build_report(
     created = _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat()
     t0 = time.perf_counter()
     aside = set(background) & set(names)
+    if aside:
+        from .studies.registry import registry
+
+        registry("report")  # import the studies once, before the children inherit them
     forked = {name: ForkedCall(partial(_run_one, name, config, False)) for name in sorted(aside)}
     outcomes = []
     bar = tqdm(names, desc="report", unit="study", disable=None if progress else True, leave=False)
