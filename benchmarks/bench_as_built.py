@@ -52,7 +52,8 @@ def _packed(cfg, lv, profile):
     dt, n_steps, t_step = _step_grid(cfg, batch)
     model = actuator_model(cfg, spring=profile)
     bt = _pack_batch([model] * len(batch), batch, StepSignal(levels[:, 0], levels[:, 1], t_step),
-                     FixedMotion(), np.full(len(batch), dt), None)  # fmt: skip
+                     FixedMotion(), np.full(len(batch), dt), None,
+                     ids=np.arange(len(batch)))  # fmt: skip
     size = len(state_template(model.n_states))
     return lambda: integrate(bt, _outputs(len(batch), n_steps, (), 1, None, None, bt.dt),
                              n_steps, size)  # fmt: skip

@@ -63,7 +63,7 @@ def _prepare(cfg, lv):
     model = actuator_model(cfg)
     ref = StepSignal(levels[:, 0], levels[:, 1], 0.05)
     bt = _pack_batch([model] * len(batch), batch, ref, FixedMotion(), np.full(len(batch), DT),
-                     None)  # fmt: skip
+                     None, ids=np.arange(len(batch)))  # fmt: skip
     size = len(state_template(model.n_states))
     return bt, size, lambda: _outputs(len(batch), N_STEPS, (), 1, None, None, bt.dt)
 

@@ -94,7 +94,8 @@ def _pack_steps(cfg, batch, levels):
 
     model = actuator_model(cfg)
     ref = StepSignal(levels[:, 0], levels[:, 1], 0.05)
-    bt = _pack_batch([model] * len(batch), batch, ref, FixedMotion(), np.full(len(batch), DT), None)
+    bt = _pack_batch([model] * len(batch), batch, ref, FixedMotion(), np.full(len(batch), DT), None,
+                     ids=np.arange(len(batch)))  # fmt: skip
     return bt, bt.x0
 
 
