@@ -4,7 +4,8 @@ Generated at build time, never typed in: the API stubs of ``nsea_control.__all__
 reference (from ``nsea_control.cli.build_parser()``), the config-field reference (from
 ``nsea_control.params``) and the numbers of the "reproduce the paper" page (the toolbox is run).
 See ``_ext/nsea_docs.py``. ``NSEA_DOCS_EXECUTE=off`` builds without executing the notebooks
-(the test does; ``make docs`` executes them).
+(the test does; ``make docs`` executes them); ``NSEA_DOCS_API=public`` leaves out the API's
+module pages (the test's fast build; ``make docs`` builds them).
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ extensions = [
 
 templates_path = ["_templates"]
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "Thumbs.db", ".DS_Store"]
+if os.environ.get("NSEA_DOCS_API", "all") == "public":  # the tests' fast build: no module pages
+    exclude_patterns.append("api/sub/*")
 smartquotes = False  # option names (--set), quoted values ('current') stay as typed
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-nb"}
 

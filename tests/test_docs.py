@@ -1,7 +1,9 @@
 """The documentation site builds without a warning, and the public API is documented.
 
 - ``test_docs_build_without_warnings``: ``sphinx-build -W --keep-going`` of ``docs/`` with the
-  notebooks not executed (``NSEA_DOCS_EXECUTE=off``; ``make docs`` executes them), into a
+  notebooks not executed (``NSEA_DOCS_EXECUTE=off``; ``make docs`` executes them) and the API
+  reference as its page of public names only (``NSEA_DOCS_API=public``; ``make docs`` writes a
+  page per module too, and its docstrings are validated below without a build), into a
   temporary folder; the generated pages (config fields, CLI, paper numbers) are then checked
   against the code that generated them.
 - ``test_public_api_is_documented``: every public function and class of
@@ -45,7 +47,7 @@ CHECKS = ("GL08", "PR01", "PR02")
 @pytest.fixture(scope="module")
 def built_site(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("docs")
-    env = {**os.environ, "NSEA_DOCS_EXECUTE": "off", "MPLBACKEND": "Agg"}
+    env = {**os.environ, "NSEA_DOCS_EXECUTE": "off", "NSEA_DOCS_API": "public", "MPLBACKEND": "Agg"}
     cmd = [
         sys.executable, "-m", "sphinx", "-b", "html", "-W", "--keep-going", "-q", "-j", "1",
         "-d", str(out / "doctrees"), str(DOCS), str(out / "html"),

@@ -138,7 +138,8 @@ def test_a_missing_compiler_skips_locally_and_fails_under_ci(tmp_path):
     for ci, status, word in (("", 0, "skipped"), ("true", 1, "error")):  # a fixture fails: error
         env = {**os.environ, "PATH": str(venv_bin), "CI": ci}
         result = subprocess.run(
-            [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", test],
+            [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
+             "-p", "no:hypothesispytest", test],
             capture_output=True, text=True, env=env, cwd=tmp_path, check=False,
         )  # fmt: skip
         assert result.returncode == status, result.stdout[-2000:]

@@ -33,11 +33,18 @@ SUBPACKAGES = ("model", "controllers", "sim", "analysis", "design", "studies", "
 """The subpackages (and the ``build`` module) with a page of their own in the API reference."""
 
 
+def module_pages() -> bool:
+    """Whether the build writes the API's module pages (``NSEA_DOCS_API=public``: only the page
+    of the public names; the tests' fast build, ``make docs`` builds them all)."""
+    return os.environ.get("NSEA_DOCS_API", "all") != "public"
+
+
 def api_modules() -> list[str]:
-    """Every module with an API page: the subpackages and the modules of the public names."""
+    """Every module with an API page: the subpackages and the modules of the public names
+    (none without :func:`module_pages`)."""
     import nsea_control
 
-    return sorted({*SUBPACKAGES, *nsea_control._EXPORTS.values()})
+    return sorted({*SUBPACKAGES, *nsea_control._EXPORTS.values()}) if module_pages() else []
 
 
 def _documented_elsewhere(module: str) -> list[str]:
@@ -81,7 +88,8 @@ def public_api_rst() -> str:
         "",
     ]
     for module in sorted(groups):
-        title = f"From :doc:`nsea_control.{module} <sub/{module}>`"
+        title = (f"From :doc:`nsea_control.{module} <sub/{module}>`" if module_pages()
+                 else f"From ``nsea_control.{module}``")  # fmt: skip
         lines += [title, "-" * len(title), "", f".. currentmodule:: nsea_control.{module}", ""]
         lines += [".. autosummary::", ""]
         lines += [f"   {name}" for name in sorted(groups[module], key=str.lower)]
