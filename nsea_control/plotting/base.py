@@ -16,7 +16,15 @@ from matplotlib.figure import Figure
 from matplotlib.layout_engine import LayoutEngine
 from matplotlib.ticker import LogFormatter
 
-__all__ = ["MARGINS_IN", "FixedMargins", "new_axes", "new_figure", "plain_log_ticks", "save_figure"]
+__all__ = [
+    "MARGINS_IN",
+    "FixedMargins",
+    "new_axes",
+    "new_figure",
+    "plain_log_ticks",
+    "plain_number",
+    "save_figure",
+]
 
 MARGINS_IN = (0.85, 0.25, 0.6, 0.45)
 """Default ``(left, right, bottom, top)`` margins of a figure [inch]: room for the tick labels
@@ -116,7 +124,7 @@ def new_axes(
     return new_figure(nrows, ncols, figsize, sharex=sharex)
 
 
-def _plain(value: float, _pos=None) -> str:
+def plain_number(value: float, _pos=None) -> str:
     """``0.01``, ``1``, ``1000``; outside that span a power of ten as ``1e5``, ``1e-4``."""
     if value == 0 or 1e-3 <= abs(value) < 1e4:
         return f"{value:g}"
@@ -126,10 +134,10 @@ def _plain(value: float, _pos=None) -> str:
 
 class _PlainLogFormatter(LogFormatter):
     """matplotlib's log-axis labels (decades; some minor ticks on a short axis) as
-    :func:`_plain` numbers."""
+    plain numbers (:func:`plain_number`)."""
 
     def _num_to_string(self, x, vmin, vmax):
-        return _plain(x)
+        return plain_number(x)
 
 
 def plain_log_ticks(axes, *, x: bool = True, y: bool = False) -> None:

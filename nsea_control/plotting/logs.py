@@ -10,6 +10,8 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, NullLocator
 
+from .base import new_figure, plain_number
+
 __all__ = [
     "plot_log_bode",
     "plot_log_overlay",
@@ -28,17 +30,11 @@ def _nm(value: float) -> str:
 
 
 def _axes(ax, *, nrows=1, ncols=1, figsize=(7.0, 4.5), sharex=False, margins=None):
-    """The given axes and their figure, or a new figure laid out by fixed margins (a
-    constrained layout measures every label twice: half the drawing time of these figures)."""
+    """The given axes and their figure, or a new figure laid out by fixed margins
+    (:func:`~nsea_control.plotting.base.new_figure`)."""
     if ax is not None:
         return np.atleast_1d(ax).ravel()[0].figure, ax
-    fig = Figure(figsize=figsize)
-    axes = fig.subplots(nrows, ncols, sharex=sharex, squeeze=True)
-    w, h = figsize
-    left, right, bottom, top = margins or (0.85, 0.2, 0.55, 0.45)  # inches
-    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h,
-                        hspace=0.35 if nrows > 1 else 0.2, wspace=0.35)  # fmt: skip
-    return fig, axes
+    return new_figure(nrows, ncols, figsize, sharex=sharex, margins=margins)
 
 
 def _title(ax, text: str, **kw) -> None:
@@ -65,7 +61,7 @@ def _log_grid(axes, *, y: bool = False) -> None:
         a.grid(True, alpha=0.3)
         for which in ("x", "y") if y else ("x",):
             axis = a.xaxis if which == "x" else a.yaxis
-            axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            axis.set_major_formatter(FuncFormatter(plain_number))
             axis.set_minor_locator(NullLocator())
             lo, hi = sorted(a.get_xlim() if which == "x" else a.get_ylim())
             decades = np.arange(np.floor(np.log10(lo)), np.ceil(np.log10(hi)) + 1)
@@ -244,7 +240,7 @@ def plot_log_overlay(analysis, *, ax=None, max_panels: int = 6) -> Figure:
     cols = min(3, n)
     rows = int(np.ceil(n / cols))
     fig, axes = _axes(ax, nrows=rows, ncols=cols, figsize=(4.2 * cols + 0.6, 3.2 * rows + 0.9),
-                      margins=(0.8, 0.2, 0.55, 0.75))  # fmt: skip
+                      margins=(0.8, 0.2, 0.55, 0.4))  # fmt: skip
     axes = np.atleast_1d(axes).ravel()
     for k, x in enumerate(tests):
         a = axes[k]
