@@ -1087,6 +1087,11 @@ class TransparencyParams(_SweepParams):
     """Number of log-spaced test frequencies [-]."""
 
 
+SPREAD_SUPPORT = {"uniform": 1.0, "normal": 3.0}
+"""Half-width of the standard draw of ``[uncertainty] distribution`` (a normal one is truncated at
+3 standard deviations)."""
+
+
 @dataclass(frozen=True)
 class UncertaintyParams(_Params):
     """Parameter spread of the Monte Carlo study (``nsea montecarlo``): each factor multiplies the
@@ -1183,8 +1188,14 @@ class UncertaintyParams(_Params):
     """Samples per chunk: each chunk is one compiled batch of ``samples x levels x controllers``
     scenarios, the unit a worker runs and the run stores (``--resume``)."""
 
+    @property
+    def support(self) -> float:
+        """Half-width of the standard draw's support [-]: 1 (uniform), 3 (normal, truncated at
+        3 sd); a spread ``x`` reaches ``x`` times this."""
+        return SPREAD_SUPPORT[self.distribution]
+
     def _check(self) -> None:
-        reach = 3.0 if self.distribution == "normal" else 1.0
+        reach = self.support
         for name in ("I_m_rel", "R_m_rel", "g_m_rel", "profile_scale_rel", "friction_rel",
                      "remanence_rel"):  # fmt: skip
             rel = getattr(self, name)

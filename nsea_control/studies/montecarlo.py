@@ -38,7 +38,7 @@ from ..exceptions import ConfigError
 from ..experiments import ComparisonPlant, _check_torques, _sine_grid, _step_grid, sine_tracking
 from ..metrics import bandwidth
 from ..model.sensors import Sensors
-from ..params import Config
+from ..params import SPREAD_SUPPORT, Config
 from ..profile import Profile, scaled_profile
 from ..sim import RK4_STABLE_STEP, StepSignal, StepSpec, simulate
 from ..sim.guard import fastest_poles
@@ -118,7 +118,7 @@ def draw_factors(config: Config, n_samples: int, seed: int) -> np.ndarray:
 def _standard(distribution: str, rng: np.random.Generator, shape) -> np.ndarray:
     if distribution == "uniform":
         return rng.uniform(-1.0, 1.0, shape)
-    return np.clip(rng.standard_normal(shape), -3.0, 3.0)
+    return np.clip(rng.standard_normal(shape), -SPREAD_SUPPORT["normal"], SPREAD_SUPPORT["normal"])
 
 
 def sample_models(config: Config, factors: np.ndarray, profile: Profile | None = None):
@@ -575,19 +575,23 @@ def _run_key(config: Config, n_samples: int, seed: int, studies: Sequence[str]) 
 def _check_spreads(config: Config) -> None:
     """Refuse spreads that the config's composition cannot take, naming the field."""
     u = config.uncertainty
-    if u.delay_samples_max > 0 and not config.controller.sampled:
-        raise ConfigError("uncertainty.delay_samples_max",
-                          f"{u.delay_samples_max} delays the readings of a "
-                          "continuous controller ([controller] sampled = false)",
-                          "0, or a sampled controller",
-                          config.origin("uncertainty.delay_samples_max"))  # fmt: skip
-    if u.torque_offset_Nm > 0 and not config.controller.sampled:
-        raise ConfigError("uncertainty.torque_offset_Nm",
-                          f"{u.torque_offset_Nm:g} Nm offsets the torque reading of a continuous "
-                          "controller ([controller] sampled = false), which reads no torque",
-                          "0, or a sampled controller",
-                          config.origin("uncertainty.torque_offset_Nm"))  # fmt: skip
-    reach = (3.0 if u.distribution == "normal" else 1.0) * u.deflection_offset_rad
+    continuous = "continuous controller ([controller] sampled = false)"
+    per_sample = (  # spreads of what acts at controller samples: a continuous law has none
+        ("delay_samples_max", u.delay_samples_max > 0,
+         f"{u.delay_samples_max} delays the readings of a {continuous}"),
+        ("torque_offset_Nm", u.torque_offset_Nm > 0,
+         f"{u.torque_offset_Nm:g} Nm offsets the torque reading of a {continuous}, which reads "
+         "no torque"),
+    )  # fmt: skip
+    for key, spread, problem in per_sample:
+        if spread and not config.controller.sampled:
+            raise ConfigError(
+                f"uncertainty.{key}",
+                problem,
+                "0, or a sampled controller",
+                config.origin(f"uncertainty.{key}"),
+            )
+    reach = u.support * u.deflection_offset_rad
     alpha_max = profile_from_config(config).alpha_max
     if reach + abs(config.sensors.deflection_offset_rad) >= 0.25 * alpha_max:
         raise ConfigError("uncertainty.deflection_offset_rad",
@@ -619,7 +623,7 @@ def _check_gap(config: Config) -> None:
     from ..element import contact_deflection
 
     g = profile_from_config(config).geometry
-    factor = 3.0 if u.distribution == "normal" else 1.0
+    factor = u.support
     closes = contact_deflection(g, -factor * 1e-3 * u.gap_offset_mm)
     if closes < 0.5 * g.alpha_max:
         most = 2e3 * g.R1 * math.sin(0.25 * g.alpha_max) / factor
