@@ -104,7 +104,7 @@ def prune_stale_caches(folder: Path, max_age_days: float = STALE_DAYS) -> list[P
 
 
 numba.config.CACHE_DIR = str(cache_dir())
-prune_stale_caches(cache_dir())
+prune_stale_caches(Path(numba.config.CACHE_DIR))
 njit = functools.partial(numba.njit, cache=True, error_model="numpy")
 """``numba.njit`` with ``cache=True`` into :func:`cache_dir` and numpy's error model."""
 njit_inline = functools.partial(njit, inline="always")
