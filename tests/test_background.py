@@ -5,8 +5,10 @@ child that fails or dies is replaced by drawing in the parent."""
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +16,7 @@ import pytest
 from nsea_control.background import FigureJobs, can_fork, render_pngs
 from nsea_control.plotting.base import new_figure
 
+HERE = Path(__file__).resolve().parent
 linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks only on Linux")
 
 
@@ -30,17 +33,70 @@ def _drawer(pid_file):
     return make
 
 
-@linux
-def test_a_job_is_drawn_in_a_child_and_gives_the_bytes_drawn_in_the_parent(tmp_path):
-    pid = tmp_path / "pid"
+def _in_a_fresh_process(body: str, tmp_path) -> None:
+    """Run ``body(tmp_path)`` of this module in a new interpreter: a fork needs a process with
+    no other thread, and earlier tests in this one (Dask clusters) may have left some."""
+    code = (f"import sys; from pathlib import Path; sys.path.insert(0, {str(HERE)!r}); "
+            f"import test_background as t; t.{body}(Path({str(tmp_path)!r}))")  # fmt: skip
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**os.environ, "MPLBACKEND": "Agg"}, check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+
+
+def _drawn_in_a_child(tmp_path) -> None:
+    assert can_fork(), threading.enumerate()
     jobs = FigureJobs()
-    jobs.submit("a", _drawer(pid))
+    jobs.submit("a", _drawer(tmp_path / "pid"))
     got = jobs.results()["a"]
-    assert int(pid.read_text()) != os.getpid()
+    assert int((tmp_path / "pid").read_text()) != os.getpid()
     assert got == render_pngs(_drawer(tmp_path / "pid2"))
     assert int((tmp_path / "pid2").read_text()) == os.getpid()
     assert len(got) == 2
     assert all(png.startswith(b"\x89PNG") for png in got)
+
+
+def _tqdm_monitor_ended(tmp_path) -> None:
+    from tqdm import tqdm
+
+    tqdm.monitor_interval = 10
+    with open(os.devnull, "w") as sink, tqdm(range(3), file=sink) as bar:
+        list(bar)
+    assert tqdm.monitor is not None
+    assert not can_fork()
+    jobs = FigureJobs()
+    jobs.submit("a", _drawer(tmp_path / "pid"))
+    jobs.results()
+    assert int((tmp_path / "pid").read_text()) != os.getpid()
+
+
+def _dead_child_replaced(tmp_path) -> None:
+    parent = os.getpid()
+    make = _drawer(tmp_path / "pid")
+
+    def dies_in_a_child():
+        if os.getpid() != parent:
+            os._exit(3)
+        return make()
+
+    jobs = FigureJobs()
+    jobs.submit("a", dies_in_a_child)
+    assert jobs._jobs["a"].forked
+    assert jobs.results()["a"] == render_pngs(make)
+
+
+@linux
+def test_a_job_is_drawn_in_a_child_and_gives_the_bytes_drawn_in_the_parent(tmp_path):
+    _in_a_fresh_process("_drawn_in_a_child", tmp_path)
+
+
+@linux
+def test_tqdms_monitor_thread_is_ended_so_that_a_job_still_forks(tmp_path):
+    _in_a_fresh_process("_tqdm_monitor_ended", tmp_path)
+
+
+@linux
+def test_a_child_that_dies_is_replaced_by_drawing_in_the_parent(tmp_path):
+    _in_a_fresh_process("_dead_child_replaced", tmp_path)
 
 
 @linux
@@ -50,20 +106,6 @@ def test_results_come_in_submission_order_and_the_jobs_are_then_cleared(tmp_path
         jobs.submit(key, _drawer(tmp_path / key))
     assert list(jobs.results()) == ["c", "a", "b"]
     assert jobs.results() == {}
-
-
-@linux
-def test_tqdms_monitor_thread_is_ended_so_that_a_job_still_forks(tmp_path):
-    from tqdm import tqdm
-
-    tqdm.monitor_interval = 10
-    with open(os.devnull, "w") as sink, tqdm(range(3), file=sink) as bar:
-        list(bar)
-    assert tqdm.monitor is not None
-    jobs = FigureJobs()
-    jobs.submit("a", _drawer(tmp_path / "pid"))
-    jobs.results()
-    assert int((tmp_path / "pid").read_text()) != os.getpid()
 
 
 def test_no_fork_while_another_thread_runs(tmp_path):
@@ -79,21 +121,6 @@ def test_no_fork_while_another_thread_runs(tmp_path):
     finally:
         release.set()
         worker.join()
-
-
-@linux
-def test_a_child_that_dies_is_replaced_by_drawing_in_the_parent(tmp_path):
-    parent = os.getpid()
-    make = _drawer(tmp_path / "pid")
-
-    def dies_in_a_child():
-        if os.getpid() != parent:
-            os._exit(3)
-        return make()
-
-    jobs = FigureJobs()
-    jobs.submit("a", dies_in_a_child)
-    assert jobs.results()["a"] == render_pngs(make)
 
 
 @linux
