@@ -1,15 +1,17 @@
 """Benchmark of ``nsea analyze``: wall time on a 10-minute log sampled at 1 kHz (600 000 rows).
 
-Target: issue 10, under 2 s for the whole command (imports, reading, detection, metrics, figures and
-files), run as a user runs it: ``python -m nsea_control.cli analyze LOG --out DIR`` in a subprocess,
-median of ``REPEATS`` runs after one warm-up; beside the wall time its CPU time (user + system of
-the command and of its figure processes, which import matplotlib and draw while the command reads
-the log: on two free cores the wall time is well under the CPU time, on a loaded machine it is
-not). The log is generated once (:func:`generate_log`, not timed): torque steps, stepped sines at
-two offsets, a chirp and an imposed output motion, through a second-order closed loop with the
-transparency error of a series-elastic actuator, torque noise 5 mNm and 2 mNm quantisation. Also
-printed: the in-process breakdown of one run, and one run with ``--config paper_sim`` (the model
-simulated for every test; no target). ``main()`` returns 0 when the target is met.
+Target: issue 10, under 2 s for the whole command (imports, reading, detection, metrics, figures
+and files), run as a user runs it: ``python -m nsea_control.cli analyze LOG --out DIR`` in a
+subprocess, with the bytecode caches a user's installation has (:data:`USER_ENV`), median of
+``REPEATS`` runs after one warm-up (interleaved with as many runs without the caches); beside the
+wall time its CPU time (user + system of the command and of its figure processes, which import
+matplotlib and draw while the command reads the log: on two free cores the wall time is well
+under the CPU time, on a loaded machine it is not). The log is generated once
+(:func:`generate_log`, not timed): torque steps, stepped sines at two offsets, a chirp and an
+imposed output motion, through a second-order closed loop with the transparency error of a
+series-elastic actuator, torque noise 5 mNm and 2 mNm quantisation. Also printed: the in-process
+breakdown of one run, and one run with ``--config paper_sim`` (the model simulated for every
+test; no target). ``main()`` returns 0 when the target is met.
 """
 
 from __future__ import annotations
@@ -99,12 +101,18 @@ def _child_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def _run(log: Path, out: Path, *extra: str) -> tuple[float, float, dict]:
+USER_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+"""The environment of a user's shell: Python keeps its bytecode caches (this machine's
+environment sets ``PYTHONDONTWRITEBYTECODE=1``, so every process compiles the project's modules
+again; an installed package has its caches from the install)."""
+
+
+def _run(log: Path, out: Path, *extra: str, env=None) -> tuple[float, float, dict]:
     """One ``nsea analyze`` subprocess: (wall [s], CPU user + system [s], summary.json)."""
     cpu0, t0 = _child_cpu(), time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "nsea_control.cli", "analyze", str(log),
                            "--out", str(out), *extra], capture_output=True, text=True,
-                          check=False)  # fmt: skip
+                          check=False, env=USER_ENV if env is None else env)  # fmt: skip
     wall, cpu = time.perf_counter() - t0, _child_cpu() - cpu0
     if proc.returncode != 0:
         raise RuntimeError(f"nsea analyze failed ({proc.returncode}): {proc.stderr[-1000:]}")
@@ -153,7 +161,7 @@ def _import_seconds(code: str) -> float:
     for _ in range(3):
         proc = subprocess.run([sys.executable, "-c", f"import time; t = time.process_time(); "
                                f"{code}; print(time.process_time() - t)"], capture_output=True,
-                              text=True, check=True)  # fmt: skip
+                              text=True, check=True, env=USER_ENV)  # fmt: skip
         runs.append(float(proc.stdout.split()[-1]))
     return statistics.median(runs)
 
@@ -168,12 +176,14 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "log_10min_1khz.csv"
         rows = generate_log(log)
-        _run(log, Path(tmp) / "warmup")
-        walls, cpus = [], []
+        _run(log, Path(tmp) / "warmup")  # also writes the bytecode caches
+        walls, cpus, uncached = [], [], []
         for i in range(REPEATS):
             wall, cpu, summary = _run(log, Path(tmp) / f"r{i}")
             walls.append(wall)
             cpus.append(cpu)
+            uncached.append(_run(log, Path(tmp) / f"n{i}", env=dict(os.environ,
+                                 PYTHONDONTWRITEBYTECODE="1"))[0])  # fmt: skip
         imports = _import_seconds(BASE_IMPORTS)
         figure_imports = _import_seconds(BASE_IMPORTS + "; " + FIGURE_IMPORTS)
         stages = _stages(log, Path(tmp) / "inproc")
@@ -194,6 +204,8 @@ def main() -> int:
     print(f"| whole command (wall, min {min(walls):.2f}, max {max(walls):.2f}) | {median:.2f} | "
           f"< {TARGET_S:g} s {'met' if ok else 'MISSED'} |")  # fmt: skip
     print(f"| whole command, CPU time (user + system) | {statistics.median(cpus):.2f} | |")
+    print(f"| whole command without bytecode caches (PYTHONDONTWRITEBYTECODE=1, wall) | "
+          f"{statistics.median(uncached):.2f} | |")  # fmt: skip
     print(f"| imports of the command's process: numpy, nsea_control.cli and .logs (CPU) | "
           f"{imports:.2f} | |")  # fmt: skip
     print(f"| imports of the figure process on top: matplotlib, nsea_control.plotting (CPU, "

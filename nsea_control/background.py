@@ -4,7 +4,8 @@ Drawing with matplotlib is single-threaded and, in a report, takes as long as th
 themselves; the certificate study (convex solves) runs on one core too. So a report forks a
 child for each: :class:`ForkedCall` runs a function in a child that inherits everything in
 memory (the study's result, the imported modules: nothing is pickled on the way in) and sends
-its pickled value back; :class:`FigureJobs` draws each finished study's figures that way.
+its pickled value back; :class:`BackgroundJobs` runs several such calls (a report draws each
+finished study's figures that way).
 
 A fork is only used where it is safe and cheap: on Linux, and while the parent runs no other
 thread (a fork copies only the calling thread; a lock held by another could never be released
@@ -18,32 +19,15 @@ from __future__ import annotations
 import multiprocessing
 import sys
 import threading
-from collections.abc import Callable, Sequence
-from functools import partial
+from collections.abc import Callable
 from typing import Any
 
 __all__ = [
-    "FigureJobs",
+    "BackgroundJobs",
     "ForkedCall",
     "can_fork",
-    "figure_png",
-    "render_pngs",
     "stop_tqdm_monitor",
 ]
-
-
-def figure_png(fig: Any, *, dpi: int = 110) -> bytes:
-    """PNG bytes of a matplotlib figure."""
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
-
-
-def render_pngs(make_figures: Callable[[], Sequence[Any]], dpi: int = 110) -> list[bytes]:
-    """Call ``make_figures`` and encode each figure it returns as PNG."""
-    return [figure_png(f, dpi=dpi) for f in make_figures()]
 
 
 def stop_tqdm_monitor() -> None:
@@ -134,38 +118,34 @@ class ForkedCall:
         return self.fn()
 
 
-class FigureJobs:
-    """Figures drawn in the background, one forked child per job (:class:`ForkedCall`).
+class BackgroundJobs:
+    """Functions computed in the background, one forked child per job (:class:`ForkedCall`):
+    a report's figures, drawn into PNG bytes while the next study runs.
 
     Parameters
     ----------
-    dpi : int
-        Resolution of the PNG images [dots per inch].
     background : bool, optional
-        Draw in child processes where :func:`can_fork` allows (default); False draws every job
-        in the parent when its results are asked for.
+        Compute in child processes where :func:`can_fork` allows (default); False computes
+        every job in the parent when its results are asked for.
 
     Examples
     --------
-    >>> from nsea_control.plotting.base import new_figure
-    >>> jobs = FigureJobs()
-    >>> jobs.submit("one", lambda: [new_figure()[0]])
-    >>> [png[:4] for png in jobs.results()["one"]]
-    [b'\\x89PNG']
+    >>> jobs = BackgroundJobs()
+    >>> jobs.submit("one", lambda: sum(range(10)))
+    >>> jobs.results()
+    {'one': 45}
     """
 
-    def __init__(self, dpi: int = 110, *, background: bool = True) -> None:
-        self.dpi = dpi
+    def __init__(self, *, background: bool = True) -> None:
         self.background = background
         self._jobs: dict[str, ForkedCall] = {}
 
-    def submit(self, key: str, make_figures: Callable[[], Sequence[Any]]) -> None:
-        """Start drawing the figures of ``make_figures()`` under ``key``."""
-        draw = partial(render_pngs, make_figures, self.dpi)
-        self._jobs[key] = ForkedCall(draw, background=self.background)
+    def submit(self, key: str, fn: Callable[[], Any]) -> None:
+        """Start computing ``fn()`` (its value must pickle) under ``key``."""
+        self._jobs[key] = ForkedCall(fn, background=self.background)
 
-    def results(self) -> dict[str, list[bytes]]:
-        """``{key: [PNG bytes, ...]}`` of every job, in submission order (waits for them)."""
+    def results(self) -> dict[str, Any]:
+        """``{key: value}`` of every job, in submission order (waits for them)."""
         out = {key: job.result() for key, job in self._jobs.items()}
         self._jobs.clear()
         return out

@@ -42,8 +42,14 @@ COMMANDS = (
 """Modules of :mod:`nsea_control.commands`, in the order ``nsea --help`` lists them."""
 
 
-def _command_modules():
-    return [importlib.import_module(f".commands.{name}", __package__) for name in COMMANDS]
+def command_name(module: str) -> str:
+    """The command a module of :data:`COMMANDS` runs (its ``NAME``): ``design_space`` runs
+    ``nsea design-space``, ``config_cmd`` runs ``nsea config``."""
+    return "config" if module == "config_cmd" else module.replace("_", "-")
+
+
+def _command_modules(modules=COMMANDS):
+    return [importlib.import_module(f".commands.{name}", __package__) for name in modules]
 
 
 _CHOICE = re.compile(r"argument (\S+): invalid choice: (.+?) \(choose from (.+)\)$")
@@ -72,8 +78,10 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``nsea`` argument parser with every subcommand."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``nsea`` argument parser with every subcommand, or only ``command``'s (a name of
+    :func:`command_name`: the other command modules are then not imported, which is what
+    running one command needs)."""
     parser = _Parser(
         prog="nsea",
         description="nsea-control: design and verify gain-scheduled torque control of progressive "
@@ -83,7 +91,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"nsea-control {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in _command_modules():
+    modules = COMMANDS if command is None else [m for m in COMMANDS if command_name(m) == command]
+    for module in _command_modules(modules):
         p = sub.add_parser(
             module.NAME,
             help=module.HELP,
@@ -113,7 +122,9 @@ def main(argv: list[str] | None = None) -> int:
     """Run the ``nsea`` command line; returns the exit status."""
     with signals_raise():
         try:
-            args = build_parser().parse_args(argv)
+            argv = sys.argv[1:] if argv is None else list(argv)
+            known = {command_name(m) for m in COMMANDS}
+            args = build_parser(argv[0] if argv and argv[0] in known else None).parse_args(argv)
             _headless()
             return int(args._run(args))
         except NseaError as exc:

@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ._version import __version__
-from .background import render_pngs
 from .params import Config
 from .report import _CHECK_JS, _cell, _table_context
 from .studies.registry import StudyResult, Table, registry
@@ -79,7 +78,7 @@ def build_datasheet(
 ) -> Datasheet:
     """Run the registered studies (all, or ``only`` those) on ``config``; ``on_page`` is called
     with each page as soon as its study finished (e.g. to draw its figures meanwhile:
-    :class:`~nsea_control.background.FigureJobs`).
+    :class:`~nsea_control.background.BackgroundJobs`).
 
     Raises
     ------
@@ -210,6 +209,8 @@ def write_datasheet(ds: Datasheet, out, pngs: dict[str, list[bytes]] | None = No
     from ._io import csv_text
 
     if pngs is None:
+        from .plotting.base import render_pngs
+
         pngs = {p.name: render_pngs(p.result.figures, PNG_DPI) for p in ds.pages}
     out.write_text("datasheet.html", datasheet_html(ds, pngs))
     out.write_bytes("datasheet.pdf", datasheet_pdf(ds, pngs))

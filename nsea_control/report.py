@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from ._version import __version__
-from .background import ForkedCall, render_pngs
+from .background import ForkedCall
 from .config import dump_config
 from .exceptions import ConfigError, NseaError
 from .params import Config
@@ -346,6 +346,8 @@ def build_report(
 # --------------------------------------------------------------------------------------------
 def render_figures(report: Report) -> dict[str, list[bytes]]:
     """``{study: [PNG bytes, ...]}`` of every study that ran (draws with matplotlib)."""
+    from .plotting.base import render_pngs
+
     return {o.name: render_pngs(o.figures) for o in report.outcomes if o.ran}
 
 
@@ -470,7 +472,7 @@ def write_report(
         when everything was written.
     figures : mapping of str to sequence of bytes, optional
         The PNG images per study when already drawn (:class:`~nsea_control.background.
-        FigureJobs`); default: drawn here (:func:`render_figures`).
+        BackgroundJobs`); default: drawn here (:func:`render_figures`).
 
     Returns
     -------

@@ -8,13 +8,14 @@ import os
 import subprocess
 import sys
 import threading
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from nsea_control.background import FigureJobs, can_fork, render_pngs
-from nsea_control.plotting.base import new_figure
+from nsea_control.background import BackgroundJobs, can_fork
+from nsea_control.plotting.base import new_figure, render_pngs
 
 HERE = Path(__file__).resolve().parent
 linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks only on Linux")
@@ -33,6 +34,11 @@ def _drawer(pid_file):
     return make
 
 
+def _pngs(pid_file):
+    """A background job: the PNG bytes of :func:`_drawer`'s figures."""
+    return partial(render_pngs, _drawer(pid_file))
+
+
 def _in_a_fresh_process(body: str, tmp_path) -> None:
     """Run ``body(tmp_path)`` of this module in a new interpreter: a fork needs a process with
     no other thread, and earlier tests in this one (Dask clusters) may have left some."""
@@ -45,8 +51,8 @@ def _in_a_fresh_process(body: str, tmp_path) -> None:
 
 def _drawn_in_a_child(tmp_path) -> None:
     assert can_fork(), threading.enumerate()
-    jobs = FigureJobs()
-    jobs.submit("a", _drawer(tmp_path / "pid"))
+    jobs = BackgroundJobs()
+    jobs.submit("a", _pngs(tmp_path / "pid"))
     got = jobs.results()["a"]
     assert int((tmp_path / "pid").read_text()) != os.getpid()
     assert got == render_pngs(_drawer(tmp_path / "pid2"))
@@ -63,8 +69,8 @@ def _tqdm_monitor_ended(tmp_path) -> None:
         list(bar)
     assert tqdm.monitor is not None
     assert not can_fork()
-    jobs = FigureJobs()
-    jobs.submit("a", _drawer(tmp_path / "pid"))
+    jobs = BackgroundJobs()
+    jobs.submit("a", _pngs(tmp_path / "pid"))
     jobs.results()
     assert int((tmp_path / "pid").read_text()) != os.getpid()
 
@@ -78,8 +84,8 @@ def _dead_child_replaced(tmp_path) -> None:
             os._exit(3)
         return make()
 
-    jobs = FigureJobs()
-    jobs.submit("a", dies_in_a_child)
+    jobs = BackgroundJobs()
+    jobs.submit("a", partial(render_pngs, dies_in_a_child))
     assert jobs._jobs["a"].forked
     assert jobs.results()["a"] == render_pngs(make)
 
@@ -101,9 +107,9 @@ def test_a_child_that_dies_is_replaced_by_drawing_in_the_parent(tmp_path):
 
 @linux
 def test_results_come_in_submission_order_and_the_jobs_are_then_cleared(tmp_path):
-    jobs = FigureJobs()
+    jobs = BackgroundJobs()
     for key in ("c", "a", "b"):
-        jobs.submit(key, _drawer(tmp_path / key))
+        jobs.submit(key, _pngs(tmp_path / key))
     assert list(jobs.results()) == ["c", "a", "b"]
     assert jobs.results() == {}
 
@@ -114,8 +120,8 @@ def test_no_fork_while_another_thread_runs(tmp_path):
     worker.start()
     try:
         assert not can_fork()
-        jobs = FigureJobs()
-        jobs.submit("a", _drawer(tmp_path / "pid"))
+        jobs = BackgroundJobs()
+        jobs.submit("a", _pngs(tmp_path / "pid"))
         jobs.results()
         assert int((tmp_path / "pid").read_text()) == os.getpid()
     finally:
@@ -128,14 +134,14 @@ def test_an_error_while_drawing_is_raised_in_the_parent():
     def broken():
         raise ValueError("no data to draw")
 
-    jobs = FigureJobs()
+    jobs = BackgroundJobs()
     jobs.submit("a", broken)
     with pytest.raises(ValueError, match="no data to draw"):
         jobs.results()
 
 
 def test_background_off_draws_in_the_parent(tmp_path):
-    jobs = FigureJobs(background=False)
-    jobs.submit("a", _drawer(tmp_path / "pid"))
+    jobs = BackgroundJobs(background=False)
+    jobs.submit("a", _pngs(tmp_path / "pid"))
     assert jobs.results()["a"][0].startswith(b"\x89PNG")
     assert int((tmp_path / "pid").read_text()) == os.getpid()

@@ -126,6 +126,20 @@ def test_json_text_converts_numpy_and_non_finite_values():
     assert data == {"a": 1.5, "b": [0, 1, 2], "c": None, "d": "inf"}
 
 
+def test_json_text_keeps_every_value_of_arrays_records_and_non_finite_entries():
+    data = {"records": [{"f_hz": np.geomspace(0.5, 60.0, 30), "ok": np.bool_(True),
+                         "n": np.int64(3), "flags": np.array([True, False])},
+                        {"f_hz": np.array([1 / 3, np.nan, -np.inf]), "status": "range limit"}],
+            "nested": [[1, 2], (3,)], "empty": {}, "runtime_s": None}  # fmt: skip
+    back = json.loads(json_text(data))
+    assert back["records"][0] == {"f_hz": np.geomspace(0.5, 60.0, 30).tolist(), "ok": True,
+                                  "n": 3, "flags": [True, False]}  # fmt: skip
+    assert back["records"][1] == {"f_hz": [1 / 3, None, "-inf"], "status": "range limit"}
+    assert back["nested"] == [[1, 2], [3]]
+    assert back["empty"] == {}
+    assert back["runtime_s"] is None
+
+
 def test_csv_text_keeps_full_precision():
     text = csv_text({"x": np.array([1 / 3]), "y": np.array([2.0])})
     assert text.splitlines() == ["x,y", f"{1 / 3!r},2.0"]

@@ -132,6 +132,26 @@ def test_help_of_nsea_and_of_every_command_imports_no_numerics():
     assert {argv: heavy for argv, heavy in loaded.items() if heavy} == {}
 
 
+def test_each_command_module_runs_the_command_its_name_says():
+    import importlib
+
+    for module in cli.COMMANDS:
+        command = importlib.import_module(f"nsea_control.commands.{module}")
+        assert command.NAME == cli.command_name(module)
+
+
+def test_running_one_command_imports_only_that_command_module():
+    code = (
+        "import sys\n"
+        "from nsea_control.cli import COMMANDS, build_parser\n"
+        "args = build_parser('analyze').parse_args(['analyze', 'log.csv'])\n"
+        "print(sorted(m for m in COMMANDS if f'nsea_control.commands.{m}' in sys.modules))\n"
+        "print(args._run.__module__, args.log)\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert run.stdout.split() == ["['analyze']", "nsea_control.commands.analyze", "log.csv"]
+
+
 def test_every_public_name_resolves_and_all_agrees_with_the_lazy_table():
     assert set(nsea_control.__all__) == {*nsea_control._EXPORTS, "__version__"}
     for name in nsea_control.__all__:

@@ -79,3 +79,33 @@ def test_plots_draw_into_given_axes(paper_sweep):
     fig = F()
     axes = fig.subplots(3, 1)
     assert paper_sweep.plot(fit=fit_schedule(paper_sweep), ax=axes) is fig
+
+
+def test_a_saved_figure_is_drawn_once_with_its_fixed_margins_and_keeps_them():
+    """matplotlib draws a figure with a layout engine twice when saving (once unrendered);
+    :func:`save_figure` places the fixed margins itself and draws once, to the same bytes."""
+    import io
+
+    from nsea_control.plotting.base import FixedMargins, new_figure, png_bytes
+
+    def figure():
+        fig, axes = new_figure(1, 2, figsize=(6.0, 3.0), sharey=True)
+        for a in axes:
+            a.plot([0.0, 1.0, 2.0], [1.0, 3.0, 2.0], label="y")
+            a.legend()
+            a.set_xlabel("t [s]")
+        fig.suptitle("title")
+        return fig
+
+    reference = io.BytesIO()
+    figure().savefig(reference, dpi=80, format="png")  # matplotlib's way: two draws
+    fig = figure()
+    draws = []
+    original = fig.draw
+    fig.draw = lambda renderer: (draws.append(renderer), original(renderer))[1]
+    assert png_bytes(fig, dpi=80) == reference.getvalue()
+    assert len(draws) == 1
+    assert isinstance(fig.get_layout_engine(), FixedMargins)
+    left, _, _, top = fig.get_layout_engine().get()["margins"]
+    assert fig.subplotpars.left == pytest.approx(left / 6.0)
+    assert fig.subplotpars.top == pytest.approx(1.0 - (top + 0.35) / 3.0)  # room for the title

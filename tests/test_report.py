@@ -262,7 +262,8 @@ def test_a_study_run_in_a_forked_child_gives_the_outcome_run_here(quick_config):
     certificate (run aside in every report of this module) travels back whole."""
     from functools import partial
 
-    from nsea_control.background import ForkedCall, can_fork, render_pngs
+    from nsea_control.background import ForkedCall, can_fork
+    from nsea_control.plotting.base import render_pngs
 
     call = ForkedCall(partial(report_mod._run_one, "gains", quick_config, False))
     aside = call.result()

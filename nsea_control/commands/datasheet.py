@@ -42,8 +42,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..background import FigureJobs
+    from functools import partial
+
+    from ..background import BackgroundJobs
     from ..datasheet import PNG_DPI, build_datasheet, write_datasheet
+    from ..plotting.base import render_pngs
     from ._common import (
         config_from_args,
         output_dir,
@@ -56,9 +59,12 @@ def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     config = config_from_args(args)
     only = None if args.only is None else [s.strip() for s in args.only.split(",") if s.strip()]
-    jobs = FigureJobs(PNG_DPI)
-    ds = build_datasheet(config, only=only, progress=not args.no_progress,
-                         on_page=lambda p: jobs.submit(p.name, p.result.figures))  # fmt: skip
+    jobs = BackgroundJobs()
+
+    def draw(page) -> None:
+        jobs.submit(page.name, partial(render_pngs, page.result.figures, PNG_DPI))
+
+    ds = build_datasheet(config, only=only, progress=not args.no_progress, on_page=draw)
     with output_dir(args) as out:
         write_datasheet(ds, out, jobs.results())
         summary = summary_header(config, NAME, started)

@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from functools import partial
 
-from ..background import FigureJobs
+from ..background import BackgroundJobs
 from ..exceptions import ConfigError, OutputError
 from ..report import STUDIES, StudyOutcome, build_report, write_report
 from ._common import add_config_arguments, config_from_args
@@ -72,12 +73,14 @@ def run(args: argparse.Namespace) -> int:
     config = config_from_args(args)
     studies = None if args.only is None else _only(args.only)
     print(f"nsea report {config.name}:", flush=True)
-    jobs = FigureJobs()
+    jobs = BackgroundJobs()
 
     def finished(outcome: StudyOutcome) -> None:
         _line(outcome)
         if outcome.ran:
-            jobs.submit(outcome.name, outcome.figures)
+            from ..plotting.base import render_pngs  # imported once, here: the children share it
+
+            jobs.submit(outcome.name, partial(render_pngs, outcome.figures))
 
     report = build_report(config, studies=studies, progress=not args.no_progress,
                           on_study=finished, background=("certify",))  # fmt: skip

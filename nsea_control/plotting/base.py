@@ -2,14 +2,22 @@
 
 Figures are laid out by fixed margins in inches (:class:`FixedMargins`), not by matplotlib's
 constrained layout: that engine measures every tick label and title once more before the real
-drawing, which made it about a third of the time of drawing a report. Log axes get plain-number
-tick labels (:func:`plain_log_ticks`): the default ``10^x`` labels go through the mathtext parser.
+drawing, which made it about a third of the time of drawing a report. A figure is saved by
+:func:`save_figure` or :func:`png_bytes`, which place its panels and then draw it once (matplotlib
+draws a figure that has a layout engine twice when saving it, the first time without rendering,
+for engines that measure what they place; fixed margins measure nothing). Log axes get
+plain-number tick labels (:func:`plain_log_ticks`): the default ``10^x`` labels go through the
+mathtext parser.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+import io
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
 
+import matplotlib as mpl
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
@@ -23,6 +31,8 @@ __all__ = [
     "new_figure",
     "plain_log_ticks",
     "plain_number",
+    "png_bytes",
+    "render_pngs",
     "save_figure",
 ]
 
@@ -156,6 +166,36 @@ def plain_log_ticks(axes, *, x: bool = True, y: bool = False) -> None:
             axis.set_minor_formatter(_PlainLogFormatter(labelOnlyBase=False))
 
 
+@contextlib.contextmanager
+def _laid_out(fig: Figure) -> Iterator[None]:
+    """``fig`` with its panels placed by its :class:`FixedMargins` and no layout engine while
+    the block runs (so that saving draws it once); other figures as they are."""
+    engine = fig.get_layout_engine()
+    if not isinstance(engine, FixedMargins):
+        yield
+        return
+    engine.execute(fig)
+    with mpl.rc_context({"figure.autolayout": False, "figure.constrained_layout.use": False}):
+        fig.set_layout_engine(None)
+    try:
+        yield
+    finally:
+        fig.set_layout_engine(engine)
+
+
 def save_figure(fig: Figure, path, *, dpi: int = 130) -> None:
-    """Save ``fig`` as PNG at ``path``."""
-    fig.savefig(path, dpi=dpi, format="png")
+    """Save ``fig`` as PNG at ``path`` (a path or a binary file) at ``dpi`` [dots per inch]."""
+    with _laid_out(fig):
+        fig.savefig(path, dpi=dpi, format="png")
+
+
+def png_bytes(fig: Figure, *, dpi: int = 110) -> bytes:
+    """PNG bytes of ``fig`` at ``dpi`` [dots per inch]."""
+    buf = io.BytesIO()
+    save_figure(fig, buf, dpi=dpi)
+    return buf.getvalue()
+
+
+def render_pngs(make_figures: Callable[[], Sequence[Any]], dpi: int = 110) -> list[bytes]:
+    """Call ``make_figures`` and encode each figure it returns as PNG (:func:`png_bytes`)."""
+    return [png_bytes(f, dpi=dpi) for f in make_figures()]

@@ -138,7 +138,8 @@ def plot_log_response(analysis, *, ax=None) -> Figure:
                              transform=axis.get_xaxis_transform(),
                              label=kind if axis is a else None)  # fmt: skip
     a.set_ylabel("torque [Nm]")
-    a.legend(loc="best", fontsize="small")
+    # a fixed corner: "best" would test every drawn vertex of a long log against each place
+    a.legend(loc="upper right", fontsize="small", framealpha=0.9)
     a.grid(True, alpha=0.3)
     _title(a, f"{lg.source}: {', '.join(analysis.detection.kinds)} "
               f"({len(analysis.detection.tests)} tests)")  # fmt: skip
