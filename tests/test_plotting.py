@@ -1,4 +1,5 @@
-"""Every result plots to a figure whose axes are labelled with units."""
+"""Every result plots to a figure whose axes are labelled with units, and whose tick labels are
+plain numbers (no mathtext: ``10^x`` labels cost a parser run each)."""
 
 from __future__ import annotations
 
@@ -33,6 +34,15 @@ def assert_labelled(fig: Figure) -> None:
     assert xlabels, "no x label"
     assert all(UNIT.search(x) for x in xlabels), xlabels
     fig.canvas.draw()  # renders without error
+    assert_plain_ticks(fig)
+
+
+def assert_plain_ticks(fig: Figure) -> None:
+    """No tick label of a drawn figure goes through mathtext."""
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            texts = [t.get_text() for t in axis.get_ticklabels(which="both")]
+            assert not [t for t in texts if "$" in t], (ax.get_title(), texts)
 
 
 @pytest.fixture(scope="module")
@@ -109,3 +119,27 @@ def test_a_saved_figure_is_drawn_once_with_its_fixed_margins_and_keeps_them():
     left, _, _, top = fig.get_layout_engine().get()["margins"]
     assert fig.subplotpars.left == pytest.approx(left / 6.0)
     assert fig.subplotpars.top == pytest.approx(1.0 - (top + 0.35) / 3.0)  # room for the title
+
+
+def test_datasheet_log_axes_are_labelled_with_plain_numbers():
+    from types import SimpleNamespace
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from nsea_control.plotting import datasheet as plots
+
+    f = np.geomspace(0.5, 200.0, 40)
+    lines = SimpleNamespace(preloads_Nm=np.array([0.0, 5.0]), amplitudes_Nm=np.geomspace(0.1, 5, 6),
+                            bandwidth_hz=np.array([np.linspace(9, 6, 6), np.linspace(15, 9, 6)]),
+                            linearised_hz=np.array([9.5, 15.5]))  # fmt: skip
+    bound = 10.0 / (1 + f / 20)
+    feasible = SimpleNamespace(preloads_Nm=np.array([0.0]), freqs_hz=f, feasible=[bound],
+                               current_bound=[1.2 * bound], voltage_bound=None, cjt=None,
+                               resonance_hz=np.array([30.0]))  # fmt: skip
+    Z = 1j * f * 0.01 + 0.5
+    impedance = SimpleNamespace(preloads_Nm=np.array([0.0]), freqs_hz=f, Z_continuous=[Z],
+                                Z_sampled=[Z * (1 + 0.01j)], rate_hz=200.0)  # fmt: skip
+    for fig in (plots.plot_bandwidth_lines(lines), plots.plot_feasible(feasible),
+                plots.plot_impedance(impedance)):  # fmt: skip
+        FigureCanvasAgg(fig).draw()
+        assert_plain_ticks(fig)

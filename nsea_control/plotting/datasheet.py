@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from .base import new_axes
+from .base import new_axes, plain_log_ticks
 
 __all__ = ["plot_bandwidth_lines", "plot_bandwidth_map", "plot_comparison", "plot_feasible",
            "plot_impedance",
@@ -64,6 +64,7 @@ def plot_bandwidth_lines(m, ax=None) -> Figure:
     ax.set_title("bandwidth per preload (dashed: small-signal, linearised)", fontsize=10)
     ax.legend(fontsize=7, ncol=2, title="preload", title_fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
+    plain_log_ticks(ax)
     return fig
 
 
@@ -87,6 +88,7 @@ def plot_feasible(s, ax=None) -> Figure:
                  "| locked-output resonance", fontsize=8)  # fmt: skip
     ax.legend(fontsize=7, title="preload", title_fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
+    plain_log_ticks(ax, y=True)
     return fig
 
 
@@ -114,6 +116,9 @@ def plot_impedance(z, ax=None) -> Figure:
     a1.set_title(f"output impedance at constant tau_ref (dashed: sampled at {z.rate_hz:g} Hz); "
                  "|phase| > 90 deg, Re Z < 0: not passive", fontsize=9)  # fmt: skip
     a1.legend(fontsize=7, title="preload", title_fontsize=7)
+    plain_log_ticks(a1, y=True)
+    plain_log_ticks([a3, a2])
+    plain_log_ticks(a2, x=False, y=True)  # symlog
     return fig
 
 
@@ -177,4 +182,6 @@ def plot_comparison(cmp) -> list[Figure]:
     ax3.set_yscale("log")
     ax3.set_title("stiffness vs torque", fontsize=10)
     ax3.legend(fontsize=7)
+    plain_log_ticks(ax2, y=True)
+    plain_log_ticks(ax3, x=False, y=True)
     return [fig1, fig2, fig3]

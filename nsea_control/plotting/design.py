@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from .base import new_axes
+from .base import new_axes, plain_log_ticks
 
 __all__ = ["plot_design_search"]
 
@@ -57,6 +57,7 @@ def plot_design_search(search, ax=None) -> Figure:
         "no design meets every requirement: the closest"  # fmt: skip
     left.set_title(title)
     left.grid(True, which="both", alpha=0.3)
+    plain_log_ticks(left)
     if left.get_legend_handles_labels()[0]:
         left.legend(fontsize=8)
 
@@ -79,5 +80,6 @@ def plot_design_search(search, ax=None) -> Figure:
     right.set_ylabel("base stiffness k0 [Nm/rad]")
     right.set_title(f"all {c['N'].size} candidates of the catalogue")
     right.grid(True, which="both", alpha=0.3)
+    plain_log_ticks(right, y=True)
     right.legend(fontsize=8)
     return fig

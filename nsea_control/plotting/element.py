@@ -7,7 +7,7 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
-from .base import new_axes
+from .base import new_axes, plain_log_ticks
 
 __all__ = [
     "plot_beta_max",
@@ -147,6 +147,7 @@ def plot_n_study(study, *, ax=None) -> Figure:
     a1.set_ylabel("torque [Nm]")
     a2.set_ylabel("stiffness [Nm/rad] (log)")
     a2.set_yscale("log")
+    plain_log_ticks(a2, x=False, y=True)
     a2.set_ylim(0.5 * bottom, 2.0 * top)
     a2.set_xlabel("deflection alpha [deg]")
     a1.set_title(study.description, fontsize="small")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from .base import new_axes
+from .base import new_axes, plain_log_ticks
 
 __all__ = ["plot_sil"]
 
@@ -36,4 +36,5 @@ def plot_sil(study, ax=None) -> Figure:
     bottom.set_xlabel("time [s]")
     bottom.set_ylabel("|tau_C - tau_Python| [Nm]")
     bottom.legend(fontsize=8, loc="lower right")
+    plain_log_ticks(bottom, x=False, y=True)
     return fig
