@@ -123,7 +123,8 @@ def _stages(log: Path, out: Path) -> dict[str, float]:
     """CPU time [s] of each stage of one run, in-process (imports excluded)."""
     import nsea_control.plotting  # noqa: F401 - imported before the figures are timed
     from nsea_control._io import OutputDir
-    from nsea_control.commands.analyze import _write_figures, _write_tables
+    from nsea_control.commands._figures import draw_figures
+    from nsea_control.commands.analyze import LOG_FIGURE, _figure_jobs, _write_tables
     from nsea_control.logs import detect_tests, measure_tests, read_log, resample_log
     from nsea_control.logs.analysis import LogAnalysis
     from nsea_control.logs.measures import LogMetrics
@@ -150,7 +151,8 @@ def _stages(log: Path, out: Path) -> dict[str, float]:
         _write_tables(staged, result, data)
         times["CSV tables"] = clock() - t0
         t0 = clock()
-        _write_figures(staged, result)
+        log_figure = [(LOG_FIGURE[0], staged.path_for(LOG_FIGURE[1]))]
+        draw_figures(result, log_figure + _figure_jobs(staged, result))
         times["figures (3 PNG, drawn here one after the other)"] = clock() - t0
     return times
 

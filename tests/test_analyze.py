@@ -527,7 +527,7 @@ def test_figures_a_failed_figure_process_could_not_draw_are_drawn_here(
             time.sleep(60)
         os._exit(3)
 
-    monkeypatch.setattr(_figures, "_draw_forked", fail)
+    monkeypatch.setattr(_figures, "_start_drawing", fail)
     monkeypatch.setattr(_figures, "TIMEOUT_S", 2.0)
     out = tmp_path / "out"
     started = time.perf_counter()
@@ -536,6 +536,51 @@ def test_figures_a_failed_figure_process_could_not_draw_are_drawn_here(
     assert drawn == ["plot_log_response"]
     assert (out / "log.png").stat().st_size > 10_000
     assert "log.png" in _figure_hashes(out)
+
+
+def test_the_analysis_is_handed_over_once_its_tests_are_found_before_they_are_measured(sine_log):
+    from nsea_control.logs import analysis as analysis_module
+
+    seen = []
+    measured_already = []
+    original = analysis_module.measure_tests
+
+    def measure(*args, **kwargs):
+        measured_already.append(len(seen))
+        return original(*args, **kwargs)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(analysis_module, "measure_tests", measure)
+        result = analyze_log(sine_log["path"], detected=seen.append)
+    assert len(seen) == 1
+    assert measured_already == [1]  # handed over first, then measured
+    early = seen[0]
+    assert early.measured.bode == ()
+    assert early.model is None
+    assert early.detection.tests == result.detection.tests
+    assert early.log is result.log
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="no fork: figures drawn here")
+def test_a_figure_submitted_early_is_drawn_before_the_rest_is_submitted(sine_log, tmp_path):
+    import time
+
+    from nsea_control.commands._figures import FigureProcess, draw_figures
+
+    result = analyze_log(sine_log["path"])
+    early, late = tmp_path / "log.png", tmp_path / "bode.png"
+    with FigureProcess() as figures:
+        figures.submit(result, [("plot_log_response", early)])
+        deadline = time.monotonic() + 120
+        while not early.exists() and time.monotonic() < deadline:  # nothing else submitted
+            time.sleep(0.02)
+        assert early.exists()
+        figures.submit(result, [("plot_log_bode", late)])
+        figures.wait()
+    draw_figures(result, [("plot_log_response", tmp_path / "here_log.png"),
+                          ("plot_log_bode", tmp_path / "here_bode.png")])  # fmt: skip
+    assert early.read_bytes() == (tmp_path / "here_log.png").read_bytes()
+    assert late.read_bytes() == (tmp_path / "here_bode.png").read_bytes()
 
 
 def test_the_command_imports_neither_matplotlib_nor_scipy_in_its_own_process(tmp_path):

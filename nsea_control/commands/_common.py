@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .._io import OutputDir, check_output_dir, json_text
 from .._version import __version__
-from ..config import load_config, shipped_configs
-from ..params import Config
+
+if TYPE_CHECKING:
+    from ..params import Config
 
 __all__ = [
     "add_config_arguments",
@@ -25,6 +26,8 @@ __all__ = [
 
 def add_config_arguments(parser: argparse.ArgumentParser, *, default_out: str | None) -> None:
     """Add ``CONFIG``, ``--set`` and (when ``default_out`` is given) ``--out``."""
+    from ..config import shipped_configs  # here: a command without a config (analyze) skips it
+
     parser.add_argument(
         "config",
         nargs="?",
@@ -86,6 +89,8 @@ def config_from_args(args: argparse.Namespace) -> Config:
     Also checks ``--out`` (when the command has one) before any work is done, so that a bad
     output folder is reported at once, not after the simulation.
     """
+    from ..config import load_config
+
     config = load_config(args.config, overrides=args.overrides)
     if getattr(args, "out", None) is not None:
         check_output_dir(args.out, flag="--out")

@@ -3,13 +3,14 @@
 Importing matplotlib (about a second on a slow machine) and drawing take longer than reading and
 analysing a 10-minute log (issue 10: ``nsea analyze`` of such a log in under 2 s).
 :class:`FigureProcess` forks a process before the computation starts; it imports the plotting
-modules while this process reads and computes, then draws the figures it is given into the
-staged output directory, one process per figure on a machine of two cores or more (it forks
-again once matplotlib is imported, which costs nothing; the main process only waits). The
-object the figures are drawn from goes through an unlinked temporary file (pickle protocol 5,
-the arrays as raw buffers), not a pipe: the figure process reads it in one go once it is
-ready. Where ``fork`` is not available (Windows), or a figure process fails, the figures are
-drawn in this process: the same files either way, all written before
+modules while this process reads and computes, then draws each figure it is given into the
+staged output directory as soon as it is given, one process per figure on a machine of two
+cores or more (it forks again once matplotlib is imported, which costs nothing), so that a
+figure whose data is ready early (the log with its tests marked) is drawn while this process
+computes the rest. The object the figures are drawn from goes through an unlinked temporary
+file (pickle protocol 5, the arrays as raw buffers), not a pipe: the figure process reads it in
+one go once it is ready. Where ``fork`` is not available (Windows), or a figure process fails,
+the figures are drawn in this process: the same files either way, all written before
 :meth:`FigureProcess.wait` returns.
 """
 
@@ -56,30 +57,43 @@ def _cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _draw_forked(target: Any, jobs: Sequence[Job], n_procs: int) -> list[Job]:
-    """Draw ``jobs`` in up to ``n_procs`` processes (this one and forks of it, the jobs dealt
-    round-robin); returns the jobs of the processes that failed."""
-    groups = [list(jobs[k::n_procs]) for k in range(min(n_procs, len(jobs)))]
+def _start_drawing(target: Any, jobs: Sequence[Job], n_procs: int) -> tuple[dict, list[Job]]:
+    """Draw ``jobs``: each in a fork of this process when ``n_procs`` > 1 (returned, not
+    waited for, so that a later submission starts at once), else here, one after the other.
+
+    Returns
+    -------
+    children : dict
+        Process id of each fork -> its jobs.
+    failed : list of Job
+        The jobs drawn here that failed."""
+    if n_procs <= 1:
+        try:
+            draw_figures(target, jobs)
+        except Exception:
+            return {}, list(jobs)
+        return {}, []
     children = {}
-    for group in groups[1:]:
+    for job in jobs:
         pid = os.fork()
         if pid == 0:  # pragma: no cover - runs in the fork (coverage does not follow it)
             code = 1
             try:
-                draw_figures(target, group)
+                draw_figures(target, [job])
                 code = 0
             finally:
                 os._exit(code)
-        children[pid] = group
+        children[pid] = [job]
+    return children, []
+
+
+def _reap(children: dict) -> list[Job]:
+    """Wait for the figure forks; the jobs of those that failed."""
     failed = []
-    try:
-        draw_figures(target, groups[0])
-    except Exception:
-        failed += groups[0]
-    for pid, group in children.items():
+    for pid, jobs in children.items():
         _, status = os.waitpid(pid, 0)
         if status != 0:
-            failed += group
+            failed += jobs
     return failed
 
 
@@ -89,8 +103,9 @@ stopped, and its figures are drawn by the main process [s]."""
 
 
 def _serve(fd: int, conn) -> None:  # pragma: no cover - runs in the fork
-    """The figure process: import the plotting modules, wait for the jobs, draw them, and send
-    back the jobs that failed. It leads a process group of its own and its forks (the main
+    """The figure process: import the plotting modules, then draw each submission as it arrives
+    (:func:`_start_drawing`) and, asked (:data:`_WAIT`), send back the jobs that failed once
+    every one is drawn. It leads a process group of its own and its forks (the main
     process stops them all at once), ignores Ctrl-C (the main process handles it and stops
     them), and may write to the terminal from the background."""
     os.setpgid(0, 0)
@@ -99,13 +114,22 @@ def _serve(fd: int, conn) -> None:  # pragma: no cover - runs in the fork
         signal.signal(sig, action)
     from .. import plotting  # noqa: F401 - the import this process is for
 
-    message = conn.recv()
-    if message is None:
-        return
-    offsets, jobs, n_procs = message
-    blobs = [os.pread(fd, n, at) for at, n in offsets]
-    target = pickle.loads(blobs[0], buffers=blobs[1:])
-    conn.send(_draw_forked(target, jobs, n_procs))
+    children: dict = {}
+    failed: list[Job] = []
+    while (message := conn.recv()) is not None:
+        if message == _WAIT:
+            conn.send(failed + _reap(children))
+            children, failed = {}, []
+            continue
+        offsets, jobs, n_procs = message
+        blobs = [os.pread(fd, n, at) for at, n in offsets]
+        started, lost = _start_drawing(pickle.loads(blobs[0], buffers=blobs[1:]), jobs, n_procs)
+        children.update(started)
+        failed += lost
+
+
+_WAIT = "wait"
+"""The message that asks the figure process for the jobs it could not draw, once all are."""
 
 
 class FigureProcess:
@@ -125,7 +149,8 @@ class FigureProcess:
         self._proc = None
         self._conn = None
         self._file = None
-        self._pending: tuple[Any, list[Job]] | None = None
+        self._pending: list[tuple[Any, list[Job]]] = []
+        self._at = 0  # where the next submission goes in the file
         self._enabled = enabled
 
     def __enter__(self) -> FigureProcess:
@@ -152,38 +177,44 @@ class FigureProcess:
             os.setpgid(self._proc.pid, self._proc.pid)
 
     def submit(self, target: Any, jobs: Sequence[Job]) -> None:
-        """Start drawing ``plotting.<name>(target)`` into each path (see :func:`draw_figures`)."""
+        """Start drawing ``plotting.<name>(target)`` into each path (see :func:`draw_figures`);
+        a figure submitted early (before the rest of the data is computed) is drawn meanwhile."""
         jobs = [(name, Path(path)) for name, path in jobs]
-        self._pending = (target, jobs)
+        self._pending.append((target, jobs))
         if self._proc is None or not jobs:
             return
         buffers: list[pickle.PickleBuffer] = []
         try:
             meta = pickle.dumps(target, protocol=5, buffer_callback=buffers.append)
-            offsets, at = [], 0
+            offsets = []
             for blob in (meta, *(b.raw() for b in buffers)):
                 self._file.write(blob)
-                offsets.append((at, len(blob)))
-                at += len(blob)
+                offsets.append((self._at, len(blob)))
+                self._at += len(blob)
             self._file.flush()
-            self._conn.send((offsets, jobs, len(jobs) if _cores() > 1 else 1))
+            self._conn.send((offsets, jobs, 2 if _cores() > 1 else 1))
         except (OSError, pickle.PicklingError, TypeError, AttributeError):
             self._kill()  # not picklable, or the process is gone: drawn here by wait()
 
     def wait(self) -> None:
         """Return when every submitted figure is written (those the figure processes could not
         draw are drawn here, raising whatever the plotting raises)."""
-        if self._pending is None:
+        pending, self._pending = self._pending, []
+        if not pending:
             return
-        target, jobs = self._pending
-        self._pending = None
-        failed = self._answer() if self._proc is not None else jobs
-        if failed is None:  # no answer: a process hung or died
-            self._kill()
-            failed = jobs
+        failed = None
+        if self._proc is not None:
+            with contextlib.suppress(OSError):
+                self._conn.send(_WAIT)
+                failed = self._answer()
+            if failed is None:  # no answer: a process hung or died
+                self._kill()
         self._close()
-        if failed:
-            draw_figures(target, failed)
+        lost = None if failed is None else {path for _, path in failed}
+        for target, jobs in pending:
+            redo = [job for job in jobs if lost is None or job[1] in lost]
+            if redo:
+                draw_figures(target, redo)
 
     def _answer(self) -> list[Job] | None:
         """The jobs the figure processes could not draw; ``None`` without an answer."""
@@ -214,7 +245,7 @@ class FigureProcess:
             self._file = None
 
     def __exit__(self, *exc) -> None:
-        self._pending = None
+        self._pending = []
         if exc[0] is not None:
             self._kill()  # the run failed: its figures are not wanted
         self._close()

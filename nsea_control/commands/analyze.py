@@ -72,7 +72,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _config(args):
-    from ..config import load_config
     from ..exceptions import ConfigError
 
     if args.config is None:
@@ -80,6 +79,8 @@ def _config(args):
             raise ConfigError(args.overrides[0], "needs --config", "--config CONFIG --set ...",
                               "--set")  # fmt: skip
         return None
+    from ..config import load_config  # only then: the config modules take 0.1 s to import
+
     return load_config(args.config, overrides=args.overrides)
 
 
@@ -137,9 +138,14 @@ def _write_tables(out, result, data) -> None:
         out.write_text("comparison.csv", csv_text(_columns(rows, keys)))
 
 
+LOG_FIGURE = ("plot_log_response", "log.png")
+"""The figure of the log with its tests marked: drawn as soon as the tests are found."""
+
+
 def _figure_jobs(out, result) -> list[tuple[str, Path]]:
-    """The figures of a run: (function of :mod:`nsea_control.plotting`, staged PNG path)."""
-    names = [("plot_log_response", "log.png")]
+    """The figures of the measured tests (and the model's overlay): (function of
+    :mod:`nsea_control.plotting`, staged PNG path); :data:`LOG_FIGURE` is not among them."""
+    names = []
     if result.measured.bode:
         names.append(("plot_log_bode", "bode.png"))
     if result.measured.transparency:
@@ -147,13 +153,6 @@ def _figure_jobs(out, result) -> list[tuple[str, Path]]:
     if result.model is not None:
         names.append(("plot_log_overlay", "overlay.png"))
     return [(function, out.path_for(name)) for function, name in names]
-
-
-def _write_figures(out, result) -> None:
-    """Draw the run's figures in this process (:func:`run` draws them in a second one)."""
-    from ._figures import draw_figures
-
-    draw_figures(result, _figure_jobs(out, result))
 
 
 _NO_RUNTIME = '"runtime_s": null'
@@ -232,26 +231,30 @@ def run(args: argparse.Namespace) -> int:
                           "--min-coherence")  # fmt: skip
     check_output_dir(args.out, flag="--out")
     config = _config(args)
-    with FigureProcess() as figures:  # imports matplotlib while this process reads the log
+    # the figure process imports matplotlib while this one reads the log; it is stopped before
+    # the staged folder is removed if the run fails
+    with output_dir(args) as out, FigureProcess() as figures:
         from ..logs import analyze_log  # after the fork: the figure process does not need it
 
+        def detected(found) -> None:
+            figures.submit(found, [(LOG_FIGURE[0], out.path_for(LOG_FIGURE[1]))])
+
         result = analyze_log(args.log, config=config, controller=args.controller,
-                             min_coherence=args.min_coherence)  # fmt: skip
-        with output_dir(args) as out:
-            figures.submit(result, _figure_jobs(out, result))  # first: they take longest
-            data = result.to_dict()
-            _write_tables(out, result, data)
-            if config is not None:
-                summary = summary_header(config, NAME, started)
-            else:
-                summary = {"command": NAME, "config": None, "config_name": None,
-                           "version": __version__, "runtime_s": None,
-                           "extensions": {}}  # fmt: skip
-            summary.update(data)
-            text = _summary_text(out, summary)  # while the figures are drawn
-            figures.wait()  # every figure written before the folder is published
-            runtime = json.dumps(round(time.perf_counter() - started, 4))
-            out.write_text("summary.json", text.replace(_NO_RUNTIME, f'"runtime_s": {runtime}', 1))
+                             min_coherence=args.min_coherence, detected=detected)  # fmt: skip
+        figures.submit(result, _figure_jobs(out, result))
+        data = result.to_dict()
+        _write_tables(out, result, data)
+        if config is not None:
+            summary = summary_header(config, NAME, started)
+        else:
+            summary = {"command": NAME, "config": None, "config_name": None,
+                       "version": __version__, "runtime_s": None,
+                       "extensions": {}}  # fmt: skip
+        summary.update(data)
+        text = _summary_text(out, summary)  # while the figures are drawn
+        figures.wait()  # every figure written before the folder is published
+        runtime = json.dumps(round(time.perf_counter() - started, 4))
+        out.write_text("summary.json", text.replace(_NO_RUNTIME, f'"runtime_s": {runtime}', 1))
     _print_tables(result, data)
     if config is not None:
         print_model_line(config)

@@ -4,6 +4,7 @@ config) the model's prediction of the same reference measured the same way, side
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -150,6 +151,7 @@ def analyze_log(
     config: Config | None = None,
     controller: str = "gs",
     min_coherence: float = MIN_COHERENCE,
+    detected: Callable[[LogAnalysis], object] | None = None,
 ) -> LogAnalysis:
     """Read a log, find its tests, compute the studies' figures, and the model's beside them.
 
@@ -165,6 +167,9 @@ def analyze_log(
         The config's controller to simulate.
     min_coherence : float
         Coherence below which a chirp's band is dropped, in (0, 1].
+    detected : callable, optional
+        Called with the analysis as soon as the tests are found, before any is measured (its
+        ``measured`` empty, no model): ``nsea analyze`` starts drawing the log's figure then.
 
     Returns
     -------
@@ -204,6 +209,8 @@ def analyze_log(
     result = LogAnalysis(uniform, detection, LogMetrics("measured", (), (), ()),
                          ignored_columns=measured_log.ignored_columns,
                          min_coherence=min_coherence)  # fmt: skip
+    if detected is not None:
+        detected(result)
     measured = measure_tests(detection.tests, result.windows(), source="measured",
                              min_coherence=min_coherence)  # fmt: skip
     model = prediction = None
