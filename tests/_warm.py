@@ -1,8 +1,10 @@
 """Compile the simulator's kernels into the disk cache before the test workers start.
 
 ``python tests/_warm.py PART`` runs small studies that reach every compiled specialisation
-the suite uses: part 0 the paper's two-state plant (continuous, fit and LUT laws, sampled),
-part 1 the four-state actuator of ``prototype_200hz`` (current loop, encoders, noise, friction).
+the suite uses: part 0 the paper's two-state plant under continuous laws (exact, fit and LUT:
+the continuous-only kernel), part 1 the four-state actuator of ``prototype_200hz`` (current
+loop, encoders, noise, friction) and then the paper's plant sampled, which runs on the same
+kernel (:func:`nsea_control.sim.integrator.kernel_size`).
 ``conftest.py`` starts both parts side by side, one per core, so that each specialisation is
 compiled once instead of once in every xdist worker that needs it first.
 """
@@ -24,10 +26,11 @@ SHORT = ["experiments.step.duration_s=0.08", "experiments.tracking.n_freqs=2",
          "experiments.transparency.f_min_hz=20"]  # fmt: skip
 PARTS = {
     0: [("paper_sim", []), ("paper_sim", ["controller.schedule='fit'"]),
-        ("paper_sim", ["controller.schedule='lut'"]), ("paper_sim", ["controller.sampled=true"])],
+        ("paper_sim", ["controller.schedule='lut'"])],
     1: [("prototype_200hz", []),
         ("prototype_200hz", ["sensors.torque_noise_Nm=0.01", "friction.tau_c_Nm=0.01",
-                             "friction.tau_s_Nm=0.02"])],
+                             "friction.tau_s_Nm=0.02"]),
+        ("paper_sim", ["controller.sampled=true"])],
 }  # fmt: skip
 """Per part, ``(config, overrides)`` of the studies it runs."""
 

@@ -27,6 +27,7 @@ from nsea_control.sim import (
     SineVelocityMotion,
     StepSignal,
     StepSizeError,
+    StepSpec,
     TableSignal,
     simulate,
 )
@@ -388,3 +389,52 @@ def test_the_batched_newton_solve_itself_finds_the_rest_states_of_mismatched_pla
     assert np.all(np.abs(X[:, 0] - guess[:, 0]) > 1e-4)  # the guesses were not at rest
     for j, m in enumerate(models):
         np.testing.assert_allclose(X[j], equilibrium_state(m, gs, refs[j]), rtol=1e-9, atol=1e-12)
+
+
+def _packed(model, controllers, n_steps, dt):
+    """A packed step batch of ``controllers`` on ``model`` and its outputs (step metrics and
+    the torque recorded every 10 steps), as :func:`~nsea_control.sim.simulate` makes them."""
+    from nsea_control.sim.signals import FixedMotion
+    from nsea_control.sim.simulate import _outputs, _pack_batch
+
+    B = len(controllers)
+    ref = StepSignal(np.zeros(B), np.linspace(1.0, 9.0, B), 0.01)
+    dts = np.full(B, dt)
+    bt = _pack_batch([model] * B, controllers, ref, FixedMotion(), dts, None, ids=np.arange(B))
+    spec = StepSpec(t_step=0.01, tau_from=np.zeros(B), tau_to=np.linspace(1.0, 9.0, B))
+    return bt, lambda: _outputs(B, n_steps, ("tau", "current"), 10, spec, None, dts)
+
+
+def _outputs_equal(a, b) -> None:
+    for name in ("rec", "step_acc", "flags"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+def test_the_continuous_only_kernel_gives_the_numbers_of_the_kernel_with_sample_hooks(model, ctrls):
+    from nsea_control.sim.integrator import _KERNELS, kernel_size
+
+    bt, outputs = _packed(model, [ctrls["gs"], ctrls["low"], ctrls["high"]], 600, 1e-4)
+    assert kernel_size(bt, 4) == 4
+    lean, full = outputs(), outputs()
+    _KERNELS[4](bt, lean, 600, 0, 3)
+    _KERNELS[8](bt, full, 600, 0, 3)
+    _outputs_equal(lean, full)  # bit for bit: the padding slots change nothing
+    assert np.all(np.isfinite(lean.rec))
+
+
+def test_a_batch_that_samples_runs_on_the_kernel_with_the_sample_hooks(model, paper_config):
+    from nsea_control.sim.integrator import integrate, kernel_size
+
+    sampled = controllers_from_config(load_config("paper_sim", ["controller.sampled=true"]))
+    assert sampled["gs"].sampled
+    bt, outputs = _packed(model, [sampled["gs"], sampled["low"]], 600, 1e-4)
+    assert kernel_size(bt, 4) == 8
+    assert kernel_size(bt, 16) == 16
+    asked_4, asked_8 = outputs(), outputs()
+    integrate(bt, asked_4, 600, 4)
+    integrate(bt, asked_8, 600, 8)
+    _outputs_equal(asked_4, asked_8)
+    res = simulate(model, sampled["gs"], StepSignal(0.0, 5.0, 0.01), n_steps=600, dt=1e-4)
+    every = round(1.0 / (sampled["gs"].rate_hz * 1e-4))
+    changes = np.count_nonzero(np.diff(res.current[0]))  # the command is held between samples
+    assert 0 < changes <= 600 // every + 1

@@ -16,6 +16,10 @@ held in turn); then the four RK4 stages evaluate the closed loop at ``t_j``, ``t
 (twice) and ``t_j + dt (1 - 1e-6)`` (so that a step in a signal at ``t_(j+1)`` acts from
 ``t_(j+1)`` on). The first stage's values are the sample at ``t_j`` that is recorded, analysed
 and flagged. A state that becomes NaN or infinite stops the scenario: later samples are NaN.
+
+One kernel per size of the state tuple (4, 8, 16 floats); the smallest is compiled without the
+two sample hooks (:data:`CONTINUOUS_ONLY`, :func:`kernel_size`), so that a first run of the
+paper's continuous studies compiles half as much.
 """
 
 from __future__ import annotations
@@ -73,6 +77,7 @@ from .online import FUND_START, STEP_START, fundamental_update, step_update
 from .signals import motion_value, reference_value
 
 __all__ = [
+    "CONTINUOUS_ONLY",
     "FL_DRIVE_LIMIT",
     "FL_RANGE",
     "FL_SATURATED",
@@ -84,6 +89,7 @@ __all__ = [
     "Batch",
     "Outputs",
     "integrate",
+    "kernel_size",
 ]
 
 STAGE4 = 1.0 - 1e-6
@@ -290,7 +296,7 @@ def _drive_sample(p, c, blob, sig, s, t, hold):
 
 
 @njit
-def _run_one(bt, out, b, n_steps, state):
+def _run_one(bt, out, b, n_steps, state, sampling):
     p, c, sig, s, d, buf = _start(bt, b, state)
     blob, dt, every = tables_address(bt.blob), bt.dt[b], bt.sample_every[b]
     sampled = every > 0
@@ -307,10 +313,11 @@ def _run_one(bt, out, b, n_steps, state):
     h2, h6 = 0.5 * dt, dt / 6.0
     for j in range(n_steps + 1):
         t = j * dt
-        if sampled and j % every == 0:
-            held, d, buf = _sample(p, c, blob, sig, s, t, d, buf, j // every)
-        if drive_every > 0 and j % drive_every == 0:
-            volts, s = _drive_sample(p, c, blob, sig, s, t, (sampled, held, False, 0.0))
+        if sampling is not None:  # pruned, with the hooks it calls, from a continuous kernel
+            if sampled and j % every == 0:
+                held, d, buf = _sample(p, c, blob, sig, s, t, d, buf, j // every)
+            if drive_every > 0 and j % drive_every == 0:
+                volts, s = _drive_sample(p, c, blob, sig, s, t, (sampled, held, False, 0.0))
         hold = (sampled, held, drive_every > 0, volts)
         k1, k2, k3 = s, s, s
         s_new = s
@@ -360,32 +367,47 @@ def _run_one(bt, out, b, n_steps, state):
 
 @njit(nogil=True)
 def _integrate4(bt, out, n_steps, lo, hi):
+    """Continuous scenarios only: ``sampling=None`` prunes the sample hooks at compile time."""
     for b in range(lo, hi):
-        _run_one(bt, out, b, n_steps, STATE4)
+        _run_one(bt, out, b, n_steps, STATE4, None)
 
 
 @njit(nogil=True)
 def _integrate8(bt, out, n_steps, lo, hi):
     for b in range(lo, hi):
-        _run_one(bt, out, b, n_steps, STATE8)
+        _run_one(bt, out, b, n_steps, STATE8, True)
 
 
 @njit(nogil=True)
 def _integrate16(bt, out, n_steps, lo, hi):
     for b in range(lo, hi):
-        _run_one(bt, out, b, n_steps, STATE16)
+        _run_one(bt, out, b, n_steps, STATE16, True)
 
 
 _KERNELS = {4: _integrate4, 8: _integrate8, 16: _integrate16}
+CONTINUOUS_ONLY = 4
+"""The state size whose kernel has no sample hooks (the paper's plant under a continuous law):
+it compiles in about half the time of the others, which is most of a first run's wait. A batch
+that samples (a sampled controller or current loop) runs on the next size up, whose padding
+slots are zeros that no equation reads: the same numbers (tested)."""
+
+
+def kernel_size(bt: Batch, state_size: int) -> int:
+    """The state size of the kernel that integrates ``bt``: ``state_size`` (that of its largest
+    model, :func:`nsea_control._jit.state_template`), or the next one up for a batch that
+    samples when that is :data:`CONTINUOUS_ONLY`."""
+    samples = bool(np.any(bt.sample_every > 0) or np.any(bt.drive_every > 0))
+    return 8 if state_size == CONTINUOUS_ONLY and samples else state_size
 
 
 def integrate(bt: Batch, out: Outputs, n_steps: int, state_size: int, workers: int = 0) -> None:
     """Integrate every scenario of the batch ``bt`` over ``n_steps`` steps into ``out``, with
     a stacked state of ``state_size`` floats (:func:`nsea_control._jit.state_template`).
 
-    The scenarios are shared among ``workers`` threads (default: one per core); the compiled
-    kernel releases the GIL, so the threads run in parallel."""
-    kern = _KERNELS[state_size]
+    The kernel is that of :func:`kernel_size`. The scenarios are shared among ``workers``
+    threads (default: one per core); the compiled kernel releases the GIL, so the threads run
+    in parallel."""
+    kern = _KERNELS[kernel_size(bt, state_size)]
     B = bt.dt.size
     workers = workers or os.cpu_count() or 1
     workers = max(1, min(workers, B))
