@@ -11,18 +11,23 @@ integrator sees the plant alone (command held). The poles are those of
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
+from .._jit import state_template
 from ..controllers import Controller
 from ..exceptions import SimulationError
-from ..model import ActuatorModel
-from .closed_loop import closed_loop_rows
+from ..model import ActuatorModel, Blob
+from ..model.sensors import exact_rows
+from .closed_loop import closed_loop_batch, closed_loop_rows
 
 __all__ = [
     "RK4_STABLE_STEP",
     "StepSizeError",
     "fastest_pole",
     "fastest_poles",
+    "fastest_poles_many",
     "loop_jacobians",
 ]
 
@@ -44,6 +49,7 @@ class StepSizeError(SimulationError):
 
 
 _STENCIL = ((-2.0, 1.0), (-1.0, -8.0), (1.0, 8.0), (2.0, -1.0))
+_WEIGHTS = np.array([w for _, w in _STENCIL])
 
 
 def loop_jacobians(
@@ -62,10 +68,17 @@ def loop_jacobians(
     -------
     ndarray, shape (len(alpha), n, n)
     """
-    nx = model.n_states
     law = controller.continuous
+    X, Z, signals, h12 = _stencil(model, law, np.asarray(alpha, dtype=float), held)
+    DS, _ = closed_loop_rows(model, law, X, Z, signals, held=0.0 if held else None)
+    return _jacobians(DS, h12)
+
+
+def _stencil(model: ActuatorModel, law: Controller, alpha: np.ndarray, held: bool):
+    """The states where :func:`loop_jacobians` evaluates the loop: plant states ``X`` (rows),
+    law states ``Z``, zero signals, and the divisor ``12 h`` of each point, shape (P, 1, n)."""
+    nx = model.n_states
     n = nx if held else nx + law.n_states
-    alpha = np.asarray(alpha, dtype=float)
     base = np.zeros((alpha.size, nx + 1))
     base[:, 0] = model.gearbox.n * model.gearbox.input_deflection(alpha)  # spring at alpha
     scale = np.ones(nx + 1)
@@ -76,12 +89,28 @@ def loop_jacobians(
         for k, (shift, _) in enumerate(_STENCIL):
             rows[:, j, k, j] += shift * h[:, j]
     flat = rows.reshape(-1, nx + 1)
-    DS, _ = closed_loop_rows(model, law, flat[:, :nx], flat[:, nx], np.zeros((len(flat), 3)),
-                             held=0.0 if held else None)  # fmt: skip
-    DS = DS[:, :n].reshape(alpha.size, n, 4, n)  # [point, perturbed j, stencil, output i]
-    weights = np.array([w for _, w in _STENCIL])
-    J = np.einsum("pjki,k->pij", DS, weights) / (12.0 * h[:, None, :n])
-    return J
+    return (np.ascontiguousarray(flat[:, :nx]), np.ascontiguousarray(flat[:, nx]),
+            np.zeros((len(flat), 3)), 12.0 * h[:, None, :n])  # fmt: skip
+
+
+def _jacobians(DS: np.ndarray, h12: np.ndarray) -> np.ndarray:
+    """The Jacobians (P, n, n) from the derivatives ``DS`` at the :func:`_stencil` states."""
+    P, _, n = h12.shape
+    DS = DS[:, :n].reshape(P, n, 4, n)  # [point, perturbed j, stencil, output i]
+    return np.einsum("pjki,k->pij", DS, _WEIGHTS) / h12
+
+
+def _window(spring, spans: np.ndarray):
+    """The deflections where :func:`fastest_poles` linearises the loop on ``spring``, and
+    which of them lie in the window of each span, shape (len(spans), P)."""
+    margin = min(np.radians(0.5), 0.25 * (spring.alpha_max - spring.alpha_min))
+    lo, hi = spring.alpha_min + margin, spring.alpha_max - margin
+    t = np.minimum(spans, min(spring.tau_max, -spring.tau_min))
+    a_lo = np.maximum(lo, spring.alpha_of_tau(-t))
+    a_hi = np.minimum(hi, spring.alpha_of_tau(t))
+    alpha = np.unique(np.concatenate([np.linspace(lo, hi, _N_POINTS), a_lo, a_hi]))
+    inside = (alpha[None, :] >= a_lo[:, None] - 1e-15) & (alpha[None, :] <= a_hi[:, None] + 1e-15)
+    return alpha, inside
 
 
 def fastest_poles(model: ActuatorModel, controller: Controller, tau_spans) -> np.ndarray:
@@ -92,18 +121,60 @@ def fastest_poles(model: ActuatorModel, controller: Controller, tau_spans) -> np
     unbounded at contact). The loop is linearised at 65 deflections over the whole range and at
     the ends of every window.
     """
-    spring = model.spring
-    margin = min(np.radians(0.5), 0.25 * (spring.alpha_max - spring.alpha_min))
-    lo, hi = spring.alpha_min + margin, spring.alpha_max - margin
-    spans = np.atleast_1d(np.asarray(tau_spans, dtype=float))
-    t = np.minimum(spans, min(spring.tau_max, -spring.tau_min))
-    a_lo = np.maximum(lo, spring.alpha_of_tau(-t))
-    a_hi = np.minimum(hi, spring.alpha_of_tau(t))
-    alpha = np.unique(np.concatenate([np.linspace(lo, hi, _N_POINTS), a_lo, a_hi]))
-    J = loop_jacobians(model, controller, alpha, held=controller.sampled)
-    mags = np.max(np.abs(np.linalg.eigvals(J)), axis=1)
-    inside = (alpha[None, :] >= a_lo[:, None] - 1e-15) & (alpha[None, :] <= a_hi[:, None] + 1e-15)
-    return np.max(np.where(inside, mags[None, :], 0.0), axis=1)
+    return fastest_poles_many([(model, controller)], [tau_spans])[0]
+
+
+def fastest_poles_many(pairs: Sequence[tuple[ActuatorModel, Controller]],
+                       tau_spans: Sequence) -> list[np.ndarray]:  # fmt: skip
+    """:func:`fastest_poles` of many ``(model, controller)`` pairs, each over its own spans,
+    the same numbers bit for bit: every model and law is packed once into one blob, the
+    windows and stencils are shared by the pairs on the same spring and gearbox (a Monte
+    Carlo's samples), and the eigenvalues of all the Jacobians of one size are one call."""
+    blob = Blob()
+    rows: dict[int, np.ndarray] = {}
+    windows: dict[tuple, tuple] = {}
+    stencils: dict[tuple, tuple] = {}
+    jobs = []
+    for (model, controller), spans in zip(pairs, tau_spans, strict=True):
+        spans = np.atleast_1d(np.asarray(spans, dtype=float))
+        law, held = controller.continuous, bool(controller.sampled)
+        wkey = (id(model.spring), spans.tobytes())
+        if wkey not in windows:
+            windows[wkey] = _window(model.spring, spans)
+        alpha = windows[wkey][0]
+        n = model.n_states if held else model.n_states + law.n_states
+        skey = (id(model.gearbox), wkey, model.n_states, n)
+        if skey not in stencils:
+            stencils[skey] = _stencil(model, law, alpha, held)
+        if id(model) not in rows:
+            rows[id(model)] = exact_rows(model.pack(blob))
+        if id(law) not in rows:
+            rows[id(law)] = law.pack(blob)
+        jobs.append((model, law, held, windows[wkey][1], stencils[skey]))
+    tables = blob.array()
+    J = []
+    for model, law, held, _, (X, Z, signals, h12) in jobs:
+        DS, OUT = np.zeros((X.shape[0], X.shape[1] + 1)), np.zeros((X.shape[0], 6))
+        hold = (held, 0.0, False, 0.0)  # as closed_loop_rows: a sampled law's command held at 0
+        closed_loop_batch(rows[id(model)], rows[id(law)], tables, X, Z, signals, hold,
+                          state_template(model.n_states), DS, OUT)  # fmt: skip
+        J.append(_jacobians(DS, h12))
+    mags = _largest_eigenvalues(J)
+    return [np.max(np.where(job[3], m[None, :], 0.0), axis=1)
+            for m, job in zip(mags, jobs, strict=True)]  # fmt: skip
+
+
+def _largest_eigenvalues(J: list[np.ndarray]) -> list[np.ndarray]:
+    """``max |eig|`` of each matrix of each stack in ``J``: one call per matrix size (LAPACK
+    takes the matrices one by one, so the numbers are those of a call per stack)."""
+    out: list[np.ndarray | None] = [None] * len(J)
+    for n in {j.shape[1] for j in J}:
+        which = [k for k, j in enumerate(J) if j.shape[1] == n]
+        mags = np.max(np.abs(np.linalg.eigvals(np.concatenate([J[k] for k in which]))), axis=1)
+        for k, m in zip(which, np.split(mags, np.cumsum([len(J[k]) for k in which])[:-1]),
+                        strict=True):  # fmt: skip
+            out[k] = m
+    return out
 
 
 def fastest_pole(model: ActuatorModel, controller: Controller, tau_span: float | None = None):

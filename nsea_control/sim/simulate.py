@@ -23,7 +23,7 @@ from ..model.layout import N_X_MAX, PF_SCENARIO
 from ..model.sensors import exact_rows
 from .channels import CHANNELS, channel_codes
 from .equilibrium import equilibrium_rows, equilibrium_state
-from .guard import RK4_STABLE_STEP, StepSizeError, fastest_poles
+from .guard import RK4_STABLE_STEP, StepSizeError, fastest_poles, fastest_poles_many
 from .integrator import (
     FL_ALPHA_MAX,
     FL_ALPHA_MIN,
@@ -48,6 +48,8 @@ METHODS = ("rk4", "solve_ivp")
 DEFAULT_RECORD = ("tau", "tau_ref", "current", "alpha")
 """Channels recorded unless told otherwise."""
 _CHUNK = 512
+_GUARD_BLOCK = 256
+"""(model, controller) pairs the step guard linearises in one go (memory: ~70 Jacobians each)."""
 
 
 @dataclass(frozen=True)
@@ -194,7 +196,9 @@ def _guesses(model: ActuatorModel, tau_ref: np.ndarray, q: np.ndarray, q_dot: np
 
 def _check_step(models, ctrls, dt: np.ndarray, tau_ref: Signal, n_steps: int) -> None:
     """The RK4 step guard over the torques the run can reach (2x the largest reference + 2 Nm,
-    in whole Nm), once per distinct (model, controller)."""
+    in whole Nm), once per distinct (model, controller), in blocks of :data:`_GUARD_BLOCK`
+    pairs linearised together (:func:`~.guard.fastest_poles_many`); the first pair in batch
+    order whose step is too large is refused."""
     B = len(models)
     t = np.linspace(0.0, 1.0, 65)[:, None] * (n_steps * dt)[None, :]
     refs = np.stack([np.broadcast_to(tau_ref(ti), (B,)) for ti in t])
@@ -202,14 +206,22 @@ def _check_step(models, ctrls, dt: np.ndarray, tau_ref: Signal, n_steps: int) ->
     groups: dict[tuple[int, int], list[int]] = {}
     for j in range(B):
         groups.setdefault((id(models[j]), id(ctrls[j])), []).append(j)
-    for idx in groups.values():
-        spans, inverse = np.unique(span[idx], return_inverse=True)
-        poles = fastest_poles(models[idx[0]], ctrls[idx[0]], spans)[inverse]
-        ratio = poles * dt[idx]
-        worst = int(np.argmax(ratio))
-        if ratio[worst] > RK4_STABLE_STEP:
-            j = idx[worst]
-            raise StepSizeError(float(dt[j]), float(poles[worst]), ctrls[j].name)
+    members = list(groups.values())
+    for start in range(0, len(members), _GUARD_BLOCK):
+        block = members[start : start + _GUARD_BLOCK]
+        spans = [np.unique(span[idx], return_inverse=True) for idx in block]
+        loops = [(models[idx[0]], ctrls[idx[0]]) for idx in block]
+        try:
+            poles_of = fastest_poles_many(loops, [s for s, _ in spans])
+        except Exception:  # pair by pair again: an earlier pair's refusal comes first
+            poles_of = [None] * len(block)
+        for idx, (s, inverse), loop, poles in zip(block, spans, loops, poles_of, strict=True):
+            poles = (fastest_poles(*loop, s) if poles is None else poles)[inverse]
+            ratio = poles * dt[idx]
+            worst = int(np.argmax(ratio))
+            if ratio[worst] > RK4_STABLE_STEP:
+                j = idx[worst]
+                raise StepSizeError(float(dt[j]), float(poles[worst]), ctrls[j].name)
 
 
 def _outputs(B, n_steps, record, record_every, step, fundamentals, dt) -> Outputs:
