@@ -206,10 +206,10 @@ def _check_step(models, ctrls, dt: np.ndarray, tau_ref: Signal, n_steps: int) ->
     groups: dict[tuple[int, int], list[int]] = {}
     for j in range(B):
         groups.setdefault((id(models[j]), id(ctrls[j])), []).append(j)
-    members = list(groups.values())
+    members, seen = list(groups.values()), {}
     for start in range(0, len(members), _GUARD_BLOCK):
         block = members[start : start + _GUARD_BLOCK]
-        spans = [np.unique(span[idx], return_inverse=True) for idx in block]
+        spans = [_unique_spans(span[idx], seen) for idx in block]
         loops = [(models[idx[0]], ctrls[idx[0]]) for idx in block]
         try:
             poles_of = fastest_poles_many(loops, [s for s, _ in spans])
@@ -222,6 +222,15 @@ def _check_step(models, ctrls, dt: np.ndarray, tau_ref: Signal, n_steps: int) ->
             if ratio[worst] > RK4_STABLE_STEP:
                 j = idx[worst]
                 raise StepSizeError(float(dt[j]), float(poles[worst]), ctrls[j].name)
+
+
+def _unique_spans(spans: np.ndarray, seen: dict) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(spans, return_inverse=True)``, once per distinct ``spans`` (the samples of
+    a Monte Carlo share their levels)."""
+    key = spans.tobytes()
+    if key not in seen:
+        seen[key] = np.unique(spans, return_inverse=True)
+    return seen[key]
 
 
 def _outputs(B, n_steps, record, record_every, step, fundamentals, dt) -> Outputs:
