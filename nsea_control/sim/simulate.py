@@ -213,7 +213,7 @@ def _check_step(models, ctrls, dt: np.ndarray, tau_ref: Signal, n_steps: int) ->
         loops = [(models[idx[0]], ctrls[idx[0]]) for idx in block]
         try:
             poles_of = fastest_poles_many(loops, [s for s, _ in spans])
-        except Exception:  # pair by pair again: an earlier pair's refusal comes first
+        except (np.linalg.LinAlgError, ValueError):  # pair by pair: the first one's error
             poles_of = [None] * len(block)
         for idx, (s, inverse), loop, poles in zip(block, spans, loops, poles_of, strict=True):
             poles = (fastest_poles(*loop, s) if poles is None else poles)[inverse]

@@ -1,0 +1,81 @@
+"""The RK4 step guard's poles: many (model, controller) pairs linearised together give each
+pair's own poles, and the 2 x 2 spectral radius in closed form is LAPACK's."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from nsea_control import load_config
+from nsea_control.build import actuator_model, controllers_from_config
+from nsea_control.sim.guard import (
+    _spectral_radius_2x2,
+    _window,
+    fastest_poles,
+    fastest_poles_many,
+    loop_jacobians,
+)
+
+
+def _poles_one_by_one(model, controller, spans):
+    """The guard's poles as written before the batching: every window's Jacobians from
+    :func:`loop_jacobians`, their eigenvalues from LAPACK."""
+    alpha, inside = _window(model.spring, np.atleast_1d(np.asarray(spans, dtype=float)))
+    J = loop_jacobians(model, controller, alpha, held=controller.sampled)
+    mags = np.max(np.abs(np.linalg.eigvals(J)), axis=1)
+    return np.max(np.where(inside, mags[None, :], 0.0), axis=1)
+
+
+@pytest.fixture(scope="module")
+def pairs():
+    """Loops on three plants (I_m spread as a Monte Carlo does), three laws and a sampled one,
+    each pair with spans of its own."""
+    cfg = load_config("paper_sim")
+    base = actuator_model(cfg)
+    models = [base, *(base.replace(motor=dataclasses.replace(base.motor, I_m=base.motor.I_m * f))
+                      for f in (0.8, 1.25))]  # fmt: skip
+    ctrls = list(controllers_from_config(cfg, ["gs", "low", "high"]).values())
+    ctrls.append(controllers_from_config(load_config("paper_sim", ["controller.sampled=true"]),
+                                         ["gs"])["gs"])  # fmt: skip
+    out = []
+    for i, m in enumerate(models):
+        for j, c in enumerate(ctrls):
+            out.append((m, c, [2.0 + i + j, 12.0, np.inf][: 1 + (i + j) % 3]))
+    return out
+
+
+def test_many_pairs_linearised_together_have_each_pairs_own_poles(pairs):
+    together = fastest_poles_many([(m, c) for m, c, _ in pairs], [s for *_, s in pairs])
+    assert len(together) == len(pairs)
+    for (m, c, spans), poles in zip(pairs, together, strict=True):
+        expected = _poles_one_by_one(m, c, spans)
+        assert poles.shape == expected.shape
+        np.testing.assert_allclose(poles, expected, rtol=1e-12)
+        np.testing.assert_array_equal(poles, fastest_poles(m, c, spans))  # not its neighbours'
+
+
+def test_the_poles_move_with_the_plant_and_the_law(pairs):
+    """A net for the batching: a pair that took another pair's model or law would not move."""
+    poles = fastest_poles_many([(m, c) for m, c, _ in pairs], [[np.inf]] * len(pairs))
+    values = np.array([float(p[0]) for p in poles]).reshape(3, 4)
+    assert np.all(np.abs(np.diff(values, axis=0)) > 1e-6 * values[1:])  # I_m changes them
+    assert np.all(np.abs(np.diff(values[:, :3], axis=1)) > 1e-6 * values[:, 1:3])  # laws too
+
+
+def test_the_spectral_radius_of_2x2_matrices_in_closed_form_is_lapacks():
+    rng = np.random.default_rng(3)
+    J = rng.standard_normal((4000, 2, 2))
+    J[:1000] *= 10.0 ** rng.uniform(-6, 6, (1000, 1, 1))  # any scale
+    J[1000:1500, 0, 1] = 0.0  # triangular: real eigenvalues on the diagonal
+    J[1500:2000, 1, 0] = -np.abs(J[1500:2000, 0, 1]) * 5.0  # complex pairs
+    J[2000:2001] = 0.0
+    J[2001:2002] = [[-3.0, 1.0], [0.0, -3.0]]  # a repeated eigenvalue
+    J[2002:2003] = [[0.0, 1.0], [-1e4, -2.0e2]]  # a stiff loop: well-damped pair
+    expected = np.max(np.abs(np.linalg.eigvals(J)), axis=1)
+    scale = np.max(np.abs(J.reshape(len(J), 4)), axis=1)
+    got = _spectral_radius_2x2(J)
+    assert np.all(np.abs(got - expected) <= 1e-12 * np.maximum(scale, 1e-300))
+    assert got[2000] == 0.0
+    assert got[2001] == pytest.approx(3.0, rel=1e-15)
