@@ -562,25 +562,36 @@ def test_the_analysis_is_handed_over_once_its_tests_are_found_before_they_are_me
 
 
 @pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="no fork: figures drawn here")
-def test_a_figure_submitted_early_is_drawn_before_the_rest_is_submitted(sine_log, tmp_path):
+def test_a_figure_submitted_early_is_drawn_before_the_rest_is_submitted(
+    sine_log, step_log, tmp_path
+):
     import time
 
     from nsea_control.commands._figures import FigureProcess, draw_figures
 
-    result = analyze_log(sine_log["path"])
+    first, second = analyze_log(step_log["path"]), analyze_log(sine_log["path"])
     early, late = tmp_path / "log.png", tmp_path / "bode.png"
     with FigureProcess() as figures:
-        figures.submit(result, [("plot_log_response", early)])
-        deadline = time.monotonic() + 120
+        figures.submit(first, [("plot_log_response", early)])
+        deadline = time.monotonic() + 60
         while not early.exists() and time.monotonic() < deadline:  # nothing else submitted
             time.sleep(0.02)
         assert early.exists()
-        figures.submit(result, [("plot_log_bode", late)])
+        figures.submit(second, [("plot_log_bode", late)])  # another object: read at its place
         figures.wait()
-    draw_figures(result, [("plot_log_response", tmp_path / "here_log.png"),
-                          ("plot_log_bode", tmp_path / "here_bode.png")])  # fmt: skip
+    draw_figures(first, [("plot_log_response", tmp_path / "here_log.png")])
+    draw_figures(second, [("plot_log_bode", tmp_path / "here_bode.png")])
     assert early.read_bytes() == (tmp_path / "here_log.png").read_bytes()
     assert late.read_bytes() == (tmp_path / "here_bode.png").read_bytes()
+
+
+def test_leaving_the_figure_block_without_waiting_still_writes_every_figure(step_log, tmp_path):
+    from nsea_control.commands._figures import FigureProcess
+
+    result = analyze_log(step_log["path"])
+    with FigureProcess() as figures:
+        figures.submit(result, [("plot_log_response", tmp_path / "log.png")])
+    assert (tmp_path / "log.png").stat().st_size > 10_000  # written when the block is left
 
 
 def test_the_command_imports_neither_matplotlib_nor_scipy_in_its_own_process(tmp_path):

@@ -10,7 +10,9 @@ import pytest
 
 from nsea_control import load_config
 from nsea_control.build import actuator_model, controllers_from_config
+from nsea_control.profile import scaled_profile
 from nsea_control.sim.guard import (
+    _largest_eigenvalues,
     _spectral_radius_2x2,
     _window,
     fastest_poles,
@@ -30,12 +32,15 @@ def _poles_one_by_one(model, controller, spans):
 
 @pytest.fixture(scope="module")
 def pairs():
-    """Loops on three plants (I_m spread as a Monte Carlo does), three laws and a sampled one,
-    each pair with spans of its own."""
+    """Loops on four paper plants (the inertia, the gearbox ratio or the spring changed, as a
+    Monte Carlo does) under three laws and a sampled one, and a 4-state actuator, each pair with
+    spans of its own."""
     cfg = load_config("paper_sim")
     base = actuator_model(cfg)
-    models = [base, *(base.replace(motor=dataclasses.replace(base.motor, I_m=base.motor.I_m * f))
-                      for f in (0.8, 1.25))]  # fmt: skip
+    lighter = dataclasses.replace(base.motor, I_m=base.motor.I_m * 0.8)
+    geared = dataclasses.replace(base.gearbox, n=base.gearbox.n * 1.1)
+    models = [base, base.replace(motor=lighter), base.replace(gearbox=geared),  # one spring
+              base.replace(spring=scaled_profile(base.spring, 1.3))]  # fmt: skip
     ctrls = list(controllers_from_config(cfg, ["gs", "low", "high"]).values())
     ctrls.append(controllers_from_config(load_config("paper_sim", ["controller.sampled=true"]),
                                          ["gs"])["gs"])  # fmt: skip
@@ -43,6 +48,8 @@ def pairs():
     for i, m in enumerate(models):
         for j, c in enumerate(ctrls):
             out.append((m, c, [2.0 + i + j, 12.0, np.inf][: 1 + (i + j) % 3]))
+    proto = load_config("prototype_200hz")  # a 4-state actuator: Jacobians of another size
+    out.insert(5, (actuator_model(proto), controllers_from_config(proto, ["gs"])["gs"], [5.0]))
     return out
 
 
@@ -57,9 +64,11 @@ def test_many_pairs_linearised_together_have_each_pairs_own_poles(pairs):
 
 
 def test_the_poles_move_with_the_plant_and_the_law(pairs):
-    """A net for the batching: a pair that took another pair's model or law would not move."""
-    poles = fastest_poles_many([(m, c) for m, c, _ in pairs], [[np.inf]] * len(pairs))
-    values = np.array([float(p[0]) for p in poles]).reshape(3, 4)
+    """A net for the batching: a pair that took another pair's model or law would not move
+    (rows: plant, inertia, gearbox, spring; columns: gs, low, high, sampled gs)."""
+    paper = [(m, c) for m, c, _ in pairs if m.n_states == 2]
+    poles = fastest_poles_many(paper, [[np.inf]] * len(paper))
+    values = np.array([float(p[0]) for p in poles]).reshape(4, 4)
     assert np.all(np.abs(np.diff(values, axis=0)) > 1e-6 * values[1:])  # I_m changes them
     assert np.all(np.abs(np.diff(values[:, :3], axis=1)) > 1e-6 * values[:, 1:3])  # laws too
 
@@ -67,7 +76,7 @@ def test_the_poles_move_with_the_plant_and_the_law(pairs):
 def test_the_spectral_radius_of_2x2_matrices_in_closed_form_is_lapacks():
     rng = np.random.default_rng(3)
     J = rng.standard_normal((4000, 2, 2))
-    J[:1000] *= 10.0 ** rng.uniform(-6, 6, (1000, 1, 1))  # any scale
+    J[:1000] *= 10.0 ** rng.uniform(-200, 200, (1000, 1, 1))  # any scale, squares overflowing
     J[1000:1500, 0, 1] = 0.0  # triangular: real eigenvalues on the diagonal
     J[1500:2000, 1, 0] = -np.abs(J[1500:2000, 0, 1]) * 5.0  # complex pairs
     J[2000:2001] = 0.0
@@ -79,3 +88,10 @@ def test_the_spectral_radius_of_2x2_matrices_in_closed_form_is_lapacks():
     assert np.all(np.abs(got - expected) <= 1e-12 * np.maximum(scale, 1e-300))
     assert got[2000] == 0.0
     assert got[2001] == pytest.approx(3.0, rel=1e-15)
+
+
+def test_non_finite_jacobians_go_to_lapack_which_refuses_them_as_before():
+    J = [np.array([[[0.0, 1.0], [np.nan, -2.0]]]), np.eye(2)[None] * 4.0]
+    with pytest.raises(np.linalg.LinAlgError):
+        _largest_eigenvalues(J)
+    np.testing.assert_array_equal(_largest_eigenvalues(J[1:])[0], [4.0])

@@ -66,16 +66,20 @@ def _start_drawing(target: Any, jobs: Sequence[Job], n_procs: int) -> tuple[dict
     children : dict
         Process id of each fork -> its jobs.
     failed : list of Job
-        The jobs drawn here that failed."""
+        The jobs that failed here or could not be forked."""
     if n_procs <= 1:
         try:
             draw_figures(target, jobs)
         except Exception:
             return {}, list(jobs)
         return {}, []
-    children = {}
+    children, failed = {}, []
     for job in jobs:
-        pid = os.fork()
+        try:
+            pid = os.fork()
+        except OSError:  # no process to spare: the main process draws it
+            failed.append(job)
+            continue
         if pid == 0:  # pragma: no cover - runs in the fork (coverage does not follow it)
             code = 1
             try:
@@ -84,7 +88,7 @@ def _start_drawing(target: Any, jobs: Sequence[Job], n_procs: int) -> tuple[dict
             finally:
                 os._exit(code)
         children[pid] = [job]
-    return children, []
+    return children, failed
 
 
 def _reap(children: dict) -> list[Job]:
@@ -122,10 +126,16 @@ def _serve(fd: int, conn) -> None:  # pragma: no cover - runs in the fork
             children, failed = {}, []
             continue
         offsets, jobs, n_procs = message
-        blobs = [os.pread(fd, n, at) for at, n in offsets]
-        started, lost = _start_drawing(pickle.loads(blobs[0], buffers=blobs[1:]), jobs, n_procs)
+        try:
+            blobs = [os.pread(fd, n, at) for at, n in offsets]
+            target = pickle.loads(blobs[0], buffers=blobs[1:])
+        except Exception:  # what cannot be read here is drawn by the main process
+            failed += jobs
+            continue
+        started, lost = _start_drawing(target, jobs, n_procs)
         children.update(started)
         failed += lost
+    _reap(children)  # told to stop without waiting: no fork outlives this process
 
 
 _WAIT = "wait"
@@ -193,8 +203,8 @@ class FigureProcess:
                 self._at += len(blob)
             self._file.flush()
             self._conn.send((offsets, jobs, 2 if _cores() > 1 else 1))
-        except (OSError, pickle.PicklingError, TypeError, AttributeError):
-            self._kill()  # not picklable, or the process is gone: drawn here by wait()
+        except Exception:  # not picklable (any of pickle's errors), or the process is gone:
+            self._kill()  # drawn here by wait(), never a failed analysis
 
     def wait(self) -> None:
         """Return when every submitted figure is written (those the figure processes could not
@@ -245,7 +255,9 @@ class FigureProcess:
             self._file = None
 
     def __exit__(self, *exc) -> None:
-        self._pending = []
         if exc[0] is not None:
+            self._pending = []
             self._kill()  # the run failed: its figures are not wanted
+        else:
+            self.wait()  # every figure written before whatever publishes them
         self._close()

@@ -423,5 +423,6 @@ def integrate(bt: Batch, out: Outputs, n_steps: int, state_size: int, workers: i
 
 
 def kernel(state_size: int):
-    """The compiled parallel kernel for a state size (for cache and timing checks)."""
+    """The compiled kernel of a state size (for cache and timing checks). It does not apply
+    :func:`kernel_size`: the 4-slot kernel ignores the samples of a batch that samples."""
     return _KERNELS[state_size]
