@@ -16,15 +16,14 @@ from nsea_control import Config, load_config, lqr_sweep
 
 WARM = Path(__file__).with_name("_warm.py")
 WARM_PARTS = 2
-WARM_MARKERS = ("sim_*/integrator._integrate4-*.nbi", "sim_*/integrator._integrate8-*.nbi")
-"""Index files of the compiled cache whose presence means the kernels were compiled already."""
+WARM_SIZES = (4, 8)
+"""State sizes of the kernels whose presence in the compiled cache means the warm-up ran."""
 
 
 def _cache_is_cold() -> bool:
-    from nsea_control._jit import cache_dir
+    from nsea_control.sim.integrator import kernel_is_cached
 
-    folder = cache_dir()
-    return not all(any(folder.glob(marker)) for marker in WARM_MARKERS)
+    return not all(kernel_is_cached(size) for size in WARM_SIZES)
 
 
 def pytest_sessionstart(session):

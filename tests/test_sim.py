@@ -434,3 +434,37 @@ def test_a_batch_that_samples_runs_on_the_kernel_with_the_sample_hooks(model, pa
     every = round(1.0 / (sampled["gs"].rate_hz * 1e-4))
     changes = np.count_nonzero(np.diff(res.current[0]))  # the command is held between samples
     assert 0 < changes <= 600 // every + 1
+
+
+def test_a_first_run_says_once_on_stderr_that_it_compiles_the_simulator(monkeypatch, capsys):
+    import importlib
+
+    sim_module = importlib.import_module("nsea_control.sim.simulate")
+    monkeypatch.setattr(sim_module, "_SAID_COMPILING", set())
+    monkeypatch.setattr(sim_module, "kernel_is_cached", lambda size: False)
+    sim_module._say_if_compiling(4)
+    sim_module._say_if_compiling(4)
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.count("compiling the simulator") == 1
+    monkeypatch.setattr(sim_module, "kernel_is_cached", lambda size: True)
+    sim_module._say_if_compiling(8)
+    assert capsys.readouterr().err == ""
+
+
+def test_a_kernel_counts_as_cached_when_compiled_here_or_indexed_on_disk(
+    model, ctrls, tmp_path, monkeypatch
+):
+    import numba
+
+    from nsea_control.sim.integrator import kernel, kernel_is_cached
+
+    simulate(model, ctrls["gs"], StepSignal(0.0, 1.0, 0.01), n_steps=10, dt=1e-4)
+    assert kernel_is_cached(4)  # compiled (or loaded) in this process
+    if kernel(16).signatures:
+        pytest.skip("the 16-slot kernel was compiled in this process")
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    assert not kernel_is_cached(16)
+    (tmp_path / "sim_0123").mkdir()
+    (tmp_path / "sim_0123" / "integrator._integrate16-380.py311.nbi").write_bytes(b"")
+    assert kernel_is_cached(16)

@@ -28,6 +28,7 @@ import itertools
 import math
 import os
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -89,6 +90,7 @@ __all__ = [
     "Batch",
     "Outputs",
     "integrate",
+    "kernel_is_cached",
     "kernel_size",
 ]
 
@@ -420,6 +422,18 @@ def integrate(bt: Batch, out: Outputs, n_steps: int, state_size: int, workers: i
                 for lo, hi in itertools.pairwise(edges) if hi > lo]  # fmt: skip
         for job in jobs:
             job.result()
+
+
+def kernel_is_cached(state_size: int) -> bool:
+    """Whether the kernel of ``state_size`` is compiled in this process or in the disk cache
+    (numba's index file of it exists)."""
+    import numba
+
+    kern = _KERNELS[state_size]
+    if kern.signatures:
+        return True
+    name = kern.py_func.__name__
+    return any(Path(numba.config.CACHE_DIR).glob(f"sim_*/integrator.{name}-*.nbi"))
 
 
 def kernel(state_size: int):

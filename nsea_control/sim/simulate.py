@@ -37,6 +37,7 @@ from .integrator import (
     Batch,
     Outputs,
     integrate,
+    kernel_is_cached,
 )
 from .online import N_FUND, N_STEP_ACC, fundamental_phasor, step_figures
 from .result import SimulationResult
@@ -262,6 +263,24 @@ def _outputs(B, n_steps, record, record_every, step, fundamentals, dt) -> Output
     )  # fmt: skip
 
 
+_SAID_COMPILING: set[int] = set()
+
+
+def _say_if_compiling(size: int) -> None:
+    """One line on stderr, once per process, when the simulator is about to be compiled (the
+    first run after an install or an upgrade): a minute without output looks like a hang."""
+    if size in _SAID_COMPILING or kernel_is_cached(size):
+        return
+    import sys
+
+    import numba
+
+    _SAID_COMPILING.add(size)
+    print(f"nsea: compiling the simulator for this machine (the first run after installing or "
+          f"upgrading; a minute or two, once: cached in {numba.config.CACHE_DIR})",
+          file=sys.stderr, flush=True)  # fmt: skip
+
+
 def _run_chunks(batch: Batch, out: Outputs, n_steps: int, size: int, progress: bool) -> None:
     B = batch.dt.size
     starts = list(range(0, B, _CHUNK))
@@ -402,9 +421,11 @@ def simulate(
                                   x0=x0, record=record or CHANNELS[:4], record_every=record_every,
                                   step=step, fundamentals=fundamentals, labels=labels,
                                   keys=ids)  # fmt: skip
+    size = len(state_template(max(m.n_states for m in models)))
+    if progress:
+        _say_if_compiling(size)
     _check_step(models, ctrls, dt_arr, tau_ref, n_steps)
     batch = _pack_batch(models, ctrls, tau_ref, motion, dt_arr, x0, ids=ids)
-    size = len(state_template(max(m.n_states for m in models)))
     out = _outputs(B, n_steps, record, record_every, step, fundamentals, dt_arr)
     _run_chunks(batch, out, n_steps, size, progress)
     return _result(out, batch, n_steps, labels, fundamentals)
