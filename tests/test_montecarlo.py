@@ -376,6 +376,38 @@ def test_a_bode_step_too_long_for_a_sample_is_refused_before_running_naming_the_
         montecarlo_study(cfg, 4, seed=1, studies="step,nyquist")
 
 
+def test_the_refused_sample_is_named_by_its_index_in_the_run_whatever_block_it_is_in(
+    monkeypatch,
+):
+    """The bode check linearises the samples' loops in blocks: the sample it names is the
+    first whose fastest pole is too fast for the step, counted over the whole run (here the
+    step lies between the samples' poles, so that a later sample is the first refused)."""
+    from nsea_control.sim import RK4_STABLE_STEP
+    from nsea_control.sim.guard import fastest_poles
+    from nsea_control.studies import montecarlo as mc
+
+    base = ["uncertainty.I_m_rel=0.2", "experiments.step.controllers=['low']",
+            "experiments.tracking.n_freqs=4"]  # fmt: skip
+    cfg = _config(*base)
+    factors = mc.draw_factors(cfg, 6, 1)
+    tp = cfg.tracking
+    spans = np.ceil(2.0 * (np.abs(np.asarray(tp.offsets_Nm)) + tp.amplitude_Nm) + 2)
+    poles = np.array([float(np.max(fastest_poles(p.model, p.controller, spans)))
+                      for p in mc._sample_plants(cfg, factors)])  # fmt: skip
+    fastest, second = np.sort(poles)[::-1][:2]
+    step = float(RK4_STABLE_STEP / np.sqrt(fastest * second))  # too large for the fastest only
+    cfg = _config(*base, f"simulation.sine_max_dt_s={step!r}")
+    ctrl = mc._sample_plants(cfg, factors[:1])[0].controller
+    freqs = np.asarray(cfg.tracking.freqs(), dtype=float)
+    dt = float(np.max(mc._sine_grid(cfg, freqs, [ctrl] * freqs.size)[0]))
+    assert second * dt <= RK4_STABLE_STEP < fastest * dt
+    expected = int(np.argmax(poles))
+    assert expected > 1
+    monkeypatch.setattr(mc, "_GUARD_BLOCK", 2)  # the refused sample in a later block
+    with pytest.raises(ConfigError, match=rf"simulation.sine_max_dt_s: sample {expected}: "):
+        montecarlo_study(cfg, 6, seed=1, studies="step,bode")
+
+
 def test_a_deflection_offset_moves_the_rest_state_where_the_rest_equation_puts_it():
     """A zero error d of the deflection reading: at rest ``g n i = tau(alpha)`` and the law reads
     ``tau(alpha + d)``, so ``tau(alpha) = g n (N_FF r - N1 tau(alpha + d))``, solved here for
