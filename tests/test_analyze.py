@@ -522,7 +522,7 @@ def test_figures_a_failed_figure_process_could_not_draw_are_drawn_here(
 
     drawn = _recording_draw(monkeypatch)
 
-    def fail(target, jobs, n_procs):  # runs in the figure process
+    def fail(target, jobs, fork):  # runs in the figure process
         if failure == "hangs":
             time.sleep(60)
         os._exit(3)

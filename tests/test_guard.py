@@ -95,3 +95,39 @@ def test_non_finite_jacobians_go_to_lapack_which_refuses_them_as_before():
     with pytest.raises(np.linalg.LinAlgError):
         _largest_eigenvalues(J)
     np.testing.assert_array_equal(_largest_eigenvalues(J[1:])[0], [4.0])
+
+
+def test_pairs_checked_in_blocks_have_the_poles_of_each_pair_alone(pairs, monkeypatch):
+    from nsea_control.sim import guard
+
+    monkeypatch.setattr(guard, "GUARD_BLOCK", 3)  # blocks of 3, the last one short
+    loops, spans = [(m, c) for m, c, _ in pairs], [s for *_, s in pairs]
+    got = list(guard.iter_fastest_poles(loops, spans))
+    assert len(got) == len(pairs)
+    for (m, c), s, poles in zip(loops, spans, got, strict=True):
+        np.testing.assert_array_equal(poles, fastest_poles(m, c, s))
+
+
+def test_a_block_lapack_refuses_is_redone_pair_by_pair_so_the_refusal_comes_at_its_pair(
+    pairs, monkeypatch
+):
+    from nsea_control.sim import guard
+
+    loops, spans = [(m, c) for m, c, _ in pairs[:3]], [s for *_, s in pairs[:3]]
+    first = fastest_poles(*loops[0], spans[0])
+    many = guard.fastest_poles_many
+
+    def refused(*args):
+        raise np.linalg.LinAlgError("Array must not contain infs or NaNs")
+
+    def one(model, controller, s):  # the second pair's Jacobian is the non-finite one
+        if (model, controller) == loops[1]:
+            refused()
+        return many([(model, controller)], [s])[0]
+
+    monkeypatch.setattr(guard, "fastest_poles_many", refused)
+    monkeypatch.setattr(guard, "fastest_poles", one)
+    poles = guard.iter_fastest_poles(loops, spans)
+    np.testing.assert_array_equal(next(poles), first)  # the pair before it is still checked
+    with pytest.raises(np.linalg.LinAlgError):
+        next(poles)

@@ -382,7 +382,7 @@ def test_the_refused_sample_is_named_by_its_index_in_the_run_whatever_block_it_i
     """The bode check linearises the samples' loops in blocks: the sample it names is the
     first whose fastest pole is too fast for the step, counted over the whole run (here the
     step lies between the samples' poles, so that a later sample is the first refused)."""
-    from nsea_control.sim import RK4_STABLE_STEP
+    from nsea_control.sim import RK4_STABLE_STEP, guard
     from nsea_control.sim.guard import fastest_poles
     from nsea_control.studies import montecarlo as mc
 
@@ -403,7 +403,7 @@ def test_the_refused_sample_is_named_by_its_index_in_the_run_whatever_block_it_i
     assert second * dt <= RK4_STABLE_STEP < fastest * dt
     expected = int(np.argmax(poles))
     assert expected > 1
-    monkeypatch.setattr(mc, "_GUARD_BLOCK", 2)  # the refused sample in a later block
+    monkeypatch.setattr(guard, "GUARD_BLOCK", 2)  # the refused sample in a later block
     with pytest.raises(ConfigError, match=rf"simulation.sine_max_dt_s: sample {expected}: "):
         montecarlo_study(cfg, 6, seed=1, studies="step,bode")
 

@@ -57,9 +57,10 @@ def _cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _start_drawing(target: Any, jobs: Sequence[Job], n_procs: int) -> tuple[dict, list[Job]]:
-    """Draw ``jobs``: each in a fork of this process when ``n_procs`` > 1 (returned, not
-    waited for, so that a later submission starts at once), else here, one after the other.
+def _start_drawing(target: Any, jobs: Sequence[Job], fork: bool) -> tuple[dict, list[Job]]:
+    """Draw ``jobs``: each in a fork of this process with ``fork`` (a machine of two cores or
+    more; the forks are returned, not waited for, so that a later submission starts at once),
+    else here, one after the other.
 
     Returns
     -------
@@ -67,7 +68,7 @@ def _start_drawing(target: Any, jobs: Sequence[Job], n_procs: int) -> tuple[dict
         Process id of each fork -> its jobs.
     failed : list of Job
         The jobs that failed here or could not be forked."""
-    if n_procs <= 1:
+    if not fork:
         try:
             draw_figures(target, jobs)
         except Exception:
@@ -125,14 +126,14 @@ def _serve(fd: int, conn) -> None:  # pragma: no cover - runs in the fork
             conn.send(failed + _reap(children))
             children, failed = {}, []
             continue
-        offsets, jobs, n_procs = message
+        offsets, jobs, fork = message
         try:
             blobs = [os.pread(fd, n, at) for at, n in offsets]
             target = pickle.loads(blobs[0], buffers=blobs[1:])
         except Exception:  # what cannot be read here is drawn by the main process
             failed += jobs
             continue
-        started, lost = _start_drawing(target, jobs, n_procs)
+        started, lost = _start_drawing(target, jobs, fork)
         children.update(started)
         failed += lost
     _reap(children)  # told to stop without waiting: no fork outlives this process
@@ -202,7 +203,7 @@ class FigureProcess:
                 offsets.append((self._at, len(blob)))
                 self._at += len(blob)
             self._file.flush()
-            self._conn.send((offsets, jobs, 2 if _cores() > 1 else 1))
+            self._conn.send((offsets, jobs, _cores() > 1))
         except Exception:  # not picklable (any of pickle's errors), or the process is gone:
             self._kill()  # drawn here by wait(), never a failed analysis
 

@@ -28,6 +28,7 @@ __all__ = [
     "fastest_pole",
     "fastest_poles",
     "fastest_poles_many",
+    "iter_fastest_poles",
     "loop_jacobians",
 ]
 
@@ -165,11 +166,32 @@ def fastest_poles_many(pairs: Sequence[tuple[ActuatorModel, Controller]],
             for m, job in zip(mags, jobs, strict=True)]  # fmt: skip
 
 
+GUARD_BLOCK = 256
+"""Pairs :func:`iter_fastest_poles` linearises in one go (memory: about 70 Jacobians each)."""
+
+
+def iter_fastest_poles(pairs: Sequence[tuple[ActuatorModel, Controller]], tau_spans: Sequence):
+    """:func:`fastest_poles` of each pair, in order, computed :data:`GUARD_BLOCK` pairs at a
+    time (:func:`fastest_poles_many`). A block that LAPACK refuses (a non-finite Jacobian) is
+    computed pair by pair, so that the refusal comes at the pair that causes it, after the
+    pairs before it were yielded (and checked by the caller)."""
+    for start in range(0, len(pairs), GUARD_BLOCK):
+        block, spans = pairs[start : start + GUARD_BLOCK], tau_spans[start : start + GUARD_BLOCK]
+        try:
+            poles = fastest_poles_many(block, spans)
+        except (np.linalg.LinAlgError, ValueError):
+            poles = None
+        for k, (pair, s) in enumerate(zip(block, spans, strict=True)):
+            yield fastest_poles(*pair, s) if poles is None else poles[k]
+
+
 def _largest_eigenvalues(J: list[np.ndarray]) -> list[np.ndarray]:
     """``max |eig|`` of each matrix of each stack in ``J``: one LAPACK call per matrix size
     (it takes the matrices one by one, so the numbers are those of a call per stack); 2 x 2
     matrices (two-state loops: a current-source drive under a static law) in closed form
-    (:func:`_spectral_radius_2x2`, within 1e-13 of LAPACK and 6x faster) when finite."""
+    (:func:`_spectral_radius_2x2`, 6x faster, within 1e-12 of the largest entry of LAPACK's,
+    tested; near a double pole, where both are ill-conditioned, they differ by up to about
+    1e-8 relative) when finite."""
     out: list[np.ndarray | None] = [None] * len(J)
     for n in {j.shape[1] for j in J}:
         which = [k for k, j in enumerate(J) if j.shape[1] == n]

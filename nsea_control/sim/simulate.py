@@ -23,7 +23,7 @@ from ..model.layout import N_X_MAX, PF_SCENARIO
 from ..model.sensors import exact_rows
 from .channels import CHANNELS, channel_codes
 from .equilibrium import equilibrium_rows, equilibrium_state
-from .guard import RK4_STABLE_STEP, StepSizeError, fastest_poles, fastest_poles_many
+from .guard import RK4_STABLE_STEP, StepSizeError, iter_fastest_poles
 from .integrator import (
     FL_ALPHA_MAX,
     FL_ALPHA_MIN,
@@ -49,8 +49,6 @@ METHODS = ("rk4", "solve_ivp")
 DEFAULT_RECORD = ("tau", "tau_ref", "current", "alpha")
 """Channels recorded unless told otherwise."""
 _CHUNK = 512
-_GUARD_BLOCK = 256
-"""(model, controller) pairs the step guard linearises in one go (memory: ~70 Jacobians each)."""
 
 
 @dataclass(frozen=True)
@@ -197,9 +195,9 @@ def _guesses(model: ActuatorModel, tau_ref: np.ndarray, q: np.ndarray, q_dot: np
 
 def _check_step(models, ctrls, dt: np.ndarray, tau_ref: Signal, n_steps: int) -> None:
     """The RK4 step guard over the torques the run can reach (2x the largest reference + 2 Nm,
-    in whole Nm), once per distinct (model, controller), in blocks of :data:`_GUARD_BLOCK`
-    pairs linearised together (:func:`~.guard.fastest_poles_many`); the first pair in batch
-    order whose step is too large is refused."""
+    in whole Nm), once per distinct (model, controller), the pairs linearised together in
+    blocks (:func:`~.guard.iter_fastest_poles`); the first pair in batch order whose step is too
+    large is refused."""
     B = len(models)
     t = np.linspace(0.0, 1.0, 65)[:, None] * (n_steps * dt)[None, :]
     refs = np.stack([np.broadcast_to(tau_ref(ti), (B,)) for ti in t])
@@ -208,21 +206,16 @@ def _check_step(models, ctrls, dt: np.ndarray, tau_ref: Signal, n_steps: int) ->
     for j in range(B):
         groups.setdefault((id(models[j]), id(ctrls[j])), []).append(j)
     members, seen = list(groups.values()), {}
-    for start in range(0, len(members), _GUARD_BLOCK):
-        block = members[start : start + _GUARD_BLOCK]
-        spans = [_unique_spans(span[idx], seen) for idx in block]
-        loops = [(models[idx[0]], ctrls[idx[0]]) for idx in block]
-        try:
-            poles_of = fastest_poles_many(loops, [s for s, _ in spans])
-        except (np.linalg.LinAlgError, ValueError):  # pair by pair: the first one's error
-            poles_of = [None] * len(block)
-        for idx, (s, inverse), loop, poles in zip(block, spans, loops, poles_of, strict=True):
-            poles = (fastest_poles(*loop, s) if poles is None else poles)[inverse]
-            ratio = poles * dt[idx]
-            worst = int(np.argmax(ratio))
-            if ratio[worst] > RK4_STABLE_STEP:
-                j = idx[worst]
-                raise StepSizeError(float(dt[j]), float(poles[worst]), ctrls[j].name)
+    spans = [_unique_spans(span[idx], seen) for idx in members]
+    loops = [(models[idx[0]], ctrls[idx[0]]) for idx in members]
+    every = iter_fastest_poles(loops, [s for s, _ in spans])
+    for idx, (_, inverse), poles in zip(members, spans, every, strict=True):
+        poles = poles[inverse]
+        ratio = poles * dt[idx]
+        worst = int(np.argmax(ratio))
+        if ratio[worst] > RK4_STABLE_STEP:
+            j = idx[worst]
+            raise StepSizeError(float(dt[j]), float(poles[worst]), ctrls[j].name)
 
 
 def _unique_spans(spans: np.ndarray, seen: dict) -> tuple[np.ndarray, np.ndarray]:

@@ -41,7 +41,7 @@ from ..model.sensors import Sensors
 from ..params import SPREAD_SUPPORT, Config
 from ..profile import Profile, scaled_profile
 from ..sim import RK4_STABLE_STEP, StepSignal, StepSpec, simulate
-from ..sim.guard import fastest_poles, fastest_poles_many
+from ..sim.guard import iter_fastest_poles
 from .executor import Scheduler, parse_scheduler, run_chunks
 
 __all__ = [
@@ -78,8 +78,6 @@ the loop diverged), resonance peak ``max |G| / |G(f_min)|`` [dB], ``ok`` (1: eve
 stayed finite and inside the spring's range)."""
 STUDIES = ("step", "bode")
 """The studies a Monte Carlo run can make of every sample."""
-_GUARD_BLOCK = 256
-"""Samples' loops the bode study's step check linearises in one go."""
 _UNITS = {"rise_time_s": "s", "settling_time_s": "s", "overshoot_pct": "%",
           "steady_state_error_Nm": "Nm"}  # fmt: skip
 
@@ -324,26 +322,19 @@ def _check_bode(config: Config, factors: np.ndarray) -> None:
     plants = _sample_plants(config, factors)
     steps = {id(c): float(np.max(_sine_grid(config, freqs, [c] * freqs.size)[0]))
              for c in {id(p.controller): p.controller for p in plants}.values()}  # fmt: skip
-    for start in range(0, len(plants), _GUARD_BLOCK):  # the samples' loops linearised together
-        block = plants[start : start + _GUARD_BLOCK]
-        try:
-            poles = fastest_poles_many([(p.model, p.controller) for p in block],
-                                       [spans] * len(block))  # fmt: skip
-        except (np.linalg.LinAlgError, ValueError):  # plant by plant: the first one's error
-            poles = [None] * len(block)
-        for j, (p, pole) in enumerate(zip(block, poles, strict=True), start):
-            dt = steps[id(p.controller)]
-            pole = fastest_poles(p.model, p.controller, spans) if pole is None else pole
-            pole = float(np.max(pole))
-            if pole * dt > RK4_STABLE_STEP:
-                raise ConfigError(
-                    "simulation.sine_max_dt_s",
-                    f"sample {j // len(config.step.controllers)}: the bode study's {dt:.3g} s "
-                    f"step is too large for fixed-step RK4 on controller '{p.controller.name}', "
-                    f"whose fastest closed-loop pole is {pole:.4g} rad/s",
-                    f"sine_max_dt_s <= {RK4_STABLE_STEP / pole:.3g} s",
-                    config.origin("simulation.sine_max_dt_s"),
-                )
+    every = iter_fastest_poles([(p.model, p.controller) for p in plants], [spans] * len(plants))
+    for j, (p, poles) in enumerate(zip(plants, every, strict=True)):  # linearised in blocks
+        dt = steps[id(p.controller)]
+        pole = float(np.max(poles))
+        if pole * dt > RK4_STABLE_STEP:
+            raise ConfigError(
+                "simulation.sine_max_dt_s",
+                f"sample {j // len(config.step.controllers)}: the bode study's {dt:.3g} s step "
+                f"is too large for fixed-step RK4 on controller '{p.controller.name}', whose "
+                f"fastest closed-loop pole is {pole:.4g} rad/s",
+                f"sine_max_dt_s <= {RK4_STABLE_STEP / pole:.3g} s",
+                config.origin("simulation.sine_max_dt_s"),
+            )
 
 
 def _rank_correlation(x: np.ndarray, values: np.ndarray) -> float:
