@@ -2,9 +2,10 @@
 
 ``python tests/_warm.py PART`` runs small studies that reach every compiled specialisation
 the suite uses: part 0 the paper's two-state plant under continuous laws (exact, fit and LUT:
-the continuous-only kernel), part 1 the four-state actuator of ``prototype_200hz`` (current
-loop, encoders, noise, friction) and then the paper's plant sampled, which runs on the same
-kernel (:func:`nsea_control.sim.integrator.kernel_size`).
+the paper's kernel), part 1 the four-state actuator of ``prototype_200hz`` (current loop,
+encoders, noise, friction) and then the paper's plant sampled, which runs on the same generic
+kernel as every composition off the paper's
+(:func:`nsea_control.sim.integrator.kernel_size`).
 ``conftest.py`` starts both parts side by side, one per core, so that each specialisation is
 compiled once instead of once in every xdist worker that needs it first.
 """

@@ -4,6 +4,7 @@ controller; convergence order; flags; zero-order hold; batching; caching."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -20,7 +21,7 @@ from nsea_control.build import (
     profile_from_config,
     scheduled_controller,
 )
-from nsea_control.model import ActuatorModel, ViscousFriction
+from nsea_control.model import ActuatorModel, ImposedMotion, ViscousFriction
 from nsea_control.profile import SinhProfile
 from nsea_control.sim import (
     SineSignal,
@@ -410,16 +411,97 @@ def _outputs_equal(a, b) -> None:
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
-def test_the_continuous_only_kernel_gives_the_numbers_of_the_kernel_with_sample_hooks(model, ctrls):
-    from nsea_control.sim.integrator import _KERNELS, kernel_size
+def _both_kernels(bt, outputs, n_steps):
+    """``bt`` integrated on the paper's kernel and on the generic one (size 8)."""
+    from nsea_control.sim.integrator import _KERNELS
 
-    bt, outputs = _packed(model, [ctrls["gs"], ctrls["low"], ctrls["high"]], 600, 1e-4)
+    paper, generic = outputs(), outputs()
+    B = bt.dt.size
+    _KERNELS[4](bt, paper, n_steps, 0, B)
+    _KERNELS[8](bt, generic, n_steps, 0, B)
+    return paper, generic
+
+
+def test_the_papers_kernel_gives_the_numbers_of_the_generic_kernel(model, ctrls):
+    """Every law the paper's kernel runs (exact, fixed, fit, LUT), bit for bit: folding the
+    composition into the code and the zero padding of the generic kernel change no number."""
+    from nsea_control.sim.integrator import kernel_size
+
+    laws = [scheduled_controller(load_config("paper_sim", [f"controller.schedule='{law}'"]))
+            for law in ("fit", "lut")]  # fmt: skip
+    bt, outputs = _packed(model, [ctrls["gs"], ctrls["low"], ctrls["high"], *laws], 600, 1e-4)
     assert kernel_size(bt, 4) == 4
-    lean, full = outputs(), outputs()
-    _KERNELS[4](bt, lean, 600, 0, 3)
-    _KERNELS[8](bt, full, 600, 0, 3)
-    _outputs_equal(lean, full)  # bit for bit: the padding slots change nothing
-    assert np.all(np.isfinite(lean.rec))
+    paper, generic = _both_kernels(bt, outputs, 600)
+    _outputs_equal(paper, generic)
+    assert np.all(np.isfinite(paper.rec))
+
+
+def test_the_papers_kernel_takes_an_imposed_output_motion_as_the_generic_kernel_does(model, ctrls):
+    from nsea_control.sim.simulate import _outputs, _pack_batch
+
+    imposed = model.replace(output=ImposedMotion())
+    motion = SineVelocityMotion(np.array([0.5, 2.0]), np.array([2.0, 7.0]))
+    dts = np.full(2, 1e-4)
+    held = StepSignal(np.ones(2), np.ones(2), 0.0)
+    bt = _pack_batch([imposed] * 2, [ctrls["gs"], ctrls["low"]], held, motion, dts, None,
+                     ids=np.arange(2))  # fmt: skip
+    outputs = lambda: _outputs(2, 800, ("tau", "q_dot"), 10, None, None, dts)  # noqa: E731
+    paper, generic = _both_kernels(bt, outputs, 800)
+    _outputs_equal(paper, generic)
+    assert np.ptp(paper.rec[:, 1]) > 0.5  # the output moved
+
+
+def test_the_papers_kernel_folds_exactly_the_slots_it_declares():
+    from nsea_control.controllers.layout import N_CF
+    from nsea_control.model.layout import N_PF
+    from nsea_control.sim.integrator import PAPER_LAW, PAPER_PLANT, paper_rows_eval
+
+    pf, cf = np.full(N_PF, np.nan), np.full(N_CF, np.nan)
+    paper_rows_eval(pf, cf)
+    for row, spec in ((pf, PAPER_PLANT), (cf, PAPER_LAW)):
+        folded = {slot: values[0] for slot, values in spec}
+        assert np.flatnonzero(~np.isnan(row)).tolist() == sorted(folded)
+        assert all(row[slot] == value for slot, value in folded.items())
+
+
+@pytest.mark.parametrize("change", ["friction", "spring", "efficiency", "backlash", "encoders",
+                                    "belief", "pid", "mixed"])  # fmt: skip
+def test_a_batch_off_the_papers_composition_runs_on_the_generic_kernel(model, ctrls, change):
+    from nsea_control.build import pid_controller
+    from nsea_control.model import Gearbox, Sensors, StribeckFriction
+    from nsea_control.profile import HermiteProfile
+    from nsea_control.sim.integrator import kernel_size
+
+    gs, n, R_m = ctrls["gs"], model.gearbox.n, model.friction.R_m
+    table = HermiteProfile.tabulated(model.spring, 65)
+    variant = {
+        "friction": (model.replace(friction=StribeckFriction(R_m=R_m, tau_c=0.01, tau_s=0.02,
+                                                             w_s=1.0, w_eps=0.1)), gs),
+        "spring": (model.replace(spring=table), gs),
+        "efficiency": (model.replace(gearbox=Gearbox(n=n, efficiency=0.9)), gs),
+        "backlash": (model.replace(gearbox=Gearbox(n=n, backlash=1e-3)), gs),
+        "encoders": (model.replace(sensors=Sensors(motor_cpr=4096, output_cpr=16384)), gs),
+        "belief": (model, dataclasses.replace(gs, profile=table)),
+        "pid": (model, pid_controller(load_config("paper_sim"))),
+        "mixed": (model, gs),
+    }[change]  # fmt: skip
+    m, c = variant
+    if change == "mixed":  # one paper scenario beside one off it
+        m2 = model.replace(friction=StribeckFriction(R_m=R_m, tau_c=0.01, tau_s=0.02, w_s=1.0,
+                                                     w_eps=0.1))  # fmt: skip
+        models, controllers = [model, m2], [gs, gs]
+    else:
+        models, controllers = [m], [c]
+    from nsea_control.sim.signals import FixedMotion
+    from nsea_control.sim.simulate import _pack_batch
+
+    B = len(models)
+    bt = _pack_batch(models, controllers, StepSignal(np.zeros(B), np.ones(B), 0.01),
+                     FixedMotion(), np.full(B, 1e-4), None, ids=np.arange(B))  # fmt: skip
+    assert kernel_size(bt, 4) == 8
+    paper = _pack_batch([model], [gs], StepSignal(np.zeros(1), np.ones(1), 0.01), FixedMotion(),
+                        np.full(1, 1e-4), None, ids=np.arange(1))  # fmt: skip
+    assert kernel_size(paper, 4) == 4
 
 
 def test_a_batch_that_samples_runs_on_the_kernel_with_the_sample_hooks(model, paper_config):

@@ -33,7 +33,15 @@ from .base import Controller
 from .laws import GAIN_F, gain_eval, pack_gain
 from .layout import CF_LAW, KIND_LQR
 
-__all__ = ["LAWS", "LQR_END", "FixedGainLQR", "GainScheduledLQR", "lqr_current"]
+__all__ = [
+    "LAWS",
+    "LQR_END",
+    "LQR_FF_SCHEDULED",
+    "LQR_N1_FORM",
+    "FixedGainLQR",
+    "GainScheduledLQR",
+    "lqr_current",
+]
 
 LAWS = ("exact", "fit", "lut")
 """N2(k) laws of the scheduled controller: the exact LQR law, the fitted law, the table."""
@@ -44,6 +52,10 @@ _N2 = CF_LAW + 1 + GAIN_F
 _FF_SCHEDULED = CF_LAW + 1 + 2 * GAIN_F  # 1.0: feed-forward N1(k) + N_FF_offset (eq 9)
 LQR_END = CF_LAW + 2 + 2 * GAIN_F
 """First slot after the LQR block (laws built on it continue there)."""
+LQR_N1_FORM = _N1
+"""Slot of the N1 law's form (``GAIN_CONST``: the continuous design's constant N1)."""
+LQR_FF_SCHEDULED = _FF_SCHEDULED
+"""Slot of the scheduled feed-forward's switch (0.0: the constant N_FF)."""
 
 
 @njit_inline

@@ -17,9 +17,19 @@ held in turn); then the four RK4 stages evaluate the closed loop at ``t_j``, ``t
 ``t_(j+1)`` on). The first stage's values are the sample at ``t_j`` that is recorded, analysed
 and flagged. A state that becomes NaN or infinite stops the scenario: later samples are NaN.
 
-One kernel per size of the state tuple (4, 8, 16 floats); the smallest is compiled without the
-two sample hooks (:data:`CONTINUOUS_ONLY`, :func:`kernel_size`), so that a first run of the
-paper's continuous studies compiles half as much.
+One kernel per size of the state tuple (4, 8, 16 floats). The smallest is the paper's kernel
+(:data:`CONTINUOUS_ONLY`, :func:`kernel_size`): the same code specialised, at compile time, to the
+paper's composition under a continuous LQR law (:data:`PAPER_PLANT`, :data:`PAPER_LAW`). Its
+row slots that select a component (spring family, friction law, drive, gear losses, backlash,
+sensors) or a law (kind, sampling, the belief's family, the N1 form, the scheduled feed-forward)
+are constants, so the compiler removes every branch not taken and the sample hooks with them;
+what it keeps varying per scenario are the numbers, the output side (fixed or imposed), the
+signals, the N2 law and whether the controller believes the plant's spring. Every other batch
+runs on the next size up, whose code is generic: one right-hand side, two specialisations, the
+same numbers bit for bit (tested). On the paper's step batch the paper's kernel is about 15 %
+faster than the generic code (``BENCHMARKS.md``, "Model core"): the branches it removes are
+never taken there, but their code (calls, other component's arithmetic) limits what the compiler
+does with the hot path.
 """
 
 from __future__ import annotations
@@ -48,21 +58,41 @@ from .._jit import (
 )
 from ..controllers.estimator import belief
 from ..controllers.kernels import control_sample, control_start
-from ..controllers.layout import CF_LIMIT, CF_SAME_SPRING, D_TAU_NOISE, D_TAU_PREV
+from ..controllers.laws import GAIN_CONST
+from ..controllers.layout import (
+    CF_KIND,
+    CF_LIMIT,
+    CF_SAME_SPRING,
+    CF_SAMPLED,
+    CF_SPRING,
+    D_TAU_NOISE,
+    D_TAU_PREV,
+    KIND_LQR,
+)
+from ..controllers.lqr import LQR_FF_SCHEDULED, LQR_N1_FORM
+from ..model.friction import FRICTION_VISCOUS
 from ..model.gearbox import deflection
 from ..model.layout import (
     PF_ALPHA_MAX,
     PF_ALPHA_MIN,
+    PF_BACKLASH_HALF,
+    PF_DRIVE,
     PF_DRIVE_LIMIT,
+    PF_FRICTION,
+    PF_GEAR_LOSS_1,
     PF_N_X,
+    PF_OUTPUT,
+    PF_SENSORS,
+    PF_SPRING,
     PF_V_BUS,
     X_DELTA,
     X_OMEGA,
     Y_ALPHA,
 )
-from ..model.motor import drive_sample
-from ..model.output import output_motion
+from ..model.motor import DRIVE_IDEAL, drive_sample
+from ..model.output import OUTPUT_FIXED, OUTPUT_IMPOSED, output_motion
 from ..model.sensors import BUFFER_ZERO, sense, sensor_sample, sensor_start
+from ..model.spring import SPRING_SINH
 from .channels import (
     CH_ALPHA,
     CH_ALPHA_SENSED,
@@ -86,12 +116,15 @@ __all__ = [
     "FL_T_RANGE",
     "FL_VOLTAGE",
     "N_FLAGS",
+    "PAPER_LAW",
+    "PAPER_PLANT",
     "STAGE4",
     "Batch",
     "Outputs",
     "integrate",
     "kernel_is_cached",
     "kernel_size",
+    "paper_composition",
 ]
 
 STAGE4 = 1.0 - 1e-6
@@ -108,6 +141,29 @@ FL_VOLTAGE = 6  # the current loop's voltage reached +-V_bus at some sample
 FL_DRIVE_LIMIT = 7  # the command reached the drive's current limit at some sample
 N_FLAGS = 8
 _RANGE_TOL = 1e-12
+
+PAPER_PLANT = (
+    (PF_SPRING, (SPRING_SINH,)),  # eq 1's sinh spring
+    (PF_FRICTION, (FRICTION_VISCOUS,)),  # eq 7's viscous friction only
+    (PF_DRIVE, (DRIVE_IDEAL,)),  # an ideal current source
+    (PF_GEAR_LOSS_1, (0.0,)),  # a lossless gearbox
+    (PF_BACKLASH_HALF, (0.0,)),  # without backlash
+    (PF_SENSORS, (0.0,)),  # exact sensing
+    (PF_OUTPUT, (OUTPUT_FIXED, OUTPUT_IMPOSED)),  # no load (the code tells only a load apart)
+)
+"""``(slot, values)`` of the plant row that the paper's kernel accepts; it takes the first of
+each as a constant."""
+PAPER_LAW = (
+    (CF_KIND, (KIND_LQR,)),
+    (CF_SAMPLED, (0.0,)),  # continuous
+    (CF_SPRING, (SPRING_SINH,)),  # a sinh belief of the spring
+    (LQR_N1_FORM, (GAIN_CONST,)),  # a constant N1 (the continuous design)
+    (LQR_FF_SCHEDULED, (0.0,)),  # a constant N_FF
+)
+"""``(slot, values)`` of the controller row that the paper's kernel accepts (the first taken
+as a constant)."""
+_PF_VALUES = tuple(float(v[0]) for _, v in PAPER_PLANT)
+_CF_VALUES = tuple(float(v[0]) for _, v in PAPER_LAW)
 
 
 class Batch(NamedTuple):
@@ -297,9 +353,42 @@ def _drive_sample(p, c, blob, sig, s, t, hold):
     return drive_sample(p, s, u)
 
 
+@njit_inline
+def _paper_rows(p, c):
+    """The rows with :data:`PAPER_PLANT` and :data:`PAPER_LAW` set (slot by slot with constant
+    indices: a loop over the slots would leave the tuples in memory, folding nothing)."""
+    p = tuple_setitem(p, PF_SPRING, _PF_VALUES[0])
+    p = tuple_setitem(p, PF_FRICTION, _PF_VALUES[1])
+    p = tuple_setitem(p, PF_DRIVE, _PF_VALUES[2])
+    p = tuple_setitem(p, PF_GEAR_LOSS_1, _PF_VALUES[3])
+    p = tuple_setitem(p, PF_BACKLASH_HALF, _PF_VALUES[4])
+    p = tuple_setitem(p, PF_SENSORS, _PF_VALUES[5])
+    p = tuple_setitem(p, PF_OUTPUT, _PF_VALUES[6])
+    c = tuple_setitem(c, CF_KIND, _CF_VALUES[0])
+    c = tuple_setitem(c, CF_SAMPLED, _CF_VALUES[1])
+    c = tuple_setitem(c, CF_SPRING, _CF_VALUES[2])
+    c = tuple_setitem(c, LQR_N1_FORM, _CF_VALUES[3])
+    return p, tuple_setitem(c, LQR_FF_SCHEDULED, _CF_VALUES[4])
+
+
 @njit
-def _run_one(bt, out, b, n_steps, state, sampling):
+def paper_rows_eval(pf, cf):
+    """Array form of the paper's kernel's fold, in place (the test that it sets exactly
+    :data:`PAPER_PLANT` and :data:`PAPER_LAW`)."""
+    p, c = _paper_rows(row_tuple(pf, ROW56), row_tuple(cf, ROW48))
+    for k in range(len(p)):
+        pf[k] = p[k]
+    for k in range(len(c)):
+        cf[k] = c[k]
+
+
+@njit
+def _run_one(bt, out, b, n_steps, state, general):
+    """One scenario; ``general=None``: the paper's kernel (the rows' switches folded to
+    :data:`PAPER_PLANT` and :data:`PAPER_LAW`, the sample hooks pruned)."""
     p, c, sig, s, d, buf = _start(bt, b, state)
+    if general is None:
+        p, c = _paper_rows(p, c)
     blob, dt, every = tables_address(bt.blob), bt.dt[b], bt.sample_every[b]
     sampled = every > 0
     drive_every = bt.drive_every[b]
@@ -315,7 +404,7 @@ def _run_one(bt, out, b, n_steps, state, sampling):
     h2, h6 = 0.5 * dt, dt / 6.0
     for j in range(n_steps + 1):
         t = j * dt
-        if sampling is not None:  # pruned, with the hooks it calls, from a continuous kernel
+        if general is not None:  # pruned, with the hooks it calls, from the paper's kernel
             if sampled and j % every == 0:
                 held, d, buf = _sample(p, c, blob, sig, s, t, d, buf, j // every)
             if drive_every > 0 and j % drive_every == 0:
@@ -369,7 +458,7 @@ def _run_one(bt, out, b, n_steps, state, sampling):
 
 @njit(nogil=True)
 def _integrate4(bt, out, n_steps, lo, hi):
-    """Continuous scenarios only: ``sampling=None`` prunes the sample hooks at compile time."""
+    """The paper's composition under a continuous LQR law only (:func:`paper_composition`)."""
     for b in range(lo, hi):
         _run_one(bt, out, b, n_steps, STATE4, None)
 
@@ -388,18 +477,32 @@ def _integrate16(bt, out, n_steps, lo, hi):
 
 _KERNELS = {4: _integrate4, 8: _integrate8, 16: _integrate16}
 CONTINUOUS_ONLY = 4
-"""The state size whose kernel has no sample hooks (the paper's plant under a continuous law):
-it compiles in about half the time of the others, which is most of a first run's wait. A batch
-that samples (a sampled controller or current loop) runs on the next size up, whose padding
-slots are zeros that no equation reads: the same numbers (tested)."""
+"""The state size of the paper's kernel: the two states of eq 7 under a continuous LQR law, the
+composition folded into its code (:data:`PAPER_PLANT`, :data:`PAPER_LAW`), no sample hooks. It
+compiles in about half the time of the others, which is most of a first run's wait. Any other
+batch of that size runs on the next size up, whose padding slots are zeros that no equation
+reads: the same numbers (tested)."""
+
+
+def paper_composition(bt: Batch) -> bool:
+    """Whether every scenario of ``bt`` is the paper's composition under a continuous LQR law:
+    no sample of a controller or a current loop, and the rows' switches at :data:`PAPER_PLANT`
+    and :data:`PAPER_LAW` (what the paper's kernel takes as constants)."""
+    if np.any(bt.sample_every > 0) or np.any(bt.drive_every > 0):
+        return False
+    return all(np.isin(rows[:, slot], values).all()
+               for rows, spec in ((bt.pf, PAPER_PLANT), (bt.cf, PAPER_LAW))
+               for slot, values in spec)  # fmt: skip
 
 
 def kernel_size(bt: Batch, state_size: int) -> int:
     """The state size of the kernel that integrates ``bt``: ``state_size`` (that of its largest
-    model, :func:`nsea_control._jit.state_template`), or the next one up for a batch that
-    samples when that is :data:`CONTINUOUS_ONLY`."""
-    samples = bool(np.any(bt.sample_every > 0) or np.any(bt.drive_every > 0))
-    return 8 if state_size == CONTINUOUS_ONLY and samples else state_size
+    model, :func:`nsea_control._jit.state_template`), or the next one up when that is the
+    paper's kernel (:data:`CONTINUOUS_ONLY`) and ``bt`` is not its composition
+    (:func:`paper_composition`)."""
+    if state_size == CONTINUOUS_ONLY and not paper_composition(bt):
+        return 8
+    return state_size
 
 
 def integrate(bt: Batch, out: Outputs, n_steps: int, state_size: int, workers: int = 0) -> None:
@@ -438,5 +541,5 @@ def kernel_is_cached(state_size: int) -> bool:
 
 def kernel(state_size: int):
     """The compiled kernel of a state size (for cache and timing checks). It does not apply
-    :func:`kernel_size`: the 4-slot kernel ignores the samples of a batch that samples."""
+    :func:`kernel_size`: the 4-slot kernel runs any batch as the paper's composition."""
     return _KERNELS[state_size]

@@ -38,6 +38,7 @@ from .integrator import (
     Outputs,
     integrate,
     kernel_is_cached,
+    kernel_size,
 )
 from .online import N_FUND, N_STEP_ACC, fundamental_phasor, step_figures
 from .result import SimulationResult
@@ -415,10 +416,10 @@ def simulate(
                                   step=step, fundamentals=fundamentals, labels=labels,
                                   keys=ids)  # fmt: skip
     size = len(state_template(max(m.n_states for m in models)))
-    if progress:
-        _say_if_compiling(size)
     _check_step(models, ctrls, dt_arr, tau_ref, n_steps)
     batch = _pack_batch(models, ctrls, tau_ref, motion, dt_arr, x0, ids=ids)
+    if progress:
+        _say_if_compiling(kernel_size(batch, size))
     out = _outputs(B, n_steps, record, record_every, step, fundamentals, dt_arr)
     _run_chunks(batch, out, n_steps, size, progress)
     return _result(out, batch, n_steps, labels, fundamentals)
