@@ -354,6 +354,38 @@ def _drive_sample(p, c, blob, sig, s, t, hold):
 
 
 @njit_inline
+def _rk4_step(p, c, blob, sig, s, step, hold):
+    """``(state after the step, channels at its start)`` of the RK4 step ``step = (j, dt,
+    last)`` from the state ``s`` at ``t_j = j dt`` (``last``: the sample at the end of the run,
+    the first stage only)."""
+    j, dt, last = step
+    h2, h6 = 0.5 * dt, dt / 6.0
+    k1, k2, k3 = s, s, s
+    s_new = s
+    ch1 = _channels(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    # the four stages share one call site of the (inlined) closed loop
+    for m in range(1 if last else 4):
+        if m == 0:
+            sm, tm = s, j * dt
+        elif m == 1:
+            sm, tm = axpy(s, h2, k1), (j + 0.5) * dt
+        elif m == 2:
+            sm, tm = axpy(s, h2, k2), (j + 0.5) * dt
+        else:
+            sm, tm = axpy(s, dt, k3), (j + STAGE4) * dt
+        k, ch = _stage(p, c, blob, sig, sm, tm, hold)
+        if m == 0:
+            k1, ch1 = k, ch
+        elif m == 1:
+            k2 = k
+        elif m == 2:
+            k3 = k
+        else:
+            s_new = rk4_combine(s, h6, k1, k2, k3, k)
+    return s_new, ch1
+
+
+@njit_inline
 def _paper_rows(p, c):
     """The rows with :data:`PAPER_PLANT` and :data:`PAPER_LAW` set (slot by slot with constant
     indices: a loop over the slots would leave the tuples in memory, folding nothing)."""
@@ -401,58 +433,31 @@ def _run_one(bt, out, b, n_steps, state, general):
     stop = -1.0
     step, fund = STEP_START, (FUND_START, FUND_START)
     held, volts = 0.0, 0.0
-    h2, h6 = 0.5 * dt, dt / 6.0
+    nan = _channels(np.nan, np.nan, np.nan, np.nan, np.nan, np.nan, np.nan, np.nan, np.nan)
+    nan = tuple_setitem(tuple_setitem(nan, CH_TAU_SENSED, np.nan), CH_ALPHA_SENSED, np.nan)
     for j in range(n_steps + 1):
         t = j * dt
-        if general is not None:  # pruned, with the hooks it calls, from the paper's kernel
-            if sampled and j % every == 0:
-                held, d, buf = _sample(p, c, blob, sig, s, t, d, buf, j // every)
-            if drive_every > 0 and j % drive_every == 0:
-                volts, s = _drive_sample(p, c, blob, sig, s, t, (sampled, held, False, 0.0))
-        hold = (sampled, held, drive_every > 0, volts)
-        k1, k2, k3 = s, s, s
-        s_new = s
-        ch1 = _channels(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        # the four stages share one call site of the (inlined) closed loop
-        for m in range(1 if j == n_steps else 4):
-            if m == 0:
-                sm, tm = s, t
-            elif m == 1:
-                sm, tm = axpy(s, h2, k1), (j + 0.5) * dt
-            elif m == 2:
-                sm, tm = axpy(s, h2, k2), (j + 0.5) * dt
+        if stop >= 0.0:  # the state became non-finite: every later sample is NaN
+            ch1 = nan
+        else:
+            if general is not None:  # pruned, with the hooks it calls, from the paper's kernel
+                if sampled and j % every == 0:
+                    held, d, buf = _sample(p, c, blob, sig, s, t, d, buf, j // every)
+                if drive_every > 0 and j % drive_every == 0:
+                    volts, s = _drive_sample(p, c, blob, sig, s, t, (sampled, held, False, 0.0))
+            hold = (sampled, held, drive_every > 0, volts)
+            s_new, ch1 = _rk4_step(p, c, blob, sig, s, (j, dt, j == n_steps), hold)
+            if want_reading:
+                ch1 = _readings(p, c, blob, ch1, s, sampled, d)
+            fl = _flags(fl, ch1, t, p, limit)
+            if _finite(s_new):
+                s = s_new
             else:
-                sm, tm = axpy(s, dt, k3), (j + STAGE4) * dt
-            k, ch = _stage(p, c, blob, sig, sm, tm, hold)
-            if m == 0:
-                k1, ch1 = k, ch
-            elif m == 1:
-                k2 = k
-            elif m == 2:
-                k3 = k
-            else:
-                s_new = rk4_combine(s, h6, k1, k2, k3, k)
-        if want_reading:
-            ch1 = _readings(p, c, blob, ch1, s, sampled, d)
-        fl = _flags(fl, ch1, t, p, limit)
+                stop = j + 1.0
         r = _rec_index(j, rec_every, n_steps)
         for kk in range(rec_ch.size if r >= 0 else 0):
             rec[b, kk, r] = ch1[rec_ch[kk]]
         step, fund = _analyse(spec, t, ch1, step, fund, fund_ch, has_step)
-        if j == n_steps:
-            break
-        if not _finite(s_new):
-            stop = j + 1.0
-            nan = ch1
-            for kk in range(len(ch1)):
-                nan = tuple_setitem(nan, kk, np.nan)
-            for jj in range(j + 1, n_steps + 1):
-                r = _rec_index(jj, rec_every, n_steps)
-                for kk in range(rec_ch.size if r >= 0 else 0):
-                    rec[b, kk, r] = np.nan
-                step, fund = _analyse(spec, jj * dt, nan, step, fund, fund_ch, has_step)
-            break
-        s = s_new
     _store(out, b, fl, stop, step, fund)
 
 

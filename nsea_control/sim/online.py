@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from .._jit import njit, njit_inline, tuple_setitem
+from .._jit import njit_inline, tuple_setitem
 
 __all__ = [
     "FUND_START",
@@ -89,7 +89,7 @@ def _band_update(acc, z, t):
     return acc
 
 
-@njit
+@njit_inline
 def step_update(acc, t, y, spec):
     """The accumulator after the sample ``(t, y)``; ``spec = (t_step, y_from, y_to, t_tail)``."""
     t_step, y_from, y_to, t_tail = spec
