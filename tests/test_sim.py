@@ -436,6 +436,20 @@ def test_the_papers_kernel_gives_the_numbers_of_the_generic_kernel(model, ctrls)
     assert np.all(np.isfinite(paper.rec))
 
 
+def test_the_papers_kernel_runs_the_linear_springs_of_the_bode_study_as_the_generic_one(ctrls):
+    from nsea_control.profile import PolynomialProfile
+
+    cfg = load_config("paper_sim")
+    linear = actuator_model(cfg).replace(spring=PolynomialProfile([30.0], 0.17))
+    bt, outputs = _packed(linear, [fixed_gain_controller(cfg, 30.0)], 600, 1e-4)
+    from nsea_control.sim.integrator import kernel_size
+
+    assert kernel_size(bt, 4) == 4
+    paper, generic = _both_kernels(bt, outputs, 600)
+    _outputs_equal(paper, generic)
+    assert np.all(np.isfinite(paper.rec))
+
+
 def test_the_papers_kernel_takes_an_imposed_output_motion_as_the_generic_kernel_does(model, ctrls):
     from nsea_control.sim.simulate import _outputs, _pack_batch
 
@@ -451,17 +465,27 @@ def test_the_papers_kernel_takes_an_imposed_output_motion_as_the_generic_kernel_
     assert np.ptp(paper.rec[:, 1]) > 0.5  # the output moved
 
 
-def test_the_papers_kernel_folds_exactly_the_slots_it_declares():
+def test_the_papers_kernel_changes_no_row_of_its_composition_and_knows_only_its_slots():
+    """The fold is the identity on every row the kernel accepts (each accepted value of each
+    declared slot), and it touches no slot it does not declare."""
     from nsea_control.controllers.layout import N_CF
     from nsea_control.model.layout import N_PF
     from nsea_control.sim.integrator import PAPER_LAW, PAPER_PLANT, paper_rows_eval
 
+    for pick in (0, -1):  # the first accepted values, then the last
+        pf, cf = np.full(N_PF, np.nan), np.full(N_CF, np.nan)
+        for row, spec in ((pf, PAPER_PLANT), (cf, PAPER_LAW)):
+            for slot, values in spec:
+                row[slot] = values[pick]
+        folded_pf, folded_cf = pf.copy(), cf.copy()
+        paper_rows_eval(folded_pf, folded_cf)
+        np.testing.assert_array_equal(folded_pf, pf)
+        np.testing.assert_array_equal(folded_cf, cf)
     pf, cf = np.full(N_PF, np.nan), np.full(N_CF, np.nan)
     paper_rows_eval(pf, cf)
     for row, spec in ((pf, PAPER_PLANT), (cf, PAPER_LAW)):
-        folded = {slot: values[0] for slot, values in spec}
-        assert np.flatnonzero(~np.isnan(row)).tolist() == sorted(folded)
-        assert all(row[slot] == value for slot, value in folded.items())
+        assert np.flatnonzero(~np.isnan(row)).tolist() == sorted(slot for slot, _ in spec)
+        assert all(row[slot] in values for slot, values in spec)
 
 
 @pytest.mark.parametrize("change", ["friction", "spring", "efficiency", "backlash", "encoders",

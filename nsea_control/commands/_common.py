@@ -83,6 +83,21 @@ def compare_discrete_summary(config: Config) -> dict[str, Any]:
     }
 
 
+def compile_simulator_ahead(config: Config) -> None:
+    """On a first run, compile the integrator kernel of ``config``'s model under its first
+    controller in a forked child while the command goes on (:func:`nsea_control.sim.ahead.
+    compile_ahead`); nothing is built when the kernels are cached."""
+    from ..sim.ahead import compile_ahead
+
+    def scenario():
+        from ..build import actuator_model, controllers_from_config
+
+        controller = next(iter(controllers_from_config(config).values()))
+        return actuator_model(config), controller, config.simulation.dt_s
+
+    compile_ahead(scenario)
+
+
 def config_from_args(args: argparse.Namespace) -> Config:
     """Load the config named on the command line with its ``--set`` overrides.
 

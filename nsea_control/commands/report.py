@@ -10,7 +10,7 @@ from functools import partial
 from ..background import BackgroundJobs
 from ..exceptions import ConfigError, OutputError
 from ..report import STUDIES, StudyOutcome, build_report, write_report
-from ._common import add_config_arguments, config_from_args
+from ._common import add_config_arguments, compile_simulator_ahead, config_from_args
 
 NAME = "report"
 HELP = "run every study that applies to a config and write one self-contained HTML report"
@@ -73,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
     config = config_from_args(args)
     studies = None if args.only is None else _only(args.only)
     print(f"nsea report {config.name}:", flush=True)
+    compile_simulator_ahead(config)
     jobs = BackgroundJobs()
 
     def finished(outcome: StudyOutcome) -> None:

@@ -39,7 +39,7 @@ import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -92,7 +92,7 @@ from ..model.layout import (
 from ..model.motor import DRIVE_IDEAL, drive_sample
 from ..model.output import OUTPUT_FIXED, OUTPUT_IMPOSED, output_motion
 from ..model.sensors import BUFFER_ZERO, sense, sensor_sample, sensor_start
-from ..model.spring import SPRING_SINH
+from ..model.spring import SPRING_POLY, SPRING_SINH
 from .channels import (
     CH_ALPHA,
     CH_ALPHA_SENSED,
@@ -121,6 +121,7 @@ __all__ = [
     "STAGE4",
     "Batch",
     "Outputs",
+    "expect_compiled",
     "integrate",
     "kernel_is_cached",
     "kernel_size",
@@ -143,27 +144,26 @@ N_FLAGS = 8
 _RANGE_TOL = 1e-12
 
 PAPER_PLANT = (
-    (PF_SPRING, (SPRING_SINH,)),  # eq 1's sinh spring
+    (PF_SPRING, (SPRING_SINH, SPRING_POLY)),  # eq 1's sinh spring, or a linear one (poly)
     (PF_FRICTION, (FRICTION_VISCOUS,)),  # eq 7's viscous friction only
     (PF_DRIVE, (DRIVE_IDEAL,)),  # an ideal current source
     (PF_GEAR_LOSS_1, (0.0,)),  # a lossless gearbox
     (PF_BACKLASH_HALF, (0.0,)),  # without backlash
     (PF_SENSORS, (0.0,)),  # exact sensing
-    (PF_OUTPUT, (OUTPUT_FIXED, OUTPUT_IMPOSED)),  # no load (the code tells only a load apart)
+    (PF_OUTPUT, (OUTPUT_FIXED, OUTPUT_IMPOSED)),  # no load
 )
-"""``(slot, values)`` of the plant row that the paper's kernel accepts; it takes the first of
-each as a constant."""
+"""``(slot, values)`` of the plant row that the paper's kernel accepts: its code knows that the
+slot holds one of these (a constant, or a choice of two)."""
 PAPER_LAW = (
     (CF_KIND, (KIND_LQR,)),
     (CF_SAMPLED, (0.0,)),  # continuous
-    (CF_SPRING, (SPRING_SINH,)),  # a sinh belief of the spring
+    (CF_SPRING, (SPRING_SINH, SPRING_POLY)),  # a sinh or linear belief of the spring
     (LQR_N1_FORM, (GAIN_CONST,)),  # a constant N1 (the continuous design)
     (LQR_FF_SCHEDULED, (0.0,)),  # a constant N_FF
 )
-"""``(slot, values)`` of the controller row that the paper's kernel accepts (the first taken
-as a constant)."""
-_PF_VALUES = tuple(float(v[0]) for _, v in PAPER_PLANT)
-_CF_VALUES = tuple(float(v[0]) for _, v in PAPER_LAW)
+"""``(slot, values)`` of the controller row that the paper's kernel accepts."""
+_SPRINGS = (float(SPRING_SINH), float(SPRING_POLY))
+_OUTPUTS = (float(OUTPUT_FIXED), float(OUTPUT_IMPOSED))
 
 
 class Batch(NamedTuple):
@@ -386,21 +386,29 @@ def _rk4_step(p, c, blob, sig, s, step, hold):
 
 
 @njit_inline
+def _one_of(x, values):
+    """``x``, known to the compiler as one of two constants (``x`` is the first or else the
+    second): every branch on another value is dead code."""
+    return values[0] if x == values[0] else values[1]
+
+
+@njit_inline
 def _paper_rows(p, c):
-    """The rows with :data:`PAPER_PLANT` and :data:`PAPER_LAW` set (slot by slot with constant
-    indices: a loop over the slots would leave the tuples in memory, folding nothing)."""
-    p = tuple_setitem(p, PF_SPRING, _PF_VALUES[0])
-    p = tuple_setitem(p, PF_FRICTION, _PF_VALUES[1])
-    p = tuple_setitem(p, PF_DRIVE, _PF_VALUES[2])
-    p = tuple_setitem(p, PF_GEAR_LOSS_1, _PF_VALUES[3])
-    p = tuple_setitem(p, PF_BACKLASH_HALF, _PF_VALUES[4])
-    p = tuple_setitem(p, PF_SENSORS, _PF_VALUES[5])
-    p = tuple_setitem(p, PF_OUTPUT, _PF_VALUES[6])
-    c = tuple_setitem(c, CF_KIND, _CF_VALUES[0])
-    c = tuple_setitem(c, CF_SAMPLED, _CF_VALUES[1])
-    c = tuple_setitem(c, CF_SPRING, _CF_VALUES[2])
-    c = tuple_setitem(c, LQR_N1_FORM, _CF_VALUES[3])
-    return p, tuple_setitem(c, LQR_FF_SCHEDULED, _CF_VALUES[4])
+    """The rows with the values of :data:`PAPER_PLANT` and :data:`PAPER_LAW` as the compiler's
+    knowledge (slot by slot with constant indices: a loop over the slots would leave the tuples
+    in memory, folding nothing). Rows of the paper's composition are unchanged."""
+    p = tuple_setitem(p, PF_SPRING, _one_of(p[PF_SPRING], _SPRINGS))
+    p = tuple_setitem(p, PF_FRICTION, float(FRICTION_VISCOUS))
+    p = tuple_setitem(p, PF_DRIVE, float(DRIVE_IDEAL))
+    p = tuple_setitem(p, PF_GEAR_LOSS_1, 0.0)
+    p = tuple_setitem(p, PF_BACKLASH_HALF, 0.0)
+    p = tuple_setitem(p, PF_SENSORS, 0.0)
+    p = tuple_setitem(p, PF_OUTPUT, _one_of(p[PF_OUTPUT], _OUTPUTS))
+    c = tuple_setitem(c, CF_KIND, float(KIND_LQR))
+    c = tuple_setitem(c, CF_SAMPLED, 0.0)
+    c = tuple_setitem(c, CF_SPRING, _one_of(c[CF_SPRING], _SPRINGS))
+    c = tuple_setitem(c, LQR_N1_FORM, float(GAIN_CONST))
+    return p, tuple_setitem(c, LQR_FF_SCHEDULED, 0.0)
 
 
 @njit
@@ -510,6 +518,17 @@ def kernel_size(bt: Batch, state_size: int) -> int:
     return state_size
 
 
+_AHEAD: dict[int, Any] = {}
+
+
+def expect_compiled(state_size: int, call: Any) -> None:
+    """Make the next integration on the kernel of ``state_size`` first wait for
+    ``call.result()``: a child compiling that kernel into the disk cache
+    (:func:`~nsea_control.sim.ahead.compile_ahead`), so that this process loads it instead of
+    compiling it a second time."""
+    _AHEAD[state_size] = call
+
+
 def integrate(bt: Batch, out: Outputs, n_steps: int, state_size: int, workers: int = 0) -> None:
     """Integrate every scenario of the batch ``bt`` over ``n_steps`` steps into ``out``, with
     a stacked state of ``state_size`` floats (:func:`nsea_control._jit.state_template`).
@@ -517,7 +536,11 @@ def integrate(bt: Batch, out: Outputs, n_steps: int, state_size: int, workers: i
     The kernel is that of :func:`kernel_size`. The scenarios are shared among ``workers``
     threads (default: one per core); the compiled kernel releases the GIL, so the threads run
     in parallel."""
-    kern = _KERNELS[kernel_size(bt, state_size)]
+    size = kernel_size(bt, state_size)
+    ahead = _AHEAD.pop(size, None)
+    if ahead is not None:  # a child compiles this kernel into the disk cache: load it from there
+        ahead.result()
+    kern = _KERNELS[size]
     B = bt.dt.size
     workers = workers or os.cpu_count() or 1
     workers = max(1, min(workers, B))
