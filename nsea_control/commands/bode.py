@@ -12,6 +12,7 @@ from ._common import (
     add_compare_discrete_argument,
     add_config_arguments,
     compare_discrete_summary,
+    compile_simulator_ahead,
     config_from_args,
     format_table,
     output_dir,
@@ -57,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     config = config_from_args(args)
+    compile_simulator_ahead(config)
     compared = discrete_comparison(config) if args.compare_discrete else None
     study = tracking_study(config, controllers=compared)
     data = study.to_dict()

@@ -10,6 +10,7 @@ import numpy as np
 from .._io import csv_text
 from ._common import (
     add_config_arguments,
+    compile_simulator_ahead,
     config_from_args,
     format_table,
     output_dir,
@@ -46,6 +47,7 @@ def run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     config = config_from_args(args)
+    compile_simulator_ahead(config)
     study = transparency_study(config)
     data = study.to_dict()
     n_p, n_r, n_f = study.error.shape
