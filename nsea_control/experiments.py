@@ -419,7 +419,10 @@ def _step_levels(config: Config, levels, profile: Profile) -> tuple[np.ndarray, 
                           source)  # fmt: skip
     if np.any(lv[:, 0] == lv[:, 1]):
         raise ConfigError(key, "a step has equal from and to torques", "from != to", source)
-    for a, b in lv:
+    lo, hi = profile.tau_min, profile.tau_max
+    bad = np.flatnonzero(~((lo <= lv) & (lv <= hi) & np.isfinite(lv)).all(axis=1))
+    if bad.size:  # the first step with a level outside the range, named as one check of it
+        a, b = lv[bad[0]]
         _check_torques(profile, [a, b], key, source, f"step {a:g} -> {b:g} Nm: level")
     return lv, key, source
 

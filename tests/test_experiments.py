@@ -87,6 +87,14 @@ def test_step_level_beyond_the_torque_range_fails_before_running(paper_config):
     assert msg.startswith("argument: levels:")
 
 
+def test_the_first_step_with_a_level_beyond_the_range_is_the_one_named(paper_config):
+    with pytest.raises(ConfigError, match=r"step -50 -> 1 Nm: level -50 Nm") as err:
+        step_study(paper_config, levels=[(0.0, 1.0), (-50.0, 1.0), (2.0, np.nan), (0.0, 60.0)])
+    assert "60" not in str(err.value)
+    with pytest.raises(ConfigError, match=r"step 2 -> nan Nm: level nan Nm"):
+        step_study(paper_config, levels=[(0.0, 1.0), (2.0, np.nan)])
+
+
 def test_sampled_controller_is_one_switch_and_an_unstable_loop_is_reported(paper_config):
     cfg = dataclasses.replace(
         paper_config, controller=dataclasses.replace(paper_config.controller, sampled=True)
