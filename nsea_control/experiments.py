@@ -204,16 +204,22 @@ def linearised_closed_loop(
     return cache[key]
 
 
+def _outside_range(profile: Profile, values) -> np.ndarray:
+    """Mask of the torques [Nm] outside the profile's torque range (NaN included)."""
+    v = np.asarray(values, dtype=float)
+    return ~((profile.tau_min <= v) & (v <= profile.tau_max) & np.isfinite(v))
+
+
 def _check_torques(profile: Profile, values, key: str, source: str, what: str) -> None:
-    lo, hi = profile.tau_min, profile.tau_max
-    for v in np.ravel(np.asarray(values, dtype=float)):
-        if not (lo <= v <= hi) or not math.isfinite(v):
-            raise ConfigError(
-                key,
-                f"{what} {v:g} Nm is outside the profile's torque range",
-                f"{lo:.6g} to {hi:.6g} Nm",
-                source,
-            )
+    v = np.ravel(np.asarray(values, dtype=float))
+    bad = np.flatnonzero(_outside_range(profile, v))
+    if bad.size:
+        raise ConfigError(
+            key,
+            f"{what} {v[bad[0]]:g} Nm is outside the profile's torque range",
+            f"{profile.tau_min:.6g} to {profile.tau_max:.6g} Nm",
+            source,
+        )
 
 
 def _check_budget(config: Config, n_scenarios: int, n_steps: int, n_recorded: int, key: str,
@@ -419,9 +425,8 @@ def _step_levels(config: Config, levels, profile: Profile) -> tuple[np.ndarray, 
                           source)  # fmt: skip
     if np.any(lv[:, 0] == lv[:, 1]):
         raise ConfigError(key, "a step has equal from and to torques", "from != to", source)
-    lo, hi = profile.tau_min, profile.tau_max
-    bad = np.flatnonzero(~((lo <= lv) & (lv <= hi) & np.isfinite(lv)).all(axis=1))
-    if bad.size:  # the first step with a level outside the range, named as one check of it
+    bad = np.flatnonzero(_outside_range(profile, lv).any(axis=1))
+    if bad.size:  # the first step with a level outside the range, named by the check of it
         a, b = lv[bad[0]]
         _check_torques(profile, [a, b], key, source, f"step {a:g} -> {b:g} Nm: level")
     return lv, key, source

@@ -21,10 +21,11 @@ One kernel per size of the state tuple (4, 8, 16 floats). The smallest is the pa
 (:data:`CONTINUOUS_ONLY`, :func:`kernel_size`): the same code specialised, at compile time, to the
 paper's composition under a continuous LQR law (:data:`PAPER_PLANT`, :data:`PAPER_LAW`). Its
 row slots that select a component (spring family, friction law, drive, gear losses, backlash,
-sensors) or a law (kind, sampling, the belief's family, the N1 form, the scheduled feed-forward)
-are constants, so the compiler removes every branch not taken and the sample hooks with them;
-what it keeps varying per scenario are the numbers, the output side (fixed or imposed), the
-signals, the N2 law and whether the controller believes the plant's spring. Every other batch
+sensors, output side) or a law (kind, sampling, the belief's family, the N1 form, the scheduled
+feed-forward) are constants, or one of two constants (the spring families sinh and linear, the
+output fixed or imposed), so the compiler removes every branch not taken and the sample hooks
+with them; what it keeps varying per scenario are the numbers, the signals, the N2 law and
+whether the controller believes the plant's spring. Every other batch
 runs on the next size up, whose code is generic: one right-hand side, two specialisations, the
 same numbers bit for bit (tested). On the paper's step batch the paper's kernel is about 15 %
 faster than the generic code (``BENCHMARKS.md``, "Model core"): the branches it removes are
