@@ -489,10 +489,11 @@ def test_the_papers_kernel_changes_no_row_of_its_composition_and_knows_only_its_
 
 
 @pytest.mark.parametrize("change", ["friction", "spring", "efficiency", "backlash", "encoders",
-                                    "belief", "pid", "mixed"])  # fmt: skip
+                                    "belief", "pid", "sampled", "current loop",
+                                    "mixed"])  # fmt: skip
 def test_a_batch_off_the_papers_composition_runs_on_the_generic_kernel(model, ctrls, change):
     from nsea_control.build import pid_controller
-    from nsea_control.model import Gearbox, Sensors, StribeckFriction
+    from nsea_control.model import CurrentLoopDrive, Gearbox, Sensors, StribeckFriction
     from nsea_control.profile import HermiteProfile
     from nsea_control.sim.integrator import kernel_size
 
@@ -507,6 +508,9 @@ def test_a_batch_off_the_papers_composition_runs_on_the_generic_kernel(model, ct
         "encoders": (model.replace(sensors=Sensors(motor_cpr=4096, output_cpr=16384)), gs),
         "belief": (model, dataclasses.replace(gs, profile=table)),
         "pid": (model, pid_controller(load_config("paper_sim"))),
+        "sampled": (model, gs.sampled_at(200.0)),
+        "current loop": (model.replace(drive=CurrentLoopDrive(R_w=0.5, L=1e-4, k_e=0.05,
+                                                              V_bus=24.0)), gs),
         "mixed": (model, gs),
     }[change]  # fmt: skip
     m, c = variant

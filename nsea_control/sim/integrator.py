@@ -500,10 +500,9 @@ reads: the same numbers (tested)."""
 
 def paper_composition(bt: Batch) -> bool:
     """Whether every scenario of ``bt`` is the paper's composition under a continuous LQR law:
-    no sample of a controller or a current loop, and the rows' switches at :data:`PAPER_PLANT`
-    and :data:`PAPER_LAW` (what the paper's kernel takes as constants)."""
-    if np.any(bt.sample_every > 0) or np.any(bt.drive_every > 0):
-        return False
+    the rows' switches at :data:`PAPER_PLANT` and :data:`PAPER_LAW` (what the paper's kernel
+    takes as constants). The rows say whether a scenario samples: a sampled controller packs
+    ``CF_SAMPLED = 1``, a sampled current loop ``PF_DRIVE`` of its own."""
     return all(np.isin(rows[:, slot], values).all()
                for rows, spec in ((bt.pf, PAPER_PLANT), (bt.cf, PAPER_LAW))
                for slot, values in spec)  # fmt: skip
