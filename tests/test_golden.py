@@ -38,8 +38,14 @@ CASES = sorted(p.name.removesuffix(".json.gz") for p in GOLDEN.glob("*.json.gz")
 STEP_DECIMATION = 5
 
 
-def tolerance(key: str) -> tuple[float, float]:
-    """``(relative, absolute)`` tolerance of a value by the name of its key or column."""
+def tolerance(key: str, path: str = "") -> tuple[float, float]:
+    """``(relative, absolute)`` tolerance of a value by the name of its key or column (and, for
+    the fits' errors, of its path)."""
+    if key == "max_rel_error" or ".fit_errors." in path:
+        # |N2_fit / N2 - 1|: 1e-9 relative on the fit is 1e-9 absolute on its error. Relative
+        # to itself the error is ill-conditioned: another numpy/scipy build moves the power
+        # law's coefficients by 3e-10 (relative) and its 2.3e-3 error by 6e-11, i.e. 3e-8
+        return 0.0, 1e-9
     if key.endswith("_s") or "bandwidth" in key or key == "freq_hz" or key == "freqs_hz":
         return 1e-3, 1e-9
     if key.endswith("_Nm") or key.startswith("tau_") or key == "error_amp_Nm":
@@ -87,7 +93,7 @@ def assert_close(got, want, path: str) -> None:
     if math.isnan(w):
         assert math.isnan(g), f"{path}: {g!r}, want NaN"
         return
-    rel, abs_ = tolerance(key)
+    rel, abs_ = tolerance(key, path)
     assert abs(g - w) <= rel * abs(w) + abs_, f"{path}: {g!r} != {w!r} (rel {rel}, abs {abs_})"
 
 
