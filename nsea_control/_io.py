@@ -29,6 +29,7 @@ folders written before manifests): a folder holding anything else is refused, na
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import csv
 import datetime as _dt
@@ -72,7 +73,21 @@ MANIFEST = "manifest.json"
 _FORMAT = "nsea-run/1"
 _TAG = ".nsea-"  # hidden siblings: .<name>.nsea-staging.<pid>.<random>, .<name>.nsea-old.<...>
 _ALLOWED_DIR = "a new or empty folder, or one nsea wrote (it is replaced as a whole)"
-_ACTIVE: set[str] = set()  # staging folders of this process's open OutputDirs
+_ACTIVE: dict[str, tuple[int, Path]] = {}  # open OutputDirs' staging folders: name -> (pid, path)
+
+
+def _remove_active_staging() -> None:
+    """At interpreter exit: remove what is left of this process's staging folders. A signal
+    handled on entry to :meth:`OutputDir.__exit__` (Python checks for signals when a function
+    starts, before its first line) raises before the cleanup there can begin; the run's
+    exception then ends the process and the folder would stay. A forked child inherits
+    :data:`_ACTIVE` and leaves its parent's folders alone."""
+    for pid, path in list(_ACTIVE.values()):
+        if pid == os.getpid():
+            _remove_tree(path)
+
+
+atexit.register(_remove_active_staging)
 
 
 # --- single files -----------------------------------------------------------------------------
@@ -535,7 +550,7 @@ class OutputDir:
                 except OSError as exc:
                     raise self._error(exc, action="cannot create its staging folder") from None
                 self._target = target
-                _ACTIVE.add(self._staging.name)
+                _ACTIVE[self._staging.name] = (os.getpid(), self._staging)
         except BaseException:  # __exit__ will not run: undo here (SIGTERM while entering, say)
             with _signals_deferred():
                 self._cleanup()
@@ -656,5 +671,5 @@ class OutputDir:
         if old.exists() and self._target is not None and self._target.exists():
             _remove_tree(old)
         self._remove_made()
-        _ACTIVE.discard(staging.name)
+        _ACTIVE.pop(staging.name, None)
         self._staging = None

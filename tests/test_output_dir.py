@@ -348,6 +348,45 @@ def test_terminated_or_interrupted_at_random_moments(tmp_path, sig):
     assert len(seen) > 1  # the kills landed after some runs were published
 
 
+EXIT_SKIPPED = textwrap.dedent(
+    """
+    import os, sys
+    from nsea_control._io import OutputDir
+    out = OutputDir(sys.argv[1])
+    out.__enter__()
+    out.write_text("f.txt", "partial")
+    if sys.argv[2] == "fork":  # a child that ends through the interpreter's exit runs atexit
+        pid = os.fork()
+        if pid == 0:
+            sys.exit(0)
+        os.waitpid(pid, 0)
+        out.__exit__(None, None, None)
+        sys.exit(0)
+    raise KeyboardInterrupt  # as a SIGINT handled on entry to __exit__, before its cleanup
+    """
+)
+
+
+def test_a_run_whose_exit_cleanup_never_ran_leaves_no_staging_folder(tmp_path):
+    out = tmp_path / "out"
+    publish(out, "base")
+    proc = subprocess.run([sys.executable, "-c", EXIT_SKIPPED, str(out), "raise"],
+                          capture_output=True, text=True)  # fmt: skip
+    assert proc.returncode == -signal.SIGINT
+    assert "KeyboardInterrupt" in proc.stderr
+    assert hidden(tmp_path) == []
+    assert run_token(out) == "base"
+
+
+def test_a_forked_child_leaves_its_parents_staging_folder_alone(tmp_path):
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-c", EXIT_SKIPPED, str(out), "fork"],
+                          capture_output=True, text=True)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "f.txt").read_text() == "partial"
+    assert hidden(tmp_path) == []
+
+
 def test_killed_at_random_moments_leaves_one_run_and_the_next_run_sweeps(tmp_path):
     out, _ = kill_at_random(tmp_path, signal.SIGKILL, seed=9, rounds=6)
     publish(out, "after")  # sweeps the staging folders the killed processes left
