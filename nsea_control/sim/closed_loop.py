@@ -33,6 +33,7 @@ from ..model.sensors import exact_rows, sense
 __all__ = [
     "closed_loop_batch",
     "closed_loop_derivative",
+    "closed_loop_packed",
     "closed_loop_rows",
     "closed_loop_scenarios",
     "drive_sample_row",
@@ -138,11 +139,17 @@ def closed_loop_rows(model, controller, X, Z, signals, *, held=None):
     blob = Blob()
     pf = exact_rows(model.pack(blob))
     cf = (controller if held is not None else controller.continuous).pack(blob)
+    return closed_loop_packed((pf, cf, blob.array()), model.n_states, X, Z, signals, held=held)
+
+
+def closed_loop_packed(rows, n_states, X, Z, signals, *, held=None):
+    """:func:`closed_loop_rows` of rows packed already: ``rows = (pf, cf, tables)`` (the plant's
+    with exact sensing), ``n_states`` the plant's."""
     X = np.ascontiguousarray(X, dtype=float)
     m = X.shape[0]
     DS, OUT = np.zeros((m, X.shape[1] + 1)), np.zeros((m, 6))
     hold = (held is not None, 0.0 if held is None else float(held), False, 0.0)
-    closed_loop_batch(pf, cf, blob.array(), X, np.ascontiguousarray(Z, dtype=float),
+    closed_loop_batch(*rows, X, np.ascontiguousarray(Z, dtype=float),
                       np.ascontiguousarray(signals, dtype=float), hold,
-                      state_template(model.n_states), DS, OUT)  # fmt: skip
+                      state_template(n_states), DS, OUT)  # fmt: skip
     return DS, OUT

@@ -15,12 +15,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .._jit import state_template
 from ..controllers import Controller
 from ..exceptions import SimulationError
 from ..model import ActuatorModel, Blob
 from ..model.sensors import exact_rows
-from .closed_loop import closed_loop_batch, closed_loop_rows
+from .closed_loop import closed_loop_packed, closed_loop_rows
 
 __all__ = [
     "RK4_STABLE_STEP",
@@ -156,10 +155,8 @@ def fastest_poles_many(pairs: Sequence[tuple[ActuatorModel, Controller]],
     tables = blob.array()
     J = []
     for model, law, held, _, (X, Z, signals, h12) in jobs:
-        DS, OUT = np.zeros((X.shape[0], X.shape[1] + 1)), np.zeros((X.shape[0], 6))
-        hold = (held, 0.0, False, 0.0)  # as closed_loop_rows: a sampled law's command held at 0
-        closed_loop_batch(rows[id(model)], rows[id(law)], tables, X, Z, signals, hold,
-                          state_template(model.n_states), DS, OUT)  # fmt: skip
+        DS, _ = closed_loop_packed((rows[id(model)], rows[id(law)], tables), model.n_states,
+                                   X, Z, signals, held=0.0 if held else None)  # fmt: skip
         J.append(_jacobians(DS, h12))
     mags = _largest_eigenvalues(J)
     return [np.max(np.where(job[3], m[None, :], 0.0), axis=1)
