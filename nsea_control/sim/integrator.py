@@ -18,7 +18,7 @@ held in turn); then the four RK4 stages evaluate the closed loop at ``t_j``, ``t
 and flagged. A state that becomes NaN or infinite stops the scenario: later samples are NaN.
 
 One kernel per size of the state tuple (4, 8, 16 floats). The smallest is the paper's kernel
-(:data:`CONTINUOUS_ONLY`, :func:`kernel_size`): the same code specialised, at compile time, to the
+(:data:`PAPER_KERNEL_SIZE`, :func:`kernel_size`): the same code specialised, at compile time, to the
 paper's composition under a continuous LQR law (:data:`PAPER_PLANT`, :data:`PAPER_LAW`). Its
 row slots that select a component (spring family, friction law, drive, gear losses, backlash,
 sensors, output side) or a law (kind, sampling, the belief's family, the N1 form, the scheduled
@@ -109,7 +109,6 @@ from .online import FUND_START, STEP_START, fundamental_update, step_update
 from .signals import motion_value, reference_value
 
 __all__ = [
-    "CONTINUOUS_ONLY",
     "FL_DRIVE_LIMIT",
     "FL_RANGE",
     "FL_SATURATED",
@@ -117,6 +116,7 @@ __all__ = [
     "FL_T_RANGE",
     "FL_VOLTAGE",
     "N_FLAGS",
+    "PAPER_KERNEL_SIZE",
     "PAPER_LAW",
     "PAPER_PLANT",
     "STAGE4",
@@ -490,7 +490,7 @@ def _integrate16(bt, out, n_steps, lo, hi):
 
 
 _KERNELS = {4: _integrate4, 8: _integrate8, 16: _integrate16}
-CONTINUOUS_ONLY = 4
+PAPER_KERNEL_SIZE = 4
 """The state size of the paper's kernel: the two states of eq 7 under a continuous LQR law, the
 composition folded into its code (:data:`PAPER_PLANT`, :data:`PAPER_LAW`), no sample hooks. It
 compiles in about half the time of the others, which is most of a first run's wait. Any other
@@ -511,9 +511,9 @@ def paper_composition(bt: Batch) -> bool:
 def kernel_size(bt: Batch, state_size: int) -> int:
     """The state size of the kernel that integrates ``bt``: ``state_size`` (that of its largest
     model, :func:`nsea_control._jit.state_template`), or the next one up when that is the
-    paper's kernel (:data:`CONTINUOUS_ONLY`) and ``bt`` is not its composition
+    paper's kernel (:data:`PAPER_KERNEL_SIZE`) and ``bt`` is not its composition
     (:func:`paper_composition`)."""
-    if state_size == CONTINUOUS_ONLY and not paper_composition(bt):
+    if state_size == PAPER_KERNEL_SIZE and not paper_composition(bt):
         return 8
     return state_size
 
