@@ -257,6 +257,16 @@ def test_nsea_codegen_refuses_an_unknown_controller_in_one_line(capsys):
     assert "'gs_d', 'pid', 'dob'" in err
 
 
+@pytest.mark.parametrize("points", ["1", "100000000"])
+def test_nsea_codegen_refuses_a_spring_table_out_of_range_in_one_line(tmp_path, capsys, points):
+    status = main(["codegen", "paper_sim", "--table-points", points, "--no-compile", "--out",
+                   str(tmp_path / "c")])  # fmt: skip
+    assert status == 2
+    err = capsys.readouterr().err
+    assert err == f"error: --table-points: {points} is out of range (allowed: integer 2 to 65536)\n"
+    assert not (tmp_path / "c").exists()
+
+
 def test_a_compiler_error_is_shown_not_swallowed(tmp_path):
     bad = tmp_path / "bad.c"
     bad.write_text("int f(void) { return undefined_name; }\n")

@@ -258,6 +258,14 @@ def test_nsea_montecarlo_bad_input_is_one_line_exit_2(tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
+def test_nsea_montecarlo_refuses_a_negative_seed_in_one_line(tmp_path, capsys):
+    status = main(["montecarlo", "--samples", "2", "--seed", "-1", "--out", str(tmp_path / "x"),
+                   "--no-progress"])  # fmt: skip
+    assert status == 2
+    assert capsys.readouterr().err == "error: --seed: -1 is negative (allowed: integer >= 0)\n"
+    assert not (tmp_path / "x").exists()
+
+
 def test_a_spring_factor_leaves_the_steady_state_torque_the_rest_equations_predict():
     """Plant spring f tau(alpha), controller estimate tau(alpha): at rest g n i = f tau_hat and
     i = N_FF r - N1 tau_hat, so the torque settles at f g n N_FF r / (f + g n N1) (closed form,

@@ -6,6 +6,8 @@ import argparse
 import time
 
 NAME = "codegen"
+MAX_TABLE_POINTS = 65536
+"""Most nodes of a generated controller's spring table (const arrays in the target's flash)."""
 HELP = "generate the C99 torque controller (nsea_controller.h/.c) with golden test vectors"
 DESCRIPTION = """\
 Write the controller of CONFIG as self-contained C99, sampled at [controller] rate_hz (a
@@ -51,7 +53,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=257,
         metavar="N",
-        help="nodes of the spring table of a closed-form profile (default: 257)",
+        help=f"nodes of the spring table of a closed-form profile, 2 to {MAX_TABLE_POINTS} "
+        "(default: 257)",
     )
     parser.add_argument(
         "--no-compile",
@@ -83,9 +86,9 @@ def run(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     config = config_from_args(args)
-    if args.table_points < 2:
-        raise ConfigError("--table-points", f"{args.table_points} is below 2", "integer >= 2",
-                          "argument")  # fmt: skip
+    if not 2 <= args.table_points <= MAX_TABLE_POINTS:
+        raise ConfigError("--table-points", f"{args.table_points} is out of range",
+                          f"integer 2 to {MAX_TABLE_POINTS}")  # fmt: skip
     c = config.controller
     ctrl = target_controller(config, args.controller, law=args.law)
     twin = deployable_controller(ctrl, rate_hz=c.rate_hz,

@@ -132,6 +132,8 @@ def run(args: argparse.Namespace) -> int:
     config = config_from_args(args)
     if args.samples < 1:
         raise ConfigError("--samples", f"{args.samples} is not positive", "integer >= 1")
+    if args.seed < 0:
+        raise ConfigError("--seed", f"{args.seed} is negative", "integer >= 0")
     scheduler = parse_scheduler(args.scheduler)
     studies = parse_studies(args.studies)
     bar = tqdm(total=-(-args.samples // config.uncertainty.chunk_samples), unit="chunk",
