@@ -249,8 +249,9 @@ class ActuatorParams(_Params):
 
     SECTION: ClassVar[str] = "actuator"
 
-    I_m: float = _param(8.32e-5, lo=0, hi=1, lo_open=True, unit="kg m^2", doc="motor inertia")
-    """Motor rotor inertia [kg m^2]."""
+    I_m: float = _param(8.32e-5, lo=1e-9, hi=1, unit="kg m^2", doc="motor inertia")
+    """Motor rotor inertia [kg m^2] (1e-9 and up: the rotor of a 6 mm micromotor; below it the
+    loop's poles overflow the LQR design's arithmetic)."""
     R_m: float = _param(1.5e-4, lo=0, hi=10, unit="Nms/rad", doc="motor-side viscous friction")
     """Viscous friction at the motor shaft [Nms/rad]."""
     g_m: float = _param(5.25e-2, lo=0, hi=100, lo_open=True, unit="Nm/A", doc="torque constant")
@@ -1034,6 +1035,17 @@ class _SweepParams(_Params):
                 f"{self.f_min_hz:g}",
                 f"f_max_hz > {self.f_min_hz:g} Hz",
             )  # type: ignore[attr-defined]
+        decades = math.log10(self.f_max_hz / self.f_min_hz)  # type: ignore[attr-defined]
+        if decades / (self.n_freqs - 1) > 1.0 + 1e-9:  # type: ignore[attr-defined]
+            # a crossing or a peak between frequencies further apart is interpolated, not found
+            self._fail(
+                "n_freqs",
+                f"{self.n_freqs} puts the test frequencies "  # type: ignore[attr-defined]
+                f"{10.0 ** (decades / (self.n_freqs - 1)):.3g}x apart over "  # type: ignore[attr-defined]
+                f"{self.f_min_hz:g}-{self.f_max_hz:g} Hz",  # type: ignore[attr-defined]
+                f"n_freqs >= {1 + math.ceil(decades - 1e-9)}: at most a decade between test "
+                "frequencies",
+            )
 
     def freqs(self) -> np.ndarray:
         """Log-spaced test frequencies [Hz], shape (n_freqs,)."""

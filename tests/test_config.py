@@ -73,8 +73,9 @@ def test_unknown_experiment_subsection_is_rejected(tmp_path):
 @pytest.mark.parametrize(
     ("text", "key", "allowed"),
     [
-        ("[actuator]\nI_m = -1e-5\n", "actuator.I_m", "0 < value <= 1 kg m^2"),
-        ("[actuator]\nI_m = 0\n", "actuator.I_m", "0 < value"),
+        ("[actuator]\nI_m = -1e-5\n", "actuator.I_m", "1e-09 <= value <= 1 kg m^2"),
+        ("[actuator]\nI_m = 0\n", "actuator.I_m", "1e-09 <= value"),
+        ("[actuator]\nI_m = 1e-300\n", "actuator.I_m", "1e-09 <= value"),  # overflowed the LQR
         ("[actuator]\nn = 0\n", "actuator.n", "0 < value"),
         ("[actuator]\nn = -43\n", "actuator.n", "0 < value"),
         ("[lqr]\nR = 0\n", "lqr.R", "0 < value"),
@@ -103,6 +104,16 @@ def test_unknown_experiment_subsection_is_rejected(tmp_path):
             "[experiments.tracking]\nf_min_hz = 10\nf_max_hz = 5\n",
             "experiments.tracking.f_max_hz",
             "f_max_hz > 10 Hz",
+        ),
+        (  # a -3 dB crossing two grid points bracket 200,000x apart is interpolated, not found
+            "[experiments.tracking]\nf_max_hz = 100000\nn_freqs = 2\n",
+            "experiments.tracking.n_freqs",
+            "n_freqs >= 7: at most a decade between test frequencies",
+        ),
+        (
+            "[experiments.transparency]\nf_min_hz = 0.5\nf_max_hz = 5000.1\nn_freqs = 5\n",
+            "experiments.transparency.n_freqs",
+            "n_freqs >= 6",
         ),
     ],
 )
