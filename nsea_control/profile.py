@@ -579,6 +579,10 @@ class MeasuredFit:
         return plot_measured_fit(self, model=model, ax=ax)
 
 
+MAX_MEASURED_TORQUE = 1e6
+"""Largest measured torque :func:`fit_measured_profile` takes [Nm] (the configs' torque bound)."""
+
+
 def fit_measured_profile(alpha, tau, *, degree: int = 5) -> MeasuredFit:
     """Fit an odd, monotonic polynomial to a static characterisation (paper Sec. VI).
 
@@ -602,7 +606,9 @@ def fit_measured_profile(alpha, tau, *, degree: int = 5) -> MeasuredFit:
     Raises
     ------
     ConfigError
-        For mismatched lengths, non-finite values, an even or non-positive degree, or fewer
+        For mismatched lengths, non-finite values, a deflection of 180 deg or more, a torque
+        above :data:`MAX_MEASURED_TORQUE`, a torque against the deflection's sign (the data's
+        slope through the origin not positive), an even or non-positive degree, or fewer
         distinct non-zero ``|alpha|`` than the degree has coefficients (the fit would be
         underdetermined: four rows at one angle gave coefficients of 1e12).
 
@@ -633,6 +639,16 @@ def fit_measured_profile(alpha, tau, *, degree: int = 5) -> MeasuredFit:
     n_coef = (degree + 1) // 2
     if not (np.all(np.isfinite(a)) and np.all(np.isfinite(t))):
         raise ConfigError("alpha, tau", "has non-finite values", "finite numbers", "argument")
+    if np.max(np.abs(a)) >= np.pi:
+        raise ConfigError("alpha", f"reaches {np.degrees(np.max(np.abs(a))):.4g} deg",
+                          "|deflection| < 180 deg", "argument")  # fmt: skip
+    if np.max(np.abs(t)) > MAX_MEASURED_TORQUE:
+        raise ConfigError("tau", f"reaches {np.max(np.abs(t)):.4g} Nm",
+                          f"|tau| <= {MAX_MEASURED_TORQUE:g} Nm", "argument")  # fmt: skip
+    if np.dot(a, t) <= 0.0:
+        raise ConfigError("tau", "falls as the deflection grows (or is zero)",
+                          "a torque with the sign of its deflection: flip one column's sign",
+                          "argument")  # fmt: skip
     # an odd polynomial sees alpha and -alpha as one constraint: count distinct |alpha| > 0
     distinct = np.unique(np.round(np.abs(a[a != 0]) / max(np.abs(a).max(), 1e-300), 9)).size
     if distinct < n_coef:

@@ -150,3 +150,25 @@ def test_nsea_element_fits_measured_data_against_the_model(tmp_path):
     assert s["measured_fit_residual_rms_Nm"] < 0.05
     assert s["measured_fit_coeffs"][0] == pytest.approx(0.9 * s["k0_Nm_per_rad"], rel=0.1)
     assert (out / "measured_fit.png").is_file()
+
+
+@pytest.mark.parametrize(
+    ("rows", "needle"),
+    [
+        ("0,0\n5,1e301\n10,2e301\n", "tau_Nm: reaches 2e+301 Nm (allowed: |tau| <= 1e+06 Nm)"),
+        ("0,0\n5,-1\n10,-3\n", "tau_Nm: falls as the deflection grows"),
+        ("0,0\n500,1\n1000,3\n", "alpha_deg: reaches 1000 deg (allowed: |deflection| < 180 deg)"),
+    ],
+)
+def test_measured_data_no_spring_could_give_exit_2_naming_the_column(tmp_path, capsys, rows,
+                                                                     needle):  # fmt: skip
+    """Torques that overflow the fit (it said inf), a torque against the deflection (a sign
+    convention flipped: the non-negative fit said nothing) and a deflection past half a turn."""
+    p = tmp_path / "static.csv"
+    p.write_text("alpha_deg,tau_Nm\n" + rows)
+    out = tmp_path / "o"
+    assert main(["element", "--measured", str(p), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"error: {p}: {needle}" + err.split(needle, 1)[1]
+    assert err.count("\n") == 1
+    assert not out.exists()

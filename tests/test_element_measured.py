@@ -42,7 +42,7 @@ def test_fit_of_noisy_element_data_is_monotonic_with_the_noise_as_residual():
 
 def test_non_monotonic_data_fall_back_to_non_negative_coefficients():
     a = np.radians(np.arange(0, 11))
-    tau = 30 * a - 9000 * a**3  # falls beyond ~3 deg
+    tau = 30 * a - 1000 * a**3  # falls beyond ~5.7 deg (still with the deflection's sign)
     fit = fit_measured_profile(a, tau, degree=3)
     assert fit.constrained
     assert all(c >= 0 for c in fit.coeffs)
@@ -53,5 +53,10 @@ def test_non_monotonic_data_fall_back_to_non_negative_coefficients():
 def test_bad_measured_data_are_rejected():
     with pytest.raises(ConfigError, match="lengths differ"):
         fit_measured_profile([0.1, 0.2], [1.0])
+    a = np.radians(np.arange(0, 11))
+    with pytest.raises(ConfigError, match="falls as the deflection grows"):
+        fit_measured_profile(a, 30 * a - 9000 * a**3)  # mostly against the deflection
+    with pytest.raises(ConfigError, match="falls as the deflection grows"):
+        fit_measured_profile(a, np.zeros_like(a))
     with pytest.raises(ConfigError, match="odd"):
         fit_measured_profile([0.1, 0.2], [1.0, 2.0], degree=4)

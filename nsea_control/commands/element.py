@@ -99,7 +99,7 @@ def _measured_fit(path: Path, degree: int):
     except ConfigError as exc:
         if exc.key == "degree":
             raise ConfigError(str(degree), exc.problem, exc.allowed, "--degree") from None
-        key = names[0] if exc.key == "alpha" else exc.key
+        key = {"alpha": names[0], "tau": "tau_Nm"}.get(exc.key, exc.key)
         problem = exc.problem
         if exc.key == "alpha":  # the message counts rows of the file, which is what it says
             problem = problem.replace(" points;", " rows;")
