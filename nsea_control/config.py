@@ -9,6 +9,7 @@ No physics here.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import difflib
 import importlib.resources
@@ -52,7 +53,12 @@ def _resolve(path_or_name: str | Path) -> Path:
     shipped = shipped_configs()
     if str(path_or_name) in shipped:
         return shipped[str(path_or_name)]
-    what = "is a folder, not a config file" if path.is_dir() else "no such config file"
+    if not str(path_or_name).strip():  # Path("") is the working folder
+        what = "is empty, not a config file"
+    elif path.is_dir():
+        what = "is a folder, not a config file"
+    else:
+        what = "no such config file"
     raise ConfigError(
         str(path_or_name) if str(path_or_name).strip() else repr(str(path_or_name)),
         what + " or shipped config" + _suggest(str(path_or_name), shipped),
@@ -108,6 +114,11 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     dotted, _, value_text = text.partition("=")
     dotted = dotted.strip()
     section, _, key = dotted.rpartition(".")
+    if dotted in SECTIONS:  # a whole section given a value: the key is missing
+        fields = _section_fields(dotted)
+        raise ConfigError(dotted, "is a section, not a key: the key is missing",
+                          f"{dotted}.KEY=value, KEY one of " + ", ".join(fields),
+                          "--set")  # fmt: skip
     if section not in SECTIONS:
         raise ConfigError(
             dotted,
@@ -196,6 +207,16 @@ def _check_files(config: Config) -> None:
             )
 
 
+def _valid(sections: dict, path: Path, source: str) -> bool:
+    """Whether the file's own sections pass every check (then a failure with the overrides is
+    theirs: a cross-field check may name a key that --set did not change)."""
+    try:
+        _build(sections, path.parent, source, path.stem)
+    except ConfigError:
+        return False
+    return True
+
+
 def load_config(
     path_or_name: str | Path | None = None, overrides: Iterable[str] | str = ()
 ) -> Config:
@@ -252,6 +273,7 @@ def load_config(
     except ConfigError as exc:
         raise exc.with_source(source) from None
     overridden = set()
+    from_file = copy.deepcopy(sections)
     for item in overrides:
         section, key, value = parse_override(item)
         if (section, key) in _PATH_FIELDS and isinstance(value, str):
@@ -264,7 +286,8 @@ def load_config(
         config = _build(sections, path.parent, origin, path.stem)
     except ConfigError as exc:
         field_key = exc.key.split("[")[0]
-        raise exc.with_source("--set" if field_key in overridden else source) from None
+        by_set = field_key in overridden or (overrides and _valid(from_file, path, source))
+        raise exc.with_source("--set" if by_set else source) from None
     config = dataclasses.replace(config, file=source, overrides=overrides)
     _check_files(config)
     check_hardware(config)

@@ -45,6 +45,7 @@ kind element, no section   ``--set: profile.kind: the config has no [element]  C
 unknown config             ``nope.toml: no such config file or shipped config  CLI config-missing
                            (allowed: ... paper_sim ...)``
 config is a folder         ``<dir>: is a folder, not a config file``           CLI config-is-folder
+config ``""``              ``'': is empty, not a config file``                 CLI config-empty
 invalid TOML               ``c.toml: invalid TOML: ...``                       CLI invalid-toml
 ``--set lqr``              ``--set: lqr: expected section.key=value``          CLI set-no-equals
 ``--set lqr.R=0``          ``--set: lqr.R: 0 is out of range``                 CLI set-out-of-range
@@ -265,6 +266,7 @@ CLI = {
         r"nope\.toml: no such config file or shipped config \(allowed: .*paper_sim",
     ),
     "config-is-folder": (["gains", "{d}"], r"{d}: is a folder, not a config file"),
+    "config-empty": (["gains", ""], r"'': is empty, not a config file"),
     "invalid-toml": (["gains", "{d}/broken.toml"], r"{d}/broken\.toml: invalid TOML: "),
     "set-no-equals": (["gains", "--set", "lqr"], r"--set: lqr: expected section\.key=value"),
     "set-out-of-range": (["gains", "--set", "lqr.R=0"], r"--set: lqr\.R: 0 is out of range"),
@@ -398,6 +400,16 @@ def test_nsea_config_reports_the_files_of_a_good_config(tmp_path, capsys):
     (tmp_path / "c.toml").write_text('[profile]\nkind = "table"\ncsv = "p.csv"\n')
     assert main(["config", str(tmp_path / "c.toml")]) == 0
     assert f'csv = "{tmp_path / "p.csv"}"' in capsys.readouterr().out
+
+
+def test_nsea_config_refuses_a_spring_the_commands_refuse(tmp_path, capsys):
+    """It said the config was valid (exit 0) while gains and step refused its profile."""
+    path = tmp_path / "c.toml"
+    path.write_text('[profile]\nkind = "polynomial"\ncoeffs = [-30.0]\nalpha_max_deg = 10\n')
+    assert main(["config", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {path}: profile.coeffs: polynomial is not monotonic")
+    assert err.count("\n") == 1
 
 
 def _table_beyond_pi():

@@ -158,6 +158,19 @@ def test_set_override_changes_a_field_and_is_validated():
         load_config("paper_sim", overrides=["lqr.R=-1"])
 
 
+def test_a_cross_field_error_a_set_caused_names_the_set_and_one_the_file_caused_the_file(
+    tmp_path,
+):
+    """A check between two fields names one of them: it is the --set's doing when the file
+    alone passes, whichever of the two the --set changed."""
+    with pytest.raises(ConfigError, match=r"^--set: schedule\.k_max: 300 is not above k_min"):
+        load_config("paper_sim", overrides=["schedule.k_min=500"])
+    path = write(tmp_path, "[schedule]\nk_min = 300\nk_max = 30\n")
+    with pytest.raises(ConfigError) as err:
+        load_config(path, overrides=["lqr.R=0.1"])
+    assert str(err.value).startswith(f"{path}: schedule.k_max")
+
+
 def test_a_config_with_overrides_names_them_in_its_source():
     cfg = load_config("paper_sim", overrides=["lqr.R=0.1"])
     assert cfg.source.endswith("paper_sim.toml (with --set lqr.R=0.1)")
@@ -183,6 +196,7 @@ def test_set_override_of_a_matrix_is_parsed_as_toml():
         ("lqr.RR=1", r"lqr\.RR: unknown key.*did you mean 'R'"),
         ("lqrr.R=1", r"lqrr\.R: unknown section"),
         ("lqr.R", r"expected section\.key=value"),
+        ("experiments.step=1", r"experiments\.step: is a section, not a key.*KEY one of levels_Nm"),
     ],
 )
 def test_bad_set_override_is_rejected(item, pattern):

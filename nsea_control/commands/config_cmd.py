@@ -18,7 +18,9 @@ DESCRIPTION = """\
 Validate CONFIG (with --set overrides) and print it as TOML that nsea reads back. The data files
 it names must exist, and the ones it uses (profile.csv of kind = "table", element.vendor_csv of
 force_source = "vendor", plant.profile_csv of [plant] profile = "csv") are read and checked as
-the commands would; an error names the file and its line."""
+the commands would; an error names the file and its line. The spring profile is built and checked
+as the commands build it (a polynomial must stiffen, a table must rise), except a magnet
+element's, which `nsea element` computes."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -60,7 +62,8 @@ def field_reference() -> list[tuple[str, str, type]]:
 
 
 def check_data_files(config) -> None:
-    """Every data file ``config`` names exists; those it uses parse (errors name file and line)."""
+    """Every data file ``config`` names exists; those it uses parse (errors name file and line);
+    the profile, unless a magnet element's, is built as the commands build it."""
     from pathlib import Path
 
     from ..exceptions import ConfigError
@@ -76,7 +79,7 @@ def check_data_files(config) -> None:
                 "an existing CSV file; relative paths resolve against the config file",
                 config.origin(key),
             )
-    if config.profile.kind == "table":
+    if config.profile.kind != "element":  # cheap to build; an element is `nsea element`'s job
         from ..build import profile_from_config
 
         profile_from_config(config)
