@@ -258,6 +258,22 @@ def test_nsea_montecarlo_bad_input_is_one_line_exit_2(tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
+def test_a_scheduler_address_where_nothing_answers_is_one_line_naming_the_option(tmp_path, capsys):
+    import dask
+
+    with socket.socket() as sock:  # a port that was free a moment ago: nothing listens there
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        status = main(["montecarlo", "--samples", "2", "--scheduler", f"tcp://127.0.0.1:{port}",
+                       "--out", str(tmp_path / "x"), "--no-progress"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.startswith(f"error: --scheduler: tcp://127.0.0.1:{port}: ")
+    assert "(allowed: tcp://HOST:PORT of a running Dask scheduler)" in err
+    assert err.count("\n") == 1
+
+
 def test_nsea_montecarlo_refuses_a_negative_seed_in_one_line(tmp_path, capsys):
     status = main(["montecarlo", "--samples", "2", "--seed", "-1", "--out", str(tmp_path / "x"),
                    "--no-progress"])  # fmt: skip

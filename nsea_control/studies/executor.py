@@ -103,7 +103,12 @@ def run_chunks(
                                processes=True, dashboard_address=":0")  # fmt: skip
         client = Client(cluster)
     else:
-        client = Client(scheduler.address)
+        try:
+            client = Client(scheduler.address)
+        except OSError as exc:  # distributed's connect timeout and refusals are OSErrors
+            raise ConfigError(scheduler.address, " ".join(str(exc).split()) or "cannot connect",
+                              "tcp://HOST:PORT of a running Dask scheduler",
+                              "--scheduler") from None  # fmt: skip
     try:
         futures = {client.submit(fn, *chunks[i], pure=False, retries=2): i for i in todo}
         for future in as_completed(futures):
