@@ -702,6 +702,35 @@ BAD = {
         r"tau_ref_Nm \(line 52\): 500 Nm: looks like Nmm, convert to Nm \(divide by 1000\) "
         r"\(allowed: \|torque\| <= 2 x the config's profile range 4\d\.\d+ Nm\)",
     ),
+    "torque-beyond-nmm": (  # no unit makes 1e+08 Nm a torque: no "looks like Nmm" hint
+        GOOD.replace(",1.0\n", ",1e8\n").replace(",1.0,", ",1e8,"),
+        [],
+        r"tau_ref_Nm \(line 52\): 1e\+08 Nm is beyond any actuator's torque, in Nm or Nmm",
+    ),
+    "time-beyond-ms": (
+        "t_s,tau_ref_Nm,tau_Nm\n"
+        + "".join(f"{k * 1e4},{0 if k < 50 else 1},{0 if k < 52 else 1}\n" for k in range(200)),
+        [],
+        r"t_s: median sample interval 10000 s is too long in any unit of time",
+    ),
+    "alpha-degrees": (
+        "t_s,tau_ref_Nm,tau_Nm,alpha_rad\n"
+        + "".join(
+            f"{k * 1e-3:.3f},{0 if k < 50 else 1},{0 if k < 52 else 1},{0 if k < 52 else 30}\n"
+            for k in range(200)
+        ),
+        [],
+        r"alpha_rad \(line 54\): deflection 30 rad is beyond \+-pi: looks like degrees",
+    ),
+    "alpha-beyond-degrees": (
+        "t_s,tau_ref_Nm,tau_Nm,alpha_rad\n"
+        + "".join(
+            f"{k * 1e-3:.3f},{0 if k < 50 else 1},{0 if k < 52 else 1},{0 if k < 52 else 900}\n"
+            for k in range(200)
+        ),
+        [],
+        r"alpha_rad \(line 54\): deflection 900 rad is beyond \+-pi: a deflection in neither",
+    ),
     "torque-header-nmm": (
         GOOD.replace("tau_Nm", "tau_Nmm"),
         [],

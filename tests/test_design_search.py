@@ -74,6 +74,23 @@ def test_the_shipped_catalogue_states_its_source_and_lists_the_prototype_magnet(
     assert "N52" in cat.grades[labels.index("30x12x12")]
 
 
+@pytest.mark.parametrize(
+    ("size", "problem"),
+    [
+        ("1e300", "is out of range"),
+        ("-5", "is not a positive size"),
+        ("0", "is not a positive size"),
+    ],
+)
+def test_a_catalogue_size_out_of_range_names_its_line(tmp_path, size, problem):
+    path = tmp_path / "cat.csv"
+    path.write_text(f"length_mm,width_mm,thickness_mm,grades\n30,12,12,N52\n{size},12,12,N52\n")
+    with pytest.raises(ConfigError) as err:
+        read_catalog(path)
+    assert str(err.value) == (f"{path}: line 3: length_mm '{size}' {problem} "
+                              "(allowed: 0 < value <= 10000 mm)")  # fmt: skip
+
+
 def test_the_batch_slice_model_equals_the_element_profile():
     geoms = [(12, 30, 12, 3, 10.0, 60.0), (5, 20, 10, 5, 12.0, 55.0), (8, 15, 15, 8, 6.0, 90.0)]
     a, b, h, N, am, R2 = (np.array(v, dtype=float) for v in zip(*geoms, strict=True))

@@ -45,14 +45,16 @@ def check_units(
 
     Rules, in this order:
 
-    - time: a median sample interval above :data:`MAX_DT_S` looks like milliseconds;
+    - time: a median sample interval above :data:`MAX_DT_S` looks like milliseconds (when it
+      fits once divided by 1000; else it is too long in any unit);
     - torque: with ``torque_limit_Nm`` (the actuator's torque range, from the config), a
       ``tau_ref_Nm`` or ``tau_Nm`` beyond twice that range is impossible: Nmm when it fits the
       range once divided by 1000, else out of range; without it, beyond
-      :data:`NMM_WITHOUT_CONFIG_NM` looks like Nmm; ``tau_Nm`` spanning 200-5000 times
+      :data:`NMM_WITHOUT_CONFIG_NM` looks like Nmm (or, beyond 1000 times that, like no
+      torque at all); ``tau_Nm`` spanning 200-5000 times
       ``tau_ref_Nm`` (or the reverse; both spanning at least 0.01) says one of the two is in
       Nmm;
-    - deflection: ``|alpha_rad| > pi`` looks like degrees.
+    - deflection: ``|alpha_rad| > pi`` looks like degrees (up to 180).
 
     Parameters
     ----------
@@ -77,9 +79,10 @@ def check_units(
     src = source
     dt = float(median(np.diff(t)))
     if dt > MAX_DT_S:
-        raise ConfigError("t_s", f"median sample interval {dt:g} s: looks like milliseconds, "
-                          "convert to seconds (t_s = t_ms / 1000)",
-                          f"median interval <= {MAX_DT_S:g} s", src)  # fmt: skip
+        problem = (f"median sample interval {dt:g} s: looks like milliseconds, convert to "
+                   "seconds (t_s = t_ms / 1000)" if dt / 1000.0 <= MAX_DT_S else
+                   f"median sample interval {dt:g} s is too long in any unit of time")  # fmt: skip
+        raise ConfigError("t_s", problem, f"median interval <= {MAX_DT_S:g} s", src)
     for name, values in (("tau_ref_Nm", tau_ref), ("tau_Nm", tau)):
         j = _largest(values)
         v = float(values[j])
@@ -93,8 +96,10 @@ def check_units(
                 raise ConfigError(where, problem, f"|torque| <= 2 x the config's profile range "
                                   f"{torque_limit_Nm:.4g} Nm", src)  # fmt: skip
         elif abs(v) > NMM_WITHOUT_CONFIG_NM:
-            raise ConfigError(where, f"{v:g} Nm: looks like Nmm, convert to Nm (divide by "
-                              "1000)", f"|torque| <= {NMM_WITHOUT_CONFIG_NM:g} Nm (give "
+            problem = (f"{v:g} Nm: looks like Nmm, convert to Nm (divide by 1000)"
+                       if abs(v) / 1000.0 <= NMM_WITHOUT_CONFIG_NM else
+                       f"{v:g} Nm is beyond any actuator's torque, in Nm or Nmm")  # fmt: skip
+            raise ConfigError(where, problem, f"|torque| <= {NMM_WITHOUT_CONFIG_NM:g} Nm (give "
                               "--config for the actuator's own range)", src)  # fmt: skip
     span_ref = float(np.ptp(tau_ref))
     span_tau = float(np.ptp(tau))
@@ -110,6 +115,8 @@ def check_units(
     if alpha is not None:
         j = _largest(alpha)
         if abs(alpha[j]) > math.pi:
+            hint = ("looks like degrees, convert to radians" if abs(alpha[j]) <= 180.0 else
+                    "a deflection in neither radians nor degrees")  # fmt: skip
             raise ConfigError(f"alpha_rad (line {line_of(j)})", f"deflection "
-                              f"{alpha[j]:g} rad is beyond +-pi: looks like degrees, "
-                              "convert to radians", "|alpha_rad| <= pi", src)  # fmt: skip
+                              f"{alpha[j]:g} rad is beyond +-pi: {hint}", "|alpha_rad| <= pi",
+                              src)  # fmt: skip

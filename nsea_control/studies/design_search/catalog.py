@@ -119,7 +119,8 @@ def read_catalog(path: str | Path | None = None) -> MagnetCatalog:
             except ValueError:
                 v = math.nan
             if not (math.isfinite(v) and 0 < v <= 10_000):
-                raise ConfigError(f"line {lineno}", f"{name} {value!r} is not a positive size",
+                what = "is out of range" if v > 10_000 else "is not a positive size"
+                raise ConfigError(f"line {lineno}", f"{name} {value!r} {what}",
                                   "0 < value <= 10000 mm", src)  # fmt: skip
             dims.append(v)
         grades = tuple(fields[3].split())
