@@ -496,7 +496,10 @@ def test_gains_equal_python_control_dlqr_for_random_actuators_and_weights(
             K, _, _ = ct.dlqr(A, B, scipy.linalg.block_diag(weights.Q_matrix, 0.0), R)
     else:
         K, _, _ = ct.dlqr(zoh.A, zoh.B, W_ref[:2, :2], W_ref[2:, 2:], W_ref[:2, 2:])
-    np.testing.assert_allclose(s.K[0], K, rtol=1e-9, atol=1e-10 * np.abs(K).max())
+    # K acts on the loop as Ad - Bd K: Ad's floor above, carried through Bd, is K's. (A plant
+    # that decays to 1e-16 within a sample has K at rounding level, 2.2e-16 against 1.9e-16.)
+    floor = 1e-13 * max(1.0, np.abs(zoh.A).max()) / np.abs(zoh.B).max()
+    np.testing.assert_allclose(s.K[0], K, rtol=1e-9, atol=max(1e-10 * np.abs(K).max(), floor))
     assert s.riccati_residual[0] < 1e-12
 
 
