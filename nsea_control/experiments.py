@@ -28,13 +28,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control as ct
 import numpy as np
 
 from ._version import __version__
-from .analysis.loop import bandwidth_rad_s, closed_loop, frequency_response, loop_stable
 from .analysis.thermal import winding_temperature
 from .build import (
     actuator_model,
@@ -65,6 +63,9 @@ from .sim import (
     simulate,
 )
 from .sim.budget import available_memory_bytes, estimate_run
+
+if TYPE_CHECKING:  # python-control (2 s to import, scipy.signal with it) only where used
+    import control as ct
 
 __all__ = [
     "ComparisonPlant",
@@ -193,6 +194,8 @@ def linearised_closed_loop(
     ``output="tracking"``: ``tau_ref -> tau``; ``output="transparency"``: imposed output velocity
     ``q_dot`` [rad/s] ``-> tau`` [Nm].
     """
+    from .analysis.loop import closed_loop  # python-control: only where used
+
     key = (plant.name, float(tau_op), output)
     cache = plant.loops
     if key not in cache:
@@ -291,6 +294,10 @@ def scenario_status(
 
 def _linear_unstable(models, ctrls, taus) -> np.ndarray:
     """``not loop_stable`` per (model, controller, torque), once per triple."""
+    if not len(models):
+        return np.zeros(0, dtype=bool)
+    from .analysis.loop import loop_stable  # python-control: only where used
+
     cache: dict[tuple[int, int, float], bool] = {}
     out = []
     for model, ctrl, tau in zip(models, ctrls, taus, strict=True):
@@ -304,6 +311,8 @@ def _linear_unstable(models, ctrls, taus) -> np.ndarray:
 def _linear_unstable_grid(plants, levels) -> np.ndarray:
     """``not loop_stable`` per (plant, level), shape (n_plants, n_levels); continuous loops from
     the plants' cache of linearised loops."""
+    from .analysis.loop import loop_stable  # python-control: only where used
+
     out = np.zeros((len(plants), len(levels)), dtype=bool)
     for i, p in enumerate(plants):
         for j, v in enumerate(levels):
@@ -663,6 +672,8 @@ def _periodic_start(config, plants, levels, freqs, index, tracking, amplitude):
     """Initial states on the linearised loop's periodic response, so that little transient is
     left to settle: ``tau(0) = level + A Im G``, ``tau_dot(0) = A w Re G`` for input ``A sin``,
     mapped through the plant's spring (``delta = n alpha(tau)``, ``omega = n tau_dot / k``)."""
+    from .analysis.loop import frequency_response  # python-control: only where used
+
     n = config.actuator.n
     P, L, F = index
     w = 2 * np.pi * np.asarray(freqs, dtype=float)
@@ -805,6 +816,8 @@ class TrackingStudy(_SineFlags):
         self, plant: str = "nonlinear", offset: float | None = None
     ) -> ct.FrequencyResponseData:
         """python-control ``FrequencyResponseData`` of one plant at one offset (default first)."""
+        import control as ct
+
         i = self.plants.index(plant)
         j = 0 if offset is None else int(np.argmin(np.abs(self.offsets - offset)))
         return ct.frd(
@@ -863,6 +876,11 @@ def tracking_study(
     >>> [r["plant"] for r in s.to_dict()["results"]]
     ['nonlinear', 'linear_k30', 'linear_k300']
     """
+    from .analysis.loop import (  # python-control: only where used
+        bandwidth_rad_s,
+        frequency_response,
+    )
+
     config = as_config(config)
     tp = config.tracking
     profile = profile if profile is not None else profile_from_config(config)
@@ -987,6 +1005,8 @@ class TransparencyStudy(_SineFlags):
         self, plant: str = "nonlinear", tau_ref: float | None = None
     ) -> ct.FrequencyResponseData:
         """Torque error per unit output velocity [Nm s/rad] as ``FrequencyResponseData``."""
+        import control as ct
+
         i = self.plants.index(plant)
         j = 0 if tau_ref is None else int(np.argmin(np.abs(self.tau_refs - tau_ref)))
         velocity = -1j * self.velocity_amplitude
@@ -1041,6 +1061,8 @@ def transparency_study(
     >>> bool(s.error_amp[0, 0, 1] > s.error_amp[0, 0, 0])
     True
     """
+    from .analysis.loop import frequency_response  # python-control: only where used
+
     config = as_config(config)
     tp = config.transparency
     profile = profile if profile is not None else profile_from_config(config)

@@ -13,12 +13,15 @@ is the only one the simulator and the analysis evaluate) at rest at a deflection
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 
 from .exceptions import ConfigError
 from .params import ActuatorParams
+
+if TYPE_CHECKING:  # python-control (2 s to import, scipy.signal with it) only where used
+    import control as ct
 
 __all__ = ["linear_coefficients", "linear_plant"]
 
@@ -80,6 +83,8 @@ def linear_plant(actuator: ActuatorParams, k: float, *, input: str | None = None
     >>> sys.input_labels, sys.output_labels
     (['i'], ['tau', 'tau_dot'])
     """
+    import control as ct
+
     k = float(k)
     if not k > 0 or math.isinf(k):
         raise ConfigError("k", f"{k!r} is not positive and finite", "0 < k < inf [Nm/rad]",

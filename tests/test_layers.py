@@ -132,6 +132,21 @@ def test_help_of_nsea_and_of_every_command_imports_no_numerics():
     assert {argv: heavy for argv, heavy in loaded.items() if heavy} == {}
 
 
+def test_nsea_gains_imports_neither_python_control_nor_scipy_signal(tmp_path):
+    """python-control (2 s with scipy.signal) is imported where a python-control object is made
+    or a scenario's verdict needs a linearised loop, scipy.signal where a winding temperature is
+    filtered: not to design and export a gain schedule."""
+    code = (
+        "import sys\n"
+        "from nsea_control.cli import main\n"
+        f"assert main(['gains', '--out', {str(tmp_path / 'g')!r}]) == 0\n"
+        "print('control' in sys.modules, 'scipy.signal' in sys.modules)\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split()[-2:] == ["False", "False"]
+
+
 def test_each_command_module_runs_the_command_its_name_says():
     import importlib
 

@@ -26,7 +26,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
 from ..exceptions import SimulationError
 from ..params import Config
@@ -113,6 +112,8 @@ class WindingTemperature:
 def _discrete_filters(config: Config, h: float):
     """``(b, a)`` of the zero-order-hold discretisation, step ``h``, from ``R_th1 P`` to
     ``theta_w`` and to ``theta_h``."""
+    from scipy import signal
+
     th = config.thermal
     tw, thh, ratio = th.tau_winding_s, th.tau_housing_s, th.R_th2 / th.R_th1
     A = np.array([[-1.0 / tw, 1.0 / tw], [ratio / thh, -(ratio + 1.0) / thh]])
@@ -149,6 +150,8 @@ def winding_temperature(
         Thermal runaway (with ``runaway="raise"``): the resistance's rise feeds more heat than
         the housing can shed (the fixed-point iteration diverges).
     """
+    from scipy import signal  # 1.7 s to import: only when a winding temperature is asked for
+
     t = np.atleast_2d(np.asarray(t, dtype=float))
     i2 = np.nan_to_num(np.atleast_2d(np.asarray(current, dtype=float)) ** 2, nan=0.0,
                        posinf=np.inf)  # fmt: skip

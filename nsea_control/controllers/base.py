@@ -24,9 +24,8 @@ import dataclasses
 import math
 from abc import ABC, abstractmethod
 from functools import cached_property
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
-import control as ct
 import numpy as np
 
 from ..exceptions import ConfigError
@@ -37,6 +36,9 @@ from ..model.layout import N_Y
 from ..model.spring import pack_spring, spring_data
 from ..profile import Profile
 from .layout import CF_KIND, CF_LIMIT, CF_N_LAW, CF_SPRING, N_CF, N_D
+
+if TYPE_CHECKING:  # python-control (2 s to import, scipy.signal with it) only where used
+    import control as ct
 
 __all__ = ["CONTROLLER_INPUTS", "Controller"]
 
@@ -179,6 +181,8 @@ class Controller(ABC):
             Inputs :data:`CONTROLLER_INPUTS`, output ``u`` [A]; continuous, or discrete with
             ``dt`` the sample period for a sampled controller.
         """
+        import control as ct
+
         nz = self.n_states
         z0 = self.initial_state(y0, tau_ref0) if z0 is None else np.asarray(z0, dtype=float)
         v0 = np.concatenate([z0, [tau_ref0], np.asarray(y0, dtype=float)])

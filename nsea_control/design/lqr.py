@@ -17,9 +17,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control as ct
 import numpy as np
 
 from .._version import __version__
@@ -27,6 +26,9 @@ from ..exceptions import ConfigError, DesignError
 from ..params import ActuatorParams, Config, LQRParams, require_config
 from ..plant import linear_coefficients, linear_plant
 from .options import ENGINES
+
+if TYPE_CHECKING:  # python-control (2 s to import, scipy.signal with it) only where used
+    pass
 
 __all__ = ["ENGINES", "LQRSweep", "lqr_gains", "lqr_sweep"]
 
@@ -64,6 +66,7 @@ def lqr_gains(
     Examples
     --------
     >>> N1, N2 = lqr_gains(np.array([2.0]), 0.5, np.array([1.0]), np.eye(2), 1.0)
+    >>> import control as ct
     >>> K, _, _ = ct.lqr([[0, 1], [-2, -0.5]], [[0], [1]], np.eye(2), 1.0)
     >>> bool(np.allclose([N1[0], N2[0]], K[0]))
     True
@@ -204,6 +207,8 @@ def lqr_sweep(config: Config, k=None, engine: str | None = None) -> LQRSweep:
     if engine == "closed-form":
         N1, N2 = lqr_gains(a, c, b, Q, R)
     else:
+        import control as ct
+
         N1, N2 = np.empty_like(k), np.empty_like(k)
         for j, kj in enumerate(k):
             try:

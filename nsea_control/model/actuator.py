@@ -23,9 +23,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control as ct
 import numpy as np
 
 from .._jit import (
@@ -69,6 +68,9 @@ from .motor import CurrentLoopDrive, IdealCurrentSource, Motor
 from .output import FixedOutput, ImposedMotion, Load
 from .sensors import ExactSensing, Sensors, exact_rows
 from .spring import pack_spring, spring_data, spring_eval
+
+if TYPE_CHECKING:  # python-control (2 s to import, scipy.signal with it) only where used
+    import control as ct
 
 __all__ = [
     "INPUT_NAMES",
@@ -339,6 +341,7 @@ class ActuatorModel:
 
         Inputs :data:`INPUT_NAMES`, states :attr:`state_names`, outputs :data:`OUTPUT_NAMES`.
         """
+        import control as ct
 
         def updfcn(t, x, u, params):
             return self.rhs(x, u[0], u[1:])
@@ -369,6 +372,8 @@ class ActuatorModel:
         >>> round(float(sys.A[1, 0]), 3)    # -k/(I_m n^2) at k = 30 Nm/rad
         -195.012
         """
+        import control as ct
+
         x0 = np.asarray(x0, dtype=float)
         w0 = np.zeros(N_W) if w0 is None else np.asarray(w0, dtype=float)
         nx = self.n_states
