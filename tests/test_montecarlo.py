@@ -274,6 +274,40 @@ def test_a_scheduler_address_where_nothing_answers_is_one_line_naming_the_option
     assert err.count("\n") == 1
 
 
+_RUNNING = [0, 0]  # chunks running now, most at once
+
+
+def _slow_square(i, delay):
+    import time
+
+    _RUNNING[0] += 1
+    _RUNNING[1] = max(_RUNNING[1], _RUNNING[0])
+    time.sleep(delay)
+    _RUNNING[0] -= 1
+    if i == 3:
+        raise ValueError("chunk 3 failed")
+    return i * i
+
+
+def test_local_chunks_overlap_two_at_a_time_and_report_in_chunk_order():
+    """The next chunk is prepared while one integrates (two run at once, never more); results
+    still arrive in chunk order, and a failing chunk raises after those before it were
+    reported."""
+    from nsea_control.studies.executor import run_chunks
+
+    done = []
+    _RUNNING[:] = [0, 0]
+    run_chunks(_slow_square, [(0, 0.2), (1, 0.2), (2, 0.01), (5, 0.1)], parse_scheduler("local"),
+               lambda i, r: done.append((i, r)))  # fmt: skip
+    assert done == [(0, 0), (1, 1), (2, 4), (3, 25)]
+    assert _RUNNING == [0, 2]
+    done.clear()
+    with pytest.raises(ValueError, match="chunk 3 failed"):
+        run_chunks(_slow_square, [(2, 0.0), (3, 0.0), (4, 0.0)], parse_scheduler("local"),
+                   lambda i, r: done.append(i), todo=[0, 1, 2])  # fmt: skip
+    assert done == [0]
+
+
 def test_nsea_montecarlo_refuses_a_negative_seed_in_one_line(tmp_path, capsys):
     status = main(["montecarlo", "--samples", "2", "--seed", "-1", "--out", str(tmp_path / "x"),
                    "--no-progress"])  # fmt: skip

@@ -90,8 +90,7 @@ def run_chunks(
     """
     todo = list(range(len(chunks)) if todo is None else todo)
     if scheduler.kind == "local":
-        for i in todo:
-            on_done(i, fn(*chunks[i]))
+        _run_local(fn, chunks, on_done, todo)
         return
     from dask.distributed import Client, LocalCluster, as_completed
 
@@ -117,3 +116,21 @@ def run_chunks(
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _run_local(fn, chunks, on_done, todo) -> None:
+    """The chunks in this process, two at a time: a chunk's integration runs on every core with
+    the GIL released, so the next chunk's preparation (models, packing, the step guard, the rest
+    states: Python and numpy, about a sixth of a chunk) runs beside it instead of after it.
+    ``on_done`` is called here, in chunk order."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        pending = {}
+        for i in todo:
+            pending[i] = pool.submit(fn, *chunks[i])
+            while len(pending) > 1:
+                first = next(iter(pending))
+                on_done(first, pending.pop(first).result())
+        for i, job in pending.items():
+            on_done(i, job.result())
