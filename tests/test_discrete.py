@@ -15,7 +15,7 @@ import control as ct
 import numpy as np
 import pytest
 import scipy.linalg
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad_vec
 
@@ -470,6 +470,12 @@ def _lqrd_weights(A, B, Q, R, Ts):
     method=st.sampled_from(["lqrd", "dlqr"]),
     delay=st.booleans(),
 )
+# corners random runs found: a plant decayed to 1e-16 within one sample (its gains are rounding),
+# and a sample period 1e-3 of the pathological one (lqrd: engine and reference 2e-9 apart)
+@example(I_m=1e-5, R_m=0.01, g_m=0.1, n=10.0, k=100.0, q1=1.0, q2=1e-3, R=1.0, q12_frac=0.0,
+         Ts_frac=10.0**-0.5, input="current", method="dlqr", delay=False)  # fmt: skip
+@example(I_m=1e-4, R_m=1e-4, g_m=0.01, n=10.0, k=1000.0, q1=1.0, q2=1e-3, R=1.0, q12_frac=0.0,
+         Ts_frac=1e-3, input="current", method="lqrd", delay=False)  # fmt: skip
 def test_gains_equal_python_control_dlqr_for_random_actuators_and_weights(
     I_m, R_m, g_m, n, k, q1, q2, R, q12_frac, Ts_frac, input, method, delay
 ):
@@ -499,7 +505,10 @@ def test_gains_equal_python_control_dlqr_for_random_actuators_and_weights(
     # K acts on the loop as Ad - Bd K: Ad's floor above, carried through Bd, is K's. (A plant
     # that decays to 1e-16 within a sample has K at rounding level, 2.2e-16 against 1.9e-16.)
     floor = 1e-13 * max(1.0, np.abs(zoh.A).max()) / np.abs(zoh.B).max()
-    np.testing.assert_allclose(s.K[0], K, rtol=1e-9, atol=max(1e-10 * np.abs(K).max(), floor))
+    # rtol 1e-8: at Ts 1e-3 of the pathological period python-control's dlqr itself moves by
+    # 3e-9 when its weights change by 3e-16 (quadrature against Van Loan's expm), the engine
+    # lying between the two; the reference holds a few 1e-9, not 1e-9
+    np.testing.assert_allclose(s.K[0], K, rtol=1e-8, atol=max(1e-10 * np.abs(K).max(), floor))
     assert s.riccati_residual[0] < 1e-12
 
 
