@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -26,9 +26,6 @@ from ..exceptions import ConfigError, DesignError
 from ..params import ActuatorParams, Config, LQRParams, require_config
 from ..plant import linear_coefficients, linear_plant
 from .options import ENGINES
-
-if TYPE_CHECKING:  # python-control (2 s to import, scipy.signal with it) only where used
-    pass
 
 __all__ = ["ENGINES", "LQRSweep", "lqr_gains", "lqr_sweep"]
 
