@@ -131,3 +131,23 @@ def test_a_block_lapack_refuses_is_redone_pair_by_pair_so_the_refusal_comes_at_i
     np.testing.assert_array_equal(next(poles), first)  # the pair before it is still checked
     with pytest.raises(np.linalg.LinAlgError):
         next(poles)
+
+
+def test_a_sampled_controllers_step_guard_sees_the_plant_alone_with_its_command_held():
+    """Between samples the command is held, so the guard's poles are the plant's own
+    (:meth:`ActuatorModel.linearize` with the command fixed), not the continuous law's loop."""
+    from nsea_control.sim.guard import _window, fastest_pole
+
+    cfg = load_config("paper_sim")
+    model = actuator_model(cfg)
+    gs = controllers_from_config(cfg)["gs"]
+    sampled = gs.sampled_at(1000.0)
+    alpha = _window(model.spring, np.array([np.inf]))[0]
+    plant_alone = 0.0
+    for a in alpha:
+        x0 = np.zeros(model.n_states)
+        x0[0] = model.gearbox.n * model.gearbox.input_deflection(a)
+        A = np.asarray(model.linearize(x0, 0.0).A)
+        plant_alone = max(plant_alone, float(np.max(np.abs(np.linalg.eigvals(A)))))
+    assert fastest_pole(model, sampled) == pytest.approx(plant_alone, rel=1e-6)
+    assert abs(fastest_pole(model, gs) / plant_alone - 1.0) > 1e-3  # the law's loop differs
