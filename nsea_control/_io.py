@@ -14,8 +14,8 @@ What happens when things go wrong:
 - publishing fails half-way (the rename is refused, say): the same; an earlier run that had
   been moved aside is moved back;
 - SIGINT / SIGTERM: publishing defers them until it has finished (so the folder is the earlier
-  run or the new one); anywhere else they raise (:func:`signals_raise` turns SIGTERM into
-  :class:`Terminated`) and the staging folder is removed on the way out;
+  run or the new one), and so does an import; anywhere else they raise (:func:`signals_raise`
+  turns SIGTERM into :class:`Terminated`) and the staging folder is removed on the way out;
 - SIGKILL: nothing can run; the output folder is still one complete run, and the staging folder
   left behind is removed by the next run into the same folder (it names the dead process).
 
@@ -169,7 +169,40 @@ class Terminated(BaseException):
     A ``BaseException``, like ``KeyboardInterrupt``: no ``except Exception`` swallows it."""
 
 
-def _raise_terminated(signum, frame) -> None:
+_RAISING = [0]  # depth of the signals_raise blocks open in this process
+_RETRY_S = 0.005
+
+
+def _importing(frame) -> bool:
+    """Whether ``frame`` runs inside an import (the import system's frames are on its stack)."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _resend_later(signum: int) -> None:
+    def resend() -> None:
+        if _RAISING[0]:
+            os.kill(os.getpid(), signum)
+
+    timer = threading.Timer(_RETRY_S, resend)
+    timer.daemon = True
+    timer.start()
+
+
+def _raise_signal(signum, frame) -> None:
+    """Raise ``KeyboardInterrupt`` (SIGINT) or :class:`Terminated`, but never inside an import:
+    an exception thrown into a compiled module's initialisation (matplotlib's ``ft2font`` runs
+    Python code in it) leaves the module half-made and the interpreter aborts at exit (status
+    -6, a core dump). A signal that arrives during an import is sent again a few milliseconds
+    later, until the import has finished."""
+    if _importing(frame):
+        _resend_later(signum)
+        return
+    if signum == getattr(signal, "SIGINT", None):
+        raise KeyboardInterrupt
     raise Terminated(signum)
 
 
@@ -178,22 +211,24 @@ def signals_raise() -> Iterator[None]:
     """Within the block, SIGTERM raises :class:`Terminated` and SIGINT ``KeyboardInterrupt``.
 
     So a killed run unwinds (and :class:`OutputDir` removes its staging folder) instead of dying
-    on the spot. The earlier handlers are restored afterwards. Outside the main thread, or where
-    the platform lacks the signals, the block runs unchanged.
+    on the spot; a signal that arrives during an import raises when the import has finished.
+    The earlier handlers are restored afterwards. Outside the main thread, or where the platform
+    lacks the signals, the block runs unchanged.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     previous = {}
-    for sig, handler in (("SIGTERM", _raise_terminated), ("SIGINT", signal.default_int_handler)):
-        if hasattr(signal, sig):
-            num = getattr(signal, sig)
-            previous[num] = signal.signal(num, handler)
+    _RAISING[0] += 1
     try:
+        for sig in ("SIGTERM", "SIGINT"):
+            if hasattr(signal, sig):
+                num = getattr(signal, sig)
+                previous[num] = signal.signal(num, _raise_signal)
         yield
     finally:
-        for num, handler in previous.items():
-            signal.signal(num, handler)
+        _RAISING[0] -= 1
+        _restore_handlers(list(previous.items()))
 
 
 def _restore_handlers(items: list[tuple[int, Any]]) -> None:

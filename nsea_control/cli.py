@@ -142,5 +142,18 @@ def main(argv: list[str] | None = None) -> int:
             return 143
 
 
-if __name__ == "__main__":  # pragma: no cover
+def entry() -> None:
+    """The ``nsea`` executable: :func:`main`, then exit with its status. SIGINT and SIGTERM are
+    ignored outside :func:`main`'s run, so that one arriving after the run has finished (while
+    the interpreter shuts down) cannot turn a completed run into a traceback and a death by
+    signal; inside the run they raise and end it with status 130 / 143."""
+    import signal
+
+    for name in ("SIGINT", "SIGTERM"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_IGN)
     sys.exit(main())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    entry()

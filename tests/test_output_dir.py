@@ -298,6 +298,78 @@ def test_a_command_run_is_one_verifiable_run(tmp_path, capsys):
     assert json.loads((out / "summary.json").read_text())["n_points"] == 7
 
 
+# --- signals at awkward moments ----------------------------------------------------------------
+IMPORT_SIGNALLED = textwrap.dedent(
+    """
+    import sys, time
+    from nsea_control._io import Terminated, signals_raise
+    sys.path.insert(0, sys.argv[1])
+    def report(status):
+        module = sys.modules.get("signalled_module")  # gone if its import was cut short
+        print("imported", getattr(module, "DONE", False), flush=True)
+        sys.exit(status)
+
+    with signals_raise():
+        try:
+            import signalled_module
+            time.sleep(10)
+        except KeyboardInterrupt:
+            report(130)
+        except Terminated:
+            report(143)
+    """
+)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_during_an_import_ends_the_run_once_the_import_has_finished(tmp_path, sig):
+    """An exception thrown into a compiled module's initialisation (matplotlib's ft2font runs
+    Python code there) leaves it half-made and the interpreter aborts at exit: CI saw
+    `nsea gains` die with status -6 when SIGTERM came while it imported matplotlib."""
+    (tmp_path / "signalled_module.py").write_text(
+        f"import os, time\nos.kill(os.getpid(), {int(sig)})\n"
+        "t = time.perf_counter()\nwhile time.perf_counter() - t < 0.05:\n    pass\nDONE = True\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", IMPORT_SIGNALLED, str(tmp_path)],
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert proc.stdout.split() == ["imported", "True"], proc.stderr
+    assert proc.returncode == 128 + sig, proc.stderr
+
+
+SIGNAL_AFTER_RUN = textwrap.dedent(
+    """
+    import os, sys, time
+    from nsea_control import cli
+    from nsea_control._io import signals_raise
+
+    def finished_run(argv=None):
+        with signals_raise():
+            pass
+        os.kill(os.getpid(), int(sys.argv[1]))  # as if it came while the interpreter shuts down
+        time.sleep(0.05)
+        return 0
+
+    cli.main = finished_run
+    cli.entry()
+    """
+)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_the_nsea_executable_exits_0_when_a_signal_comes_after_its_run_finished(sig):
+    proc = subprocess.run([sys.executable, "-c", SIGNAL_AFTER_RUN, str(int(sig))],
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+
+
+def test_the_nsea_executable_is_the_entry_that_guards_signals_after_the_run():
+    from importlib.metadata import entry_points
+
+    (script,) = [e for e in entry_points(group="console_scripts") if e.name == "nsea"]
+    assert script.value == "nsea_control.cli:entry"
+
+
 # --- killed at random moments ----------------------------------------------------------------
 DRIVER = textwrap.dedent(
     """
