@@ -222,9 +222,9 @@ def _runner(name: str) -> Callable[[Config, bool], dict[str, Any]]:
     """``runner(config, progress)`` of a registered study
     (:func:`nsea_control.studies.registry.registry`); raises to mark the study skipped or
     failed."""
-    from .studies.registry import registry
+    from .studies.registry import study as registered
 
-    study = registry("report")[name]
+    study = registered(name, "report")
 
     def run(config: Config, progress: bool) -> dict[str, Any]:
         r = study.run(config, progress=progress)
@@ -278,6 +278,7 @@ def build_report(
     progress: bool = True,
     on_study: Callable[[StudyOutcome], None] | None = None,
     background: Iterable[str] = (),
+    prepare: Callable[[], None] | None = None,
 ) -> Report:
     """Run every study of ``config`` that applies and collect the outcomes.
 
@@ -297,6 +298,9 @@ def build_report(
         (:class:`~nsea_control.background.ForkedCall`; in this process where a fork is not
         possible): those that use one core, such as ``certify`` (convex solves), while the
         simulations use the others. Their outcomes are the same; they come in page order.
+    prepare : callable, optional
+        Called once the background studies have started, before the others run (the report
+        command compiles the simulator ahead there, so that the children start at once).
 
     Returns
     -------
@@ -324,11 +328,11 @@ def build_report(
     created = _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat()
     t0 = time.perf_counter()
     aside = set(background) & set(names)
-    if aside:
-        from .studies.registry import registry
-
-        registry("report")  # import the studies once, before the children inherit them
+    # started first, before this process imports the other studies (python-control with them):
+    # a child imports only what its own study needs, beside this process's imports
     forked = {name: ForkedCall(partial(_run_one, name, config, False)) for name in sorted(aside)}
+    if prepare is not None:
+        prepare()
     outcomes = []
     bar = tqdm(names, desc="report", unit="study", disable=None if progress else True, leave=False)
     for name in bar:

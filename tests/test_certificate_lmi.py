@@ -329,3 +329,14 @@ def test_certificate_serialises(high_cert):
     assert d["attempts"][0]["scale"] == 0.0
     assert all("_P" not in a and "recheck" not in a for a in d["attempts"])
     assert high_cert.plot().axes[0].get_xscale() == "log"
+
+
+@pytest.mark.parametrize("m", [0, 1, 3, 7])
+def test_sliding_max_of_the_sampled_steps_equals_scipys_maximum_filter(m):
+    from scipy.ndimage import maximum_filter1d
+
+    from nsea_control.analysis.certificate import sliding_max
+
+    w = np.random.default_rng(m).standard_normal(40) ** 2
+    w[[0, 17, 39]] = [9.0, 11.0, 10.0]  # maxima at the ends and inside: the edges extend them
+    assert np.array_equal(sliding_max(w, m), maximum_filter1d(w, 2 * m + 1, mode="nearest"))

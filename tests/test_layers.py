@@ -147,6 +147,31 @@ def test_nsea_gains_imports_neither_python_control_nor_scipy_signal(tmp_path):
     assert run.stdout.split()[-2:] == ["False", "False"]
 
 
+def test_the_certificate_study_runs_without_python_control_scipy_signal_or_ndimage():
+    """The report forks its certificate first, beside everything else; the child imports what
+    that study needs and no more (registry.study imports the study modules up to its own)."""
+    code = (
+        "import sys\n"
+        "from nsea_control import load_config\n"
+        "from nsea_control.studies.registry import study\n"
+        "study('certify', 'report').run(load_config('paper_sim'), progress=False)\n"
+        "print(*(name in sys.modules for name in ('control', 'scipy.signal', 'scipy.ndimage')))\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split()[-3:] == ["False", "False", "False"]
+
+
+def test_a_registered_study_is_found_by_name_and_group():
+    from nsea_control.studies.registry import registry, study
+
+    for name, registered in registry().items():
+        assert study(name) is registered
+        assert study(name, registered.group) is registered
+    with pytest.raises(KeyError):
+        study("certify", "datasheet")
+
+
 def test_each_command_module_runs_the_command_its_name_says():
     import importlib
 

@@ -56,7 +56,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.ndimage import maximum_filter1d
 
 from ._lmi import ENGINES, Programme, assemble, solve
 from ._numerics import Coordinates, cone_max, coordinates, spectral_norm
@@ -280,7 +279,15 @@ def _steps(grids: _Grids, shape: RateShape, scale: float) -> np.ndarray:
     m = math.ceil(reach / (k[1] - k[0])) if reach > 0 else 0
     if m >= w.size:
         return np.full_like(w, grids.Ts * float(w.max()))
-    return grids.Ts * maximum_filter1d(w, size=2 * m + 1, mode="nearest")
+    return grids.Ts * sliding_max(w, m)
+
+
+def sliding_max(w: np.ndarray, m: int) -> np.ndarray:
+    """The largest of ``w[i - m : i + m + 1]`` at every ``i``, the ends extended by their edge
+    values (``scipy.ndimage.maximum_filter1d(w, 2 m + 1, mode="nearest")``, without importing
+    scipy.ndimage: a quarter of a second, a twentieth of a certificate)."""
+    padded = np.pad(w, m, mode="edge")
+    return np.lib.stride_tricks.sliding_window_view(padded, 2 * m + 1).max(axis=1)
 
 
 def _at_points(per_cell: np.ndarray, idx: np.ndarray) -> np.ndarray:

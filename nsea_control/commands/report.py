@@ -73,7 +73,6 @@ def run(args: argparse.Namespace) -> int:
     config = config_from_args(args)
     studies = None if args.only is None else _only(args.only)
     print(f"nsea report {config.name}:", flush=True)
-    compile_simulator_ahead(config)
     jobs = BackgroundJobs()
 
     def finished(outcome: StudyOutcome) -> None:
@@ -84,7 +83,8 @@ def run(args: argparse.Namespace) -> int:
             jobs.submit(outcome.name, partial(render_pngs, outcome.figures))
 
     report = build_report(config, studies=studies, progress=not args.no_progress,
-                          on_study=finished, background=("certify",))  # fmt: skip
+                          on_study=finished, background=("certify",),
+                          prepare=partial(compile_simulator_ahead, config))  # fmt: skip
     try:
         page = write_report(report, args.out, figures=jobs.results())
     except OutputError as exc:

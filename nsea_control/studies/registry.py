@@ -19,7 +19,7 @@ from typing import Any
 from ..params import Config
 
 __all__ = ["GROUPS", "MODULES", "Computed", "NotApplicable", "Study", "StudyResult", "Table",
-           "registry", "run_study"]  # fmt: skip
+           "registry", "run_study", "study"]  # fmt: skip
 
 MODULES = ("element", "gains", "step", "bode", "transparency", "certificate",
            "torque_bandwidth", "feasible", "impedance", "limits")  # fmt: skip
@@ -126,8 +126,19 @@ def registry(group: str | None = None) -> dict[str, Study]:
     return out
 
 
+def study(name: str, group: str | None = None) -> Study:
+    """The registered study ``name`` (of ``group``, when given), importing the modules of
+    :data:`MODULES` only up to its own: a forked child that runs one study (the report's
+    certificate) does not import python-control for the studies after it."""
+    for module in MODULES:
+        found = importlib.import_module(f".{module}", __package__).STUDY
+        if found.name == name and (group is None or found.group == group):
+            return found
+    raise KeyError(name)
+
+
 def run_study(name: str, config: Config, *, progress: bool = True) -> tuple[StudyResult, float]:
     """Run the registered study ``name``: its result and wall time [s]."""
     started = time.perf_counter()
-    result = registry()[name].run(config, progress=progress)
+    result = study(name).run(config, progress=progress)
     return result, time.perf_counter() - started
