@@ -12,11 +12,17 @@ thread (a fork copies only the calling thread; a lock held by another could neve
 in the child; tqdm's monitor thread is ended for this, :func:`stop_tqdm_monitor`). Elsewhere,
 or when a child fails for any reason, the function is called again in the parent, so the value
 is the same either way and an error is raised where it would have been (tests check both).
+
+A child may fork children of its own (the report's certificate child shares its loops among
+the cores): the children are not multiprocessing's daemons, which may not, but a process that
+ends (an error, a signal) terminates those whose value it never collected, as it would daemons.
 """
 
 from __future__ import annotations
 
+import atexit
 import multiprocessing
+import multiprocessing.util  # its exit hook (which joins children) first, so that ours runs before
 import sys
 import threading
 from collections.abc import Callable
@@ -48,7 +54,24 @@ def can_fork() -> bool:
     return sys.platform.startswith("linux") and threading.active_count() == 1
 
 
+_LIVE: dict[int, Any] = {}  # children whose value is not collected yet: id(call) -> process
+
+
+def _end_children() -> None:
+    """At exit: end the children whose value this process never collected (after an error or a
+    signal), as multiprocessing ends its daemons."""
+    for proc in list(_LIVE.values()):
+        if proc.is_alive():
+            proc.terminate()
+        proc.join()
+    _LIVE.clear()
+
+
+atexit.register(_end_children)
+
+
 def _child(conn, fn) -> None:
+    _LIVE.clear()  # the parent's children are not this one's
     try:
         message = ("ok", fn())
     except BaseException as exc:  # the parent calls fn again and raises it there
@@ -89,10 +112,11 @@ class ForkedCall:
         if background and can_fork():
             ctx = multiprocessing.get_context("fork")
             receive, send = ctx.Pipe(duplex=False)
-            proc = ctx.Process(target=_child, args=(send, fn), daemon=True)
+            proc = ctx.Process(target=_child, args=(send, fn), daemon=False)
             proc.start()
             send.close()
             self._child = (proc, receive)
+            _LIVE[id(self)] = proc
 
     @property
     def forked(self) -> bool:
@@ -112,6 +136,7 @@ class ForkedCall:
             finally:
                 receive.close()
                 proc.join()
+                _LIVE.pop(id(self), None)
             if status == "ok":
                 self.from_child = True
                 return value

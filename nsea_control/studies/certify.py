@@ -202,6 +202,46 @@ def _record(fam, physical, *, n_grid, solvers, engine) -> CertifyRecord:
     )  # fmt: skip
 
 
+def _order(fam: LPVFamily) -> tuple[bool, int]:
+    """Sort key that starts the likely longest loops first: sampled ones, the largest first
+    (their LMIs grow with the state; the 200 Hz DOB's searches are most of a certificate)."""
+    return (not fam.sampled, -fam.n)
+
+
+def _records(families, physical, opts, workers: int | None) -> tuple[CertifyRecord, ...]:
+    """The loops' records, certified by ``workers`` processes (forked children and this one)
+    that each take the next loop not yet taken until none is left; a loop that a lost child
+    had taken is certified here."""
+    import multiprocessing
+    import os
+    from functools import partial
+
+    from ..background import ForkedCall, can_fork
+
+    order = sorted(range(len(families)), key=lambda i: _order(families[i]))
+    workers = max(1, min(workers or os.cpu_count() or 1, len(families)))
+    taken = multiprocessing.get_context("fork").Value("i", 0) if can_fork() else None
+
+    def certify(shared) -> dict[int, CertifyRecord]:
+        done = {}
+        while True:
+            with shared.get_lock():
+                j = shared.value
+                shared.value = j + 1
+            if j >= len(order):
+                return done
+            done[order[j]] = _record(families[order[j]], physical, **opts)
+
+    calls = [ForkedCall(partial(certify, taken)) for _ in range(workers - 1)] if taken else []
+    records = certify(taken) if taken else {}
+    for call in calls:
+        records.update(call.result())
+    for i in range(len(families)):
+        if i not in records:
+            records[i] = _record(families[i], physical, **opts)
+    return tuple(records[i] for i in range(len(families)))
+
+
 def certify_study(
     config,
     controllers: Sequence[str] = CONTROLLERS,
@@ -215,6 +255,7 @@ def certify_study(
     n_grid: int = 31,
     solvers: tuple[str, ...] = SOLVERS,
     engine: str = "direct",
+    workers: int | None = None,
 ) -> CertifyStudy:
     """Frozen verdicts and rate certificates of a config's controllers.
 
@@ -238,6 +279,10 @@ def certify_study(
         SDP solvers in order.
     engine : {"direct", "cvxpy"}
         How the LMIs reach the solver.
+    workers : int, optional
+        Processes that share the loops (default: one per core; each loop is certified whole
+        in one of them, in forked children where :func:`~nsea_control.background.can_fork`
+        allows, else here). The records are the same whatever the number.
 
     Returns
     -------
@@ -265,9 +310,8 @@ def certify_study(
                           f"mode ({', '.join(SAMPLED_ONLY)}: sampled only)",
                           "a sampled mode, or a controller with a continuous law",
                           "argument")  # fmt: skip
-    records = tuple(
-        _record(f, physical, n_grid=n_grid, solvers=solvers, engine=engine) for f in families
-    )
+    opts = {"n_grid": n_grid, "solvers": solvers, "engine": engine}
+    records = _records(families, physical, opts, workers)
     return CertifyStudy(
         config_name=config.name, config_source=config.source, physical=physical,
         records=records,

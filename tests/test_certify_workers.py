@@ -1,0 +1,117 @@
+"""The certificate's loops shared among processes (``certify_study(workers=...)``): the same
+records as certified in one process, loops taken by whichever process is free, a child that
+dies replaced by certifying its loops in the parent, and children of a forked child (the
+report certifies in one) working as well."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).resolve().parent
+CONTROLLERS = ["low", "high"]  # four loops: two continuous, two at 200 Hz
+linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks only on Linux")
+
+
+def _in_a_fresh_process(body: str, tmp_path) -> None:
+    """Run ``body(tmp_path)`` of this module in a new interpreter (a fork needs a process with no
+    other thread; earlier tests in this one may have left some)."""
+    code = (f"import sys; from pathlib import Path; sys.path.insert(0, {str(HERE)!r}); "
+            f"import test_certify_workers as t; t.{body}(Path({str(tmp_path)!r}))")  # fmt: skip
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+
+
+def _timeless(value):
+    """``value`` without its run times (the only part that differs between runs)."""
+    if isinstance(value, dict):
+        return {k: _timeless(v) for k, v in value.items() if not k.endswith("runtime_s")}
+    if isinstance(value, list):
+        return [_timeless(v) for v in value]
+    return value
+
+
+def _study(workers):
+    from nsea_control.studies.certify import certify_study
+
+    return _timeless(certify_study("paper_sim", CONTROLLERS, workers=workers).to_dict())
+
+
+def _logging_pids(tmp_path, die_in_child: str | None = None):
+    """Make every loop's certification write the certifying process's id to a file; the loop
+    ``die_in_child`` (controller/mode) kills a child that takes it."""
+    from nsea_control.studies import certify
+
+    parent, record = os.getpid(), certify._record
+
+    def logged(fam, *args, **kwargs):
+        name = f"{fam.info['controller']}_{fam.info['mode']}".replace(" ", "")
+        if name == die_in_child and os.getpid() != parent:
+            os._exit(3)
+        (tmp_path / name).write_text(str(os.getpid()))
+        return record(fam, *args, **kwargs)
+
+    certify._record = logged
+
+
+def _pids(tmp_path) -> set[int]:
+    return {int(p.read_text()) for p in tmp_path.iterdir()}
+
+
+def _shared_equals_alone(tmp_path) -> None:
+    alone = _study(1)
+    _logging_pids(tmp_path)
+    assert _study(2) == alone
+    assert len(_pids(tmp_path)) == 2
+    assert os.getpid() in _pids(tmp_path)
+
+
+def _lost_child_replaced(tmp_path) -> None:
+    alone = _study(1)
+    _logging_pids(tmp_path, die_in_child="high_200Hz")
+    assert _study(2) == alone
+    assert int((tmp_path / "high_200Hz").read_text()) == os.getpid()
+
+
+def _in_a_forked_child(tmp_path) -> None:
+    from nsea_control.background import ForkedCall
+
+    alone = _study(1)
+    _logging_pids(tmp_path)
+    call = ForkedCall(lambda: _study(2))
+    assert call.forked
+    assert call.result() == alone
+    assert len(_pids(tmp_path)) == 2
+    assert os.getpid() not in _pids(tmp_path)
+
+
+@linux
+def test_loops_shared_among_two_processes_give_the_records_of_one(tmp_path):
+    _in_a_fresh_process("_shared_equals_alone", tmp_path)
+
+
+@linux
+def test_the_loops_of_a_child_that_dies_are_certified_in_the_parent(tmp_path):
+    _in_a_fresh_process("_lost_child_replaced", tmp_path)
+
+
+@linux
+def test_a_forked_child_shares_its_loops_with_children_of_its_own(tmp_path):
+    _in_a_fresh_process("_in_a_forked_child", tmp_path)
+
+
+def test_the_longest_loops_start_first():
+    from nsea_control import load_config
+    from nsea_control.studies.certify import CONTROLLERS as ALL
+    from nsea_control.studies.certify import _order, families_from_config
+
+    fams = families_from_config(load_config("paper_sim"), ALL, continuous=True, sampled=True,
+                                delay_samples=0, k_range=(30.0, 300.0))  # fmt: skip
+    first = min(fams, key=_order)
+    assert first.sampled
+    assert first.n == max(f.n for f in fams)
