@@ -152,7 +152,24 @@ def entry() -> None:
     for name in ("SIGINT", "SIGTERM"):
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), signal.SIG_IGN)
-    sys.exit(main())
+    _exit(main())
+
+
+def _exit(status: int) -> None:
+    """End the process with ``status``: the output streams flushed and the exit handlers run
+    (those of nsea, multiprocessing, numba, ...), then no teardown of every loaded module, which
+    is half a second after a report (matplotlib, scipy, numba and python-control) and writes
+    nothing: every file of a run is closed when :func:`main` returns."""
+    import atexit
+    import os
+
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe (nsea ... | head): nothing more to say
+            pass
+    atexit._run_exitfuncs()
+    os._exit(status)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -363,6 +363,34 @@ def test_the_nsea_executable_exits_0_when_a_signal_comes_after_its_run_finished(
     assert proc.stderr == ""
 
 
+EXIT_HANDLERS = textwrap.dedent(
+    """
+    import atexit, sys
+    from pathlib import Path
+    from nsea_control import cli
+
+    def finished_run(argv=None):
+        atexit.register(lambda: Path(sys.argv[1]).write_text("ran"))
+        sys.stdout.write("buffered, no newline")
+        return 3
+
+    cli.main = finished_run
+    cli.entry()
+    """
+)
+
+
+def test_the_nsea_executable_flushes_its_output_and_runs_exit_handlers_before_it_exits(tmp_path):
+    """It skips the interpreter's teardown of every module (half a second after a report), not
+    what the teardown would have done for it."""
+    marker = tmp_path / "atexit"
+    proc = subprocess.run([sys.executable, "-c", EXIT_HANDLERS, str(marker)],
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert proc.returncode == 3, proc.stderr
+    assert proc.stdout == "buffered, no newline"
+    assert marker.read_text() == "ran"
+
+
 def test_the_nsea_executable_is_the_entry_that_guards_signals_after_the_run():
     from importlib.metadata import entry_points
 

@@ -68,6 +68,14 @@ def _only(text: str) -> list[str]:
     return names
 
 
+def _by_study(pngs: dict[str, bytes]) -> dict[str, list[bytes]]:
+    """``{study: [PNG, ...]}`` from the jobs' ``{"study/i": PNG}`` (in submission order)."""
+    out: dict[str, list[bytes]] = {}
+    for key, png in pngs.items():
+        out.setdefault(key.rsplit("/", 1)[0], []).append(png)
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     config = config_from_args(args)
@@ -78,15 +86,17 @@ def run(args: argparse.Namespace) -> int:
     def finished(outcome: StudyOutcome) -> None:
         _line(outcome)
         if outcome.ran:
-            from ..plotting.base import render_pngs  # imported once, here: the children share it
+            from ..plotting.base import png_bytes  # imported once, here: the children share it
 
-            jobs.submit(outcome.name, partial(render_pngs, outcome.figures))
+            # made here, drawn each in a child: the last study's figures draw side by side
+            for i, fig in enumerate(outcome.figures()):
+                jobs.submit(f"{outcome.name}/{i}", partial(png_bytes, fig))
 
     report = build_report(config, studies=studies, progress=not args.no_progress,
                           on_study=finished, background=("certify",),
                           prepare=partial(compile_simulator_ahead, config))  # fmt: skip
     try:
-        page = write_report(report, args.out, figures=jobs.results())
+        page = write_report(report, args.out, figures=_by_study(jobs.results()))
     except OutputError as exc:
         raise exc.with_source("--out") from None
     skipped = [o for o in report.outcomes if not o.ran]
