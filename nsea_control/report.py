@@ -327,10 +327,15 @@ def build_report(
     names = _validated_studies(studies)
     created = _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat()
     t0 = time.perf_counter()
-    aside = set(background) & set(names)
-    # started first, before this process imports the other studies (python-control with them):
-    # a child imports only what its own study needs, beside this process's imports
-    forked = {name: ForkedCall(partial(_run_one, name, config, False)) for name in sorted(aside)}
+    aside = sorted(set(background) & set(names))
+    # started first, once what they need is imported (the child shares it), before this process
+    # imports the other studies (python-control with them)
+    if aside:
+        from .studies.registry import study
+
+        for name in aside:
+            study(name, "report").preload()
+    forked = {name: ForkedCall(partial(_run_one, name, config, False)) for name in aside}
     if prepare is not None:
         prepare()
     outcomes = []

@@ -148,18 +148,22 @@ def test_nsea_gains_imports_neither_python_control_nor_scipy_signal(tmp_path):
 
 
 def test_the_certificate_study_runs_without_python_control_scipy_signal_or_ndimage():
-    """The report forks its certificate first, beside everything else; the child imports what
-    that study needs and no more (registry.study imports the study modules up to its own)."""
+    """The report forks its certificate first, beside everything else, once the modules its run
+    needs are imported (``Study.preload``): no more than those (registry.study imports the
+    study modules up to its own)."""
     code = (
         "import sys\n"
         "from nsea_control import load_config\n"
         "from nsea_control.studies.registry import study\n"
-        "study('certify', 'report').run(load_config('paper_sim'), progress=False)\n"
+        "certify = study('certify', 'report')\n"
+        "certify.preload()\n"
+        "print('nsea_control.studies.certify' in sys.modules)\n"
+        "certify.run(load_config('paper_sim'), progress=False)\n"
         "print(*(name in sys.modules for name in ('control', 'scipy.signal', 'scipy.ndimage')))\n"
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
-    assert run.stdout.split()[-3:] == ["False", "False", "False"]
+    assert run.stdout.split()[-4:] == ["True", "False", "False", "False"]
 
 
 def test_a_registered_study_is_found_by_name_and_group():

@@ -111,4 +111,4 @@ def certificate_page(config: Config, progress: bool = True) -> Computed:
 
 
 STUDY = Study("certify", "Stability certificate: frozen and time-varying stiffness",
-              certificate_page, group="report")  # fmt: skip
+              certificate_page, group="report", modules=("studies.certify",))  # fmt: skip

@@ -88,6 +88,15 @@ class Study:
     """One paragraph: what it computes and under which conditions."""
     group: str = "datasheet"
     """One of :data:`GROUPS`."""
+    modules: tuple[str, ...] = ()
+    """Modules of :mod:`nsea_control` that ``run`` imports (``"studies.certify"``), for a
+    process that forks it into a child: imported before the fork, they are the child's at no
+    cost (:meth:`preload`)."""
+
+    def preload(self) -> None:
+        """Import :attr:`modules`."""
+        for module in self.modules:
+            importlib.import_module(f"nsea_control.{module}")
 
 
 @dataclass(frozen=True)
