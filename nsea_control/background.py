@@ -82,6 +82,7 @@ def _child(conn, fn) -> None:
         pass
     finally:
         conn.close()
+        _end_children()  # a child ends as a process does (multiprocessing runs no exit hooks)
 
 
 class ForkedCall:

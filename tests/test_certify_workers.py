@@ -115,3 +115,34 @@ def test_the_longest_loops_start_first():
     first = min(fams, key=_order)
     assert first.sampled
     assert first.n == max(f.n for f in fams)
+
+
+def _grandchild_ended_with_its_parent(tmp_path) -> None:
+    import time
+
+    from nsea_control.background import ForkedCall
+
+    top = os.getpid()
+    marker = tmp_path / "sleeper"
+
+    def parent_of_a_sleeper():
+        if os.getpid() == top:  # called again here after the child failed: nothing to fork
+            raise RuntimeError("the child failed")
+        sleeper = ForkedCall(lambda: (marker.write_text(str(os.getpid())), time.sleep(60)))
+        assert sleeper.forked
+        while not marker.exists():
+            time.sleep(0.01)
+        raise RuntimeError("the child fails before it collects its own child")
+
+    started = time.perf_counter()
+    with pytest.raises(RuntimeError, match="the child failed"):
+        ForkedCall(parent_of_a_sleeper).result()
+    assert time.perf_counter() - started < 30
+    with pytest.raises(ProcessLookupError):
+        os.kill(int(marker.read_text()), 0)
+
+
+@linux
+def test_a_child_that_fails_ends_the_children_it_did_not_collect(tmp_path):
+    """So that an interrupted report does not wait for its certificate's loops to finish."""
+    _in_a_fresh_process("_grandchild_ended_with_its_parent", tmp_path)
