@@ -50,6 +50,12 @@ def tolerance(key: str, path: str = "") -> tuple[float, float]:
         return 1e-3, 1e-9
     if key.endswith("_Nm") or key.startswith("tau_") or key == "error_amp_Nm":
         return 1e-9, 1e-6  # 1e-9 relative: a diverged loop's huge amplitudes agree to 9 digits
+    if key.endswith("_C"):
+        # winding temperatures [degC]: recorded with scipy.signal's transfer-function filter
+        # (ss2tf + lfilter), whose recursion on eigenvalues 1 - h/tau loses 1.4e-7 of the rise
+        # at h = 1e-4 s; the state-space recursion now used is exact to 2e-13 (test_thermal
+        # checks both against solve_ivp). 1 uK absolute still catches a wrong constant (mK).
+        return 0.0, 1e-6
     if key.endswith("gain_db"):
         return 0.0, 1e-4  # 1e-6 Nm on a 1 Nm amplitude is 1e-5 dB
     if key.endswith("phase_deg") or key in ("gain", "phase"):

@@ -147,6 +147,20 @@ def test_nsea_gains_imports_neither_python_control_nor_scipy_signal(tmp_path):
     assert run.stdout.split()[-2:] == ["False", "False"]
 
 
+def test_nsea_step_imports_neither_python_control_nor_scipy_signal(tmp_path):
+    """The winding temperature is its own zero-order-hold recursion, and python-control is
+    imported only for a verdict on a scenario that failed: none does in paper_sim."""
+    code = (
+        "import sys\n"
+        "from nsea_control.cli import main\n"
+        f"assert main(['step', '--out', {str(tmp_path / 's')!r}]) == 0\n"
+        "print('control' in sys.modules, 'scipy.signal' in sys.modules)\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split()[-2:] == ["False", "False"]
+
+
 def test_the_certificate_study_runs_without_python_control_scipy_signal_or_ndimage():
     """The report forks its certificate first, beside everything else, once the modules its run
     needs are imported (``Study.preload``): no more than those (registry.study imports the

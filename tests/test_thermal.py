@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+import scipy.linalg
 from scipy.integrate import solve_ivp
 
 from nsea_control import ConfigError, load_config
@@ -37,7 +38,7 @@ def test_the_continuous_current_holds_the_winding_at_its_limit():
 
 def test_the_winding_temperature_of_a_run_matches_an_independent_solution():
     """Bursts of current (held over 0.5 s samples) against solve_ivp of the two-node model with
-    the loss ``R_w (1 + alpha_Cu theta_w) i^2``, to 1 mK."""
+    the loss ``R_w (1 + alpha_Cu theta_w) i^2``, winding and housing to 1 mK."""
     h = 0.5
     t = np.arange(0.0, 300.0, h)
     i = np.where((t % 60.0) < 20.0, 10.0, 2.0)
@@ -50,12 +51,14 @@ def test_the_winding_temperature_of_a_run_matches_an_independent_solution():
         return [(loss - flow) / C_w, (flow - x[1] / TH.R_th2) / C_h]
 
     for row, scale in enumerate((1.0, 0.5)):
-        x, want = np.zeros(2), [0.0]
+        x, want = np.zeros(2), [np.zeros(2)]
         for k in range(t.size - 1):
             sol = solve_ivp(f, (t[k], t[k + 1]), x, args=(scale * i[k],), rtol=1e-10, atol=1e-12)
             x = sol.y[:, -1]
-            want.append(x[0])
-        np.testing.assert_allclose(run.winding_C[row] - TH.T_ambient_C, want, atol=1e-3)
+            want.append(x)
+        want = np.array(want)
+        np.testing.assert_allclose(run.winding_C[row] - TH.T_ambient_C, want[:, 0], atol=1e-3)
+        np.testing.assert_allclose(run.housing_C[row] - TH.T_ambient_C, want[:, 1], atol=1e-3)
     assert run.peak_C[0] > TH.T_ambient_C + 20.0  # the run heats the winding noticeably
 
 
@@ -83,3 +86,20 @@ def test_the_thermal_section_is_validated_with_one_line_naming_the_field():
         load_config("paper_sim", ["thermal.T_max_C=20"])
     with pytest.raises(ConfigError, match=r"thermal\.R_th1: 0 is out of range"):
         load_config("paper_sim", ["thermal.R_th1=0"])
+
+
+def test_the_sample_recursion_is_exact_at_the_simulators_step():
+    """At h = 1e-4 s the two eigenvalues of the one-sample map are 1 - 4e-6 and closer: a
+    transfer-function filter of them (scipy.signal's ss2tf + lfilter, used before) lost 1.4e-7
+    of the rise after 0.6 s; the state-space recursion keeps it to 1e-11 of the matrix
+    exponential's exact solution ``x(t) = A^-1 (e^(A t) - I) B u`` for a constant loss."""
+    from nsea_control.analysis.thermal import _response, _zoh_maps
+
+    h, n, loss = 1e-4, 6001, 3.0
+    Ad, Bd = _zoh_maps(CFG, h)
+    got = _response(Ad, Bd, np.full((1, n), loss))[:, 0, -1]
+    tw, thh, ratio = TH.tau_winding_s, TH.tau_housing_s, TH.R_th2 / TH.R_th1
+    A = np.array([[-1.0 / tw, 1.0 / tw], [ratio / thh, -(ratio + 1.0) / thh]])
+    t_end = (n - 1) * h
+    want = np.linalg.solve(A, (scipy.linalg.expm(A * t_end) - np.eye(2)) @ [1.0 / tw, 0.0]) * loss
+    np.testing.assert_allclose(got, want, rtol=1e-11)

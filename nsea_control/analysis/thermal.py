@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._jit import njit
 from ..exceptions import SimulationError
 from ..params import Config
 
@@ -109,20 +110,33 @@ class WindingTemperature:
         return self.peak_C > self.T_max_C
 
 
-def _discrete_filters(config: Config, h: float):
-    """``(b, a)`` of the zero-order-hold discretisation, step ``h``, from ``R_th1 P`` to
-    ``theta_w`` and to ``theta_h``."""
-    from scipy import signal
+def _zoh_maps(config: Config, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(Ad, Bd)``: the exact (zero-order-hold) one-sample map of ``(theta_w, theta_h)`` under a
+    loss ``R_th1 P`` held over the sample of ``h`` [s], from the matrix exponential of the
+    augmented system (Van Loan)."""
+    from scipy.linalg import expm
 
     th = config.thermal
     tw, thh, ratio = th.tau_winding_s, th.tau_housing_s, th.R_th2 / th.R_th1
-    A = np.array([[-1.0 / tw, 1.0 / tw], [ratio / thh, -(ratio + 1.0) / thh]])
-    B = np.array([[1.0 / tw], [0.0]])
-    Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), h, "zoh")
-    out = []
-    for row in range(2):
-        b, a = signal.ss2tf(Ad, Bd, Cd[row : row + 1], Dd[row : row + 1])
-        out.append((b[0], a))
+    M = np.zeros((3, 3))
+    M[:2, :2] = [[-1.0 / tw, 1.0 / tw], [ratio / thh, -(ratio + 1.0) / thh]]
+    M[0, 2] = 1.0 / tw
+    E = expm(M * h)
+    return E[:2, :2].copy(), E[:2, 2].copy()
+
+
+@njit
+def _response(Ad, Bd, loss):
+    """Temperatures ``(theta_w, theta_h)`` [K] at every sample of every row of ``loss`` (held
+    over each sample), from zero: ``x_(j+1) = Ad x_j + Bd loss_j``, shape (2, rows, samples)."""
+    rows, n = loss.shape
+    out = np.zeros((2, rows, n))
+    for r in range(rows):
+        w, c = 0.0, 0.0
+        for j in range(n):
+            out[0, r, j], out[1, r, j] = w, c
+            u = loss[r, j]
+            w, c = Ad[0, 0] * w + Ad[0, 1] * c + Bd[0] * u, Ad[1, 0] * w + Ad[1, 1] * c + Bd[1] * u
     return out
 
 
@@ -150,14 +164,12 @@ def winding_temperature(
         Thermal runaway (with ``runaway="raise"``): the resistance's rise feeds more heat than
         the housing can shed (the fixed-point iteration diverges).
     """
-    from scipy import signal  # 1.7 s to import: only when a winding temperature is asked for
-
     t = np.atleast_2d(np.asarray(t, dtype=float))
     i2 = np.nan_to_num(np.atleast_2d(np.asarray(current, dtype=float)) ** 2, nan=0.0,
                        posinf=np.inf)  # fmt: skip
     th, R_w = config.thermal, config.motor.R_w
     h = float(t[0, 1] - t[0, 0]) if t.shape[1] > 1 else 1.0
-    (bw, aw), (bh, ah) = _discrete_filters(config, h)
+    Ad, Bd = _zoh_maps(config, h)
 
     def loss_of(theta, amps2):
         # the resistance over a sample at the mean of its end temperatures (second order in h)
@@ -172,7 +184,7 @@ def winding_temperature(
             rows = ~(done | lost)
             if not rows.any():
                 break
-            new = signal.lfilter(bw, aw, loss_of(theta[rows], i2[rows]), axis=1)
+            new = _response(Ad, Bd, loss_of(theta[rows], i2[rows]))[0]
             delta = np.max(np.abs(new - theta[rows]), axis=1)
             theta[rows] = new
             scale = np.maximum(1.0, np.max(np.abs(new), axis=1))
@@ -186,7 +198,7 @@ def winding_temperature(
             "thermal.R_th2 too large for this current)"
         )
     theta[lost] = np.inf
-    housing = signal.lfilter(bh, ah, loss_of(np.where(lost[:, None], 0.0, theta), i2), axis=1)
+    housing = _response(Ad, Bd, loss_of(np.where(lost[:, None], 0.0, theta), i2))[1]
     housing[lost] = np.inf
     return WindingTemperature(t=t, winding_C=th.T_ambient_C + theta,
                               housing_C=th.T_ambient_C + housing, T_max_C=th.T_max_C)  # fmt: skip
