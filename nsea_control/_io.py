@@ -169,7 +169,6 @@ class Terminated(BaseException):
     A ``BaseException``, like ``KeyboardInterrupt``: no ``except Exception`` swallows it."""
 
 
-_RAISING = [0]  # depth of the signals_raise blocks open in this process
 _RETRY_S = 0.005
 
 
@@ -182,14 +181,33 @@ def _importing(frame) -> bool:
     return False
 
 
-def _resend_later(signum: int) -> None:
-    def resend() -> None:
-        if _RAISING[0]:
-            os.kill(os.getpid(), signum)
+_OPEN = [0]  # signals_raise blocks open in this process
+_HANDLED: dict[int, threading.Event] = {}  # signal -> set when its handler next runs
 
-    timer = threading.Timer(_RETRY_S, resend)
-    timer.daemon = True
-    timer.start()
+
+def _send(signum: int) -> None:
+    """``signum`` to the main thread, so that it also ends a wait there; where threads cannot
+    be signalled, ``signal.raise_signal`` (``os.kill`` ends the process on the spot on
+    Windows)."""
+    if hasattr(signal, "pthread_kill"):
+        signal.pthread_kill(threading.main_thread().ident, signum)
+    else:  # pragma: no cover - not POSIX
+        signal.raise_signal(signum)
+
+
+def _resend_later(signum: int) -> None:
+    """Send ``signum`` again every few milliseconds until its handler has run once more (a
+    signal that lands just before the main thread blocks, in a sleep say, wakes nothing: the
+    next one does), or, once the block has ended, once to the handler it restored."""
+    handled = _HANDLED[signum] = threading.Event()
+
+    def resend() -> None:
+        while not handled.wait(_RETRY_S):
+            _send(signum)
+            if not _OPEN[0]:
+                return
+
+    threading.Thread(target=resend, daemon=True).start()
 
 
 def _raise_signal(signum, frame) -> None:
@@ -198,6 +216,9 @@ def _raise_signal(signum, frame) -> None:
     Python code in it) leaves the module half-made and the interpreter aborts at exit (status
     -6, a core dump). A signal that arrives during an import is sent again a few milliseconds
     later, until the import has finished."""
+    handled = _HANDLED.pop(signum, None)
+    if handled is not None:
+        handled.set()
     if _importing(frame):
         _resend_later(signum)
         return
@@ -219,7 +240,7 @@ def signals_raise() -> Iterator[None]:
         yield
         return
     previous = {}
-    _RAISING[0] += 1
+    _OPEN[0] += 1
     try:
         for sig in ("SIGTERM", "SIGINT"):
             if hasattr(signal, sig):
@@ -227,7 +248,7 @@ def signals_raise() -> Iterator[None]:
                 previous[num] = signal.signal(num, _raise_signal)
         yield
     finally:
-        _RAISING[0] -= 1
+        _OPEN[0] -= 1
         _restore_handlers(list(previous.items()))
 
 

@@ -54,24 +54,45 @@ def can_fork() -> bool:
     return sys.platform.startswith("linux") and threading.active_count() == 1
 
 
-_LIVE: dict[int, Any] = {}  # children whose value is not collected yet: id(call) -> process
+_LIVE: dict[int, tuple[Any, Any]] = {}  # uncollected children: pid -> (process, receiving end)
+_SENDING: list[Any] = []  # in a child: its own end of the pipe to its parent
+_GRACE_S = 2.0
+
+
+def _stop(procs) -> None:
+    """Terminate the processes, wait for them a moment, then kill those still running."""
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in procs:
+        proc.join(_GRACE_S)
+        if proc.is_alive():
+            proc.kill()
+            proc.join()
 
 
 def _end_children() -> None:
     """At exit: end the children whose value this process never collected (after an error or a
     signal), as multiprocessing ends its daemons."""
-    for proc in list(_LIVE.values()):
-        if proc.is_alive():
-            proc.terminate()
-        proc.join()
+    live = list(_LIVE.values())
     _LIVE.clear()
+    _stop([proc for proc, _ in live])
+    for _, receive in live:
+        receive.close()
 
 
 atexit.register(_end_children)
 
 
 def _child(conn, fn) -> None:
-    _LIVE.clear()  # the parent's children are not this one's
+    # the pipe ends this process inherited are its parent's: a sibling's pipe must see its end
+    # of file when that sibling dies, the parent's when its child does, whatever this one does
+    for _, receive in _LIVE.values():
+        receive.close()
+    _LIVE.clear()
+    for inherited in _SENDING:
+        inherited.close()
+    _SENDING[:] = [conn]
     try:
         message = ("ok", fn())
     except BaseException as exc:  # the parent calls fn again and raises it there
@@ -117,7 +138,17 @@ class ForkedCall:
             proc.start()
             send.close()
             self._child = (proc, receive)
-            _LIVE[id(self)] = proc
+            _LIVE[proc.pid] = (proc, receive)
+
+    def cancel(self) -> None:
+        """Stop the child (when there is one) without its value: :meth:`result` then computes
+        it here."""
+        if self._child is not None:
+            proc, receive = self._child
+            self._child = None
+            _LIVE.pop(proc.pid, None)
+            _stop([proc])
+            receive.close()
 
     @property
     def forked(self) -> bool:
@@ -134,10 +165,13 @@ class ForkedCall:
                 status, value = receive.recv()
             except (EOFError, OSError):
                 status, value = "lost", None
+            except BaseException:  # interrupted while waiting (a signal): the child is not needed
+                _stop([proc])
+                raise
             finally:
                 receive.close()
                 proc.join()
-                _LIVE.pop(id(self), None)
+                _LIVE.pop(proc.pid, None)
             if status == "ok":
                 self.from_child = True
                 return value

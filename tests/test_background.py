@@ -145,3 +145,29 @@ def test_background_off_draws_in_the_parent(tmp_path):
     jobs.submit("a", _pngs(tmp_path / "pid"))
     assert jobs.results()["a"][0].startswith(b"\x89PNG")
     assert int((tmp_path / "pid").read_text()) == os.getpid()
+
+
+def _interrupted_wait(tmp_path) -> None:
+    import signal
+    import time
+
+    from nsea_control._io import Terminated, signals_raise
+    from nsea_control.background import ForkedCall
+
+    with signals_raise():
+        call = ForkedCall(lambda: time.sleep(60))
+        pid = call._child[0].pid
+        threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGTERM)).start()
+        started = time.perf_counter()
+        with pytest.raises(Terminated):
+            call.result()
+    assert time.perf_counter() - started < 10
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)
+
+
+@linux
+def test_a_signal_while_waiting_for_a_child_ends_the_child_too(tmp_path):
+    """SIGTERM to the parent alone (``kill PID``) while it waits: the child is terminated and
+    reaped, so the run ends at once (it waited for the child's value for ever)."""
+    _in_a_fresh_process("_interrupted_wait", tmp_path)

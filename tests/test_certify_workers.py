@@ -42,17 +42,24 @@ def _study(workers):
     return _timeless(certify_study("paper_sim", CONTROLLERS, workers=workers).to_dict())
 
 
-def _logging_pids(tmp_path, die_in_child: str | None = None):
-    """Make every loop's certification write the certifying process's id to a file; the loop
-    ``die_in_child`` (controller/mode) kills a child that takes it."""
+def _logging_pids(tmp_path, die_in_child: bool = False):
+    """Make every loop's certification write the certifying process's id to a file; with
+    ``die_in_child``, a child dies on the first loop it takes (the parent waits 0.3 s before
+    its first, so that the child takes one)."""
+    import time
+
     from nsea_control.studies import certify
 
-    parent, record = os.getpid(), certify._record
+    parent, record, first = os.getpid(), certify._record, [True]
 
     def logged(fam, *args, **kwargs):
         name = f"{fam.info['controller']}_{fam.info['mode']}".replace(" ", "")
-        if name == die_in_child and os.getpid() != parent:
+        if die_in_child and os.getpid() != parent:
+            (tmp_path.parent / f"died_{tmp_path.name}").write_text(name)
             os._exit(3)
+        if die_in_child and first[0]:
+            first[0] = False
+            time.sleep(0.3)
         (tmp_path / name).write_text(str(os.getpid()))
         return record(fam, *args, **kwargs)
 
@@ -73,9 +80,23 @@ def _shared_equals_alone(tmp_path) -> None:
 
 def _lost_child_replaced(tmp_path) -> None:
     alone = _study(1)
-    _logging_pids(tmp_path, die_in_child="high_200Hz")
+    _logging_pids(tmp_path, die_in_child=True)
     assert _study(2) == alone
-    assert int((tmp_path / "high_200Hz").read_text()) == os.getpid()
+    died = (tmp_path.parent / f"died_{tmp_path.name}").read_text()  # the loop the child took
+    assert int((tmp_path / died).read_text()) == os.getpid()
+    assert _pids(tmp_path) == {os.getpid()}
+
+
+def _forks_after_a_progress_bar(tmp_path) -> None:
+    from tqdm import tqdm
+
+    tqdm.monitor_interval = 10
+    with open(os.devnull, "w") as sink, tqdm(range(3), file=sink) as bar:
+        list(bar)
+    assert tqdm.monitor is not None  # a thread, which forbids a fork until it is ended
+    _logging_pids(tmp_path)
+    _study(2)
+    assert len(_pids(tmp_path)) == 2
 
 
 def _in_a_forked_child(tmp_path) -> None:
@@ -98,6 +119,20 @@ def test_loops_shared_among_two_processes_give_the_records_of_one(tmp_path):
 @linux
 def test_the_loops_of_a_child_that_dies_are_certified_in_the_parent(tmp_path):
     _in_a_fresh_process("_lost_child_replaced", tmp_path)
+
+
+@linux
+def test_loops_are_shared_even_after_a_progress_bar_started_its_monitor_thread(tmp_path):
+    _in_a_fresh_process("_forks_after_a_progress_bar", tmp_path)
+
+
+@pytest.mark.parametrize("workers", [0, -1, 1.5, True])
+def test_a_count_of_workers_that_is_not_one_or_more_is_refused_naming_it(workers):
+    from nsea_control.exceptions import ConfigError
+    from nsea_control.studies.certify import certify_study
+
+    with pytest.raises(ConfigError, match="workers"):
+        certify_study("paper_sim", CONTROLLERS, workers=workers)
 
 
 @linux

@@ -330,10 +330,12 @@ def test_a_signal_during_an_import_ends_the_run_once_the_import_has_finished(tmp
         f"import os, time\nos.kill(os.getpid(), {int(sig)})\n"
         "t = time.perf_counter()\nwhile time.perf_counter() - t < 0.05:\n    pass\nDONE = True\n"
     )
+    started = time.perf_counter()
     proc = subprocess.run([sys.executable, "-c", IMPORT_SIGNALLED, str(tmp_path)],
                           capture_output=True, text=True, timeout=60)  # fmt: skip
     assert proc.stdout.split() == ["imported", "True"], proc.stderr
     assert proc.returncode == 128 + sig, proc.stderr
+    assert time.perf_counter() - started < 5.0, (proc.stdout, proc.stderr)  # the 10 s sleep ended
 
 
 SIGNAL_AFTER_RUN = textwrap.dedent(

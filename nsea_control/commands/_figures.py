@@ -27,6 +27,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from .._machine import usable_cores
+
 __all__ = ["FigureProcess", "draw_figures"]
 
 Job = tuple[str, Path]
@@ -47,14 +49,6 @@ def draw_figures(target: Any, jobs: Sequence[Job]) -> None:
 
     for name, path in jobs:
         plotting.save_figure(getattr(plotting, name)(target), path)
-
-
-def _cores() -> int:
-    """Cores this process may run on."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def _start_drawing(target: Any, jobs: Sequence[Job], fork: bool) -> tuple[dict, list[Job]]:
@@ -203,7 +197,7 @@ class FigureProcess:
                 offsets.append((self._at, len(blob)))
                 self._at += len(blob)
             self._file.flush()
-            self._conn.send((offsets, jobs, _cores() > 1))
+            self._conn.send((offsets, jobs, usable_cores() > 1))
         except Exception:  # not picklable (any of pickle's errors), or the process is gone:
             self._kill()  # drawn here by wait(), never a failed analysis
 

@@ -213,14 +213,16 @@ def _records(families, physical, opts, workers: int | None) -> tuple[CertifyReco
     that each take the next loop not yet taken until none is left; a loop that a lost child
     had taken is certified here."""
     import multiprocessing
-    import os
     from functools import partial
 
-    from ..background import ForkedCall, can_fork
+    from .._machine import usable_cores
+    from ..background import ForkedCall, can_fork, stop_tqdm_monitor
 
     order = sorted(range(len(families)), key=lambda i: _order(families[i]))
-    workers = max(1, min(workers or os.cpu_count() or 1, len(families)))
-    taken = multiprocessing.get_context("fork").Value("i", 0) if can_fork() else None
+    workers = min(usable_cores() if workers is None else workers, len(families))
+    stop_tqdm_monitor()  # its thread would forbid the fork
+    fork = workers > 1 and can_fork()
+    taken = multiprocessing.get_context("fork").Value("i", 0) if fork else None
 
     def certify(shared) -> dict[int, CertifyRecord]:
         done = {}
@@ -232,10 +234,15 @@ def _records(families, physical, opts, workers: int | None) -> tuple[CertifyReco
                 return done
             done[order[j]] = _record(families[order[j]], physical, **opts)
 
-    calls = [ForkedCall(partial(certify, taken)) for _ in range(workers - 1)] if taken else []
-    records = certify(taken) if taken else {}
-    for call in calls:
-        records.update(call.result())
+    calls = [ForkedCall(partial(certify, taken)) for _ in range(workers - 1)] if fork else []
+    try:
+        records = certify(taken) if fork else {}
+        for call in calls:
+            records.update(call.result())
+    except BaseException:
+        for call in calls:
+            call.cancel()
+        raise
     for i in range(len(families)):
         if i not in records:
             records[i] = _record(families[i], physical, **opts)
@@ -289,6 +296,11 @@ def certify_study(
     CertifyStudy
     """
     started = time.perf_counter()
+    if workers is not None and (isinstance(workers, bool) or int(workers) != workers
+                                or workers < 1):  # fmt: skip
+        raise ConfigError("workers", f"{workers!r} is not a count of processes",
+                          "an integer >= 1, or None: one per usable core",
+                          "argument")  # fmt: skip
     config = as_config(config)
     motor, output, sources = default_speed_bounds(config)
     if max_motor_speed_rad_s is not None:
