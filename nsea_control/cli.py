@@ -152,7 +152,13 @@ def entry() -> None:
     for name in ("SIGINT", "SIGTERM"):
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), signal.SIG_IGN)
-    _exit(main())
+    try:
+        status = main()
+    except KeyboardInterrupt:  # in the few steps of main outside its own handling
+        status = 130
+    except Terminated:
+        status = 143
+    _exit(status)
 
 
 def _exit(status: int) -> None:

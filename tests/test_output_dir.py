@@ -522,3 +522,26 @@ def test_nsea_gains_killed_while_writing_its_output_leaves_a_complete_run(tmp_pa
     if sig != signal.SIGKILL:
         assert proc.returncode in (0, 128 + sig), err
         assert hidden(tmp_path) == []
+
+
+SIGNAL_AT_THE_EDGE = textwrap.dedent(
+    """
+    import os, sys
+    from nsea_control import cli
+    from nsea_control._io import Terminated
+
+    def edge(argv=None):  # as a signal handled between main's handlers and its try
+        raise {"2": KeyboardInterrupt, "15": Terminated}[sys.argv[1]]()
+
+    cli.main = edge
+    cli.entry()
+    """
+)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_the_nsea_executable_exits_130_or_143_for_a_signal_outside_mains_own_handling(sig):
+    proc = subprocess.run([sys.executable, "-c", SIGNAL_AT_THE_EDGE, str(int(sig))],
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert proc.returncode == 128 + sig, proc.stderr
+    assert "Traceback" not in proc.stderr

@@ -211,9 +211,13 @@ def _order(fam: LPVFamily) -> tuple[bool, int]:
 def _records(families, physical, opts, workers: int | None) -> tuple[CertifyRecord, ...]:
     """The loops' records, certified by ``workers`` processes (forked children and this one)
     that each take the next loop not yet taken until none is left; a loop that a lost child
-    had taken is certified here."""
-    import multiprocessing
-    from functools import partial
+    had taken is certified here.
+
+    The loops to take are tokens in a pipe, written before the fork and closed for writing:
+    each read takes one whole token or, once all are taken, the end of the file. No lock, so a
+    process killed at any moment blocks no other."""
+    import os
+    import struct
 
     from .._machine import usable_cores
     from ..background import ForkedCall, can_fork, stop_tqdm_monitor
@@ -221,28 +225,31 @@ def _records(families, physical, opts, workers: int | None) -> tuple[CertifyReco
     order = sorted(range(len(families)), key=lambda i: _order(families[i]))
     workers = min(usable_cores() if workers is None else workers, len(families))
     stop_tqdm_monitor()  # its thread would forbid the fork
-    fork = workers > 1 and can_fork()
-    taken = multiprocessing.get_context("fork").Value("i", 0) if fork else None
+    records: dict[int, CertifyRecord] = {}
+    if workers > 1 and can_fork():
+        tokens, put = os.pipe()
+        with os.fdopen(put, "wb") as out:  # 4 bytes each: far below a pipe's capacity
+            out.write(b"".join(struct.pack("<I", i) for i in order))
 
-    def certify(shared) -> dict[int, CertifyRecord]:
-        done = {}
-        while True:
-            with shared.get_lock():
-                j = shared.value
-                shared.value = j + 1
-            if j >= len(order):
-                return done
-            done[order[j]] = _record(families[order[j]], physical, **opts)
+        def certify() -> dict[int, CertifyRecord]:
+            done = {}
+            while len(token := os.read(tokens, 4)) == 4:
+                i = struct.unpack("<I", token)[0]
+                done[i] = _record(families[i], physical, **opts)
+            return done
 
-    calls = [ForkedCall(partial(certify, taken)) for _ in range(workers - 1)] if fork else []
-    try:
-        records = certify(taken) if fork else {}
-        for call in calls:
-            records.update(call.result())
-    except BaseException:
-        for call in calls:
-            call.cancel()
-        raise
+        try:
+            calls = [ForkedCall(certify) for _ in range(workers - 1)]
+            try:
+                records.update(certify())
+                for call in calls:
+                    records.update(call.result())
+            except BaseException:
+                for call in calls:
+                    call.cancel()
+                raise
+        finally:
+            os.close(tokens)
     for i in range(len(families)):
         if i not in records:
             records[i] = _record(families[i], physical, **opts)
