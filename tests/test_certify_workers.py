@@ -143,13 +143,16 @@ def test_a_forked_child_shares_its_loops_with_children_of_its_own(tmp_path):
 def test_the_longest_loops_start_first():
     from nsea_control import load_config
     from nsea_control.studies.certify import CONTROLLERS as ALL
-    from nsea_control.studies.certify import _order, families_from_config
+    from nsea_control.studies.certify import _loop_specs, _order, families_from_config
 
-    fams = families_from_config(load_config("paper_sim"), ALL, continuous=True, sampled=True,
-                                delay_samples=0, k_range=(30.0, 300.0))  # fmt: skip
-    first = min(fams, key=_order)
-    assert first.sampled
-    assert first.n == max(f.n for f in fams)
+    specs = _loop_specs(ALL, continuous=True, sampled=True)
+    fams = families_from_config(load_config("paper_sim"), ALL)
+    assert [(f.info["controller"], f.sampled) for f in fams] == specs
+    ranked = sorted(range(len(specs)), key=lambda i: _order(specs[i]))
+    sizes = [fams[i].n for i in ranked if fams[i].sampled]
+    assert fams[ranked[0]].sampled
+    assert sizes == sorted(sizes, reverse=True)  # the sampled loops, largest state first
+    assert all(fams[i].sampled for i in ranked[: len(sizes)])
 
 
 def _grandchild_ended_with_its_parent(tmp_path) -> None:

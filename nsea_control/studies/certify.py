@@ -202,16 +202,20 @@ def _record(fam, physical, *, n_grid, solvers, engine) -> CertifyRecord:
     )  # fmt: skip
 
 
-def _order(fam: LPVFamily) -> tuple[bool, int]:
-    """Sort key that starts the likely longest loops first: sampled ones, the largest first
-    (their LMIs grow with the state; the 200 Hz DOB's searches are most of a certificate)."""
-    return (not fam.sampled, -fam.n)
+def _order(spec: tuple[str, bool]) -> tuple[bool, int]:
+    """Sort key of a loop ``(controller, sampled)`` that starts the likely longest first:
+    sampled ones, the largest state first (the PID's and the DOB's 5 states at 200 Hz: the
+    DOB's searches are most of a certificate), the sampled-data design's 2 states last."""
+    name, sampled = spec
+    return (not sampled, 0 if name in ("pid", "dob") else 2 if name == "gs_d" else 1)
 
 
-def _records(families, physical, opts, workers: int | None) -> tuple[CertifyRecord, ...]:
+def _records(loops: _Loops, specs, physical, opts, workers: int | None
+             ) -> tuple[CertifyRecord, ...]:  # fmt: skip
     """The loops' records, certified by ``workers`` processes (forked children and this one)
     that each take the next loop not yet taken until none is left; a loop that a lost child
-    had taken is certified here.
+    had taken is certified here. Each process builds the loops it takes (the sampled-data
+    design alone takes 0.4 s to build: the others start meanwhile).
 
     The loops to take are tokens in a pipe, written before the fork and closed for writing:
     each read takes one whole token or, once all are taken, the end of the file. No lock, so a
@@ -222,8 +226,8 @@ def _records(families, physical, opts, workers: int | None) -> tuple[CertifyReco
     from .._machine import usable_cores
     from ..background import ForkedCall, can_fork, stop_tqdm_monitor
 
-    order = sorted(range(len(families)), key=lambda i: _order(families[i]))
-    workers = min(usable_cores() if workers is None else workers, len(families))
+    order = sorted(range(len(specs)), key=lambda i: _order(specs[i]))
+    workers = min(usable_cores() if workers is None else workers, len(specs))
     stop_tqdm_monitor()  # its thread would forbid the fork
     records: dict[int, CertifyRecord] = {}
     if workers > 1 and can_fork():
@@ -235,7 +239,7 @@ def _records(families, physical, opts, workers: int | None) -> tuple[CertifyReco
             done = {}
             while len(token := os.read(tokens, 4)) == 4:
                 i = struct.unpack("<I", token)[0]
-                done[i] = _record(families[i], physical, **opts)
+                done[i] = _record(loops.family(specs[i]), physical, **opts)
             return done
 
         try:
@@ -250,10 +254,10 @@ def _records(families, physical, opts, workers: int | None) -> tuple[CertifyReco
                 raise
         finally:
             os.close(tokens)
-    for i in range(len(families)):
+    for i in range(len(specs)):
         if i not in records:
-            records[i] = _record(families[i], physical, **opts)
-    return tuple(records[i] for i in range(len(families)))
+            records[i] = _record(loops.family(specs[i]), physical, **opts)
+    return tuple(records[i] for i in range(len(specs)))
 
 
 def certify_study(
@@ -320,17 +324,15 @@ def certify_study(
         max_motor_speed_rad_s=motor, gear_ratio=config.actuator.n,
         max_output_speed_rad_s=output, sources=sources,
     )  # fmt: skip
-    families = families_from_config(
-        config, controllers, continuous=continuous, sampled=sampled,
-        delay_samples=delay_samples, k_range=(k_min, k_max),
-    )  # fmt: skip
-    if not families:
+    specs = _loop_specs(controllers, continuous, sampled)
+    if not specs:
         raise ConfigError("mode", f"no loop to certify among {', '.join(controllers)} in this "
                           f"mode ({', '.join(SAMPLED_ONLY)}: sampled only)",
                           "a sampled mode, or a controller with a continuous law",
                           "argument")  # fmt: skip
     opts = {"n_grid": n_grid, "solvers": solvers, "engine": engine}
-    records = _records(families, physical, opts, workers)
+    loops = _Loops(config, delay_samples, (k_min, k_max))
+    records = _records(loops, specs, physical, opts, workers)
     return CertifyStudy(
         config_name=config.name, config_source=config.source, physical=physical,
         records=records,
@@ -408,21 +410,39 @@ def families_from_config(
     list of LPVFamily
         Controller-major order, continuous first.
     """
-    k_min, k_max = k_range or (config.schedule.k_min, config.schedule.k_max)
-    out = []
-    for name, ctrl in _controllers(config, list(controllers)).items():
-        modes = [m for m, on in ((False, continuous), (True, sampled)) if on]
-        for is_sampled in [m for m in modes if m or name not in SAMPLED_ONLY]:
-            own = ctrl.sampled  # a sampled design keeps its own rate, filter and rate estimate
-            fam = paper_family(
-                config.actuator,
-                ctrl,
-                k_min=k_min,
-                k_max=k_max,
-                sampled=is_sampled,
-                delay_samples=delay_samples,
-                rate_hz=None if own else config.controller.rate_hz,
-                derivative_filter_hz=None if own else config.controller.derivative_filter_hz,
-            )
-            out.append(fam)
-    return out
+    loops = _Loops(config, delay_samples, k_range)
+    return [loops.family(spec) for spec in _loop_specs(controllers, continuous, sampled)]
+
+
+def _loop_specs(controllers: Sequence[str], continuous: bool, sampled: bool
+                ) -> list[tuple[str, bool]]:  # fmt: skip
+    """``(controller, sampled)`` of every loop to certify, controller-major, continuous first."""
+    modes = [m for m, on in ((False, continuous), (True, sampled)) if on]
+    return [(name, is_sampled) for name in dict.fromkeys(check_controller_names(controllers))
+            for is_sampled in modes if is_sampled or name not in SAMPLED_ONLY]  # fmt: skip
+
+
+class _Loops:
+    """The loops of a config, built when asked for (each controller once per process)."""
+
+    def __init__(self, config, delay_samples: int, k_range: tuple[float, float] | None):
+        self.config, self.delay_samples = config, delay_samples
+        self.k_range = k_range or (config.schedule.k_min, config.schedule.k_max)
+        self._controllers: dict[str, Any] = {}
+
+    def family(self, spec: tuple[str, bool]) -> LPVFamily:
+        name, is_sampled = spec
+        if name not in self._controllers:
+            self._controllers.update(_controllers(self.config, [name]))
+        ctrl, config = self._controllers[name], self.config
+        own = ctrl.sampled  # a sampled design keeps its own rate, filter and rate estimate
+        return paper_family(
+            config.actuator,
+            ctrl,
+            k_min=self.k_range[0],
+            k_max=self.k_range[1],
+            sampled=is_sampled,
+            delay_samples=self.delay_samples,
+            rate_hz=None if own else config.controller.rate_hz,
+            derivative_filter_hz=None if own else config.controller.derivative_filter_hz,
+        )
