@@ -169,7 +169,9 @@ class Terminated(BaseException):
     A ``BaseException``, like ``KeyboardInterrupt``: no ``except Exception`` swallows it."""
 
 
-_RETRY_S = 0.005
+_RETRY_S = 0.005  # between sends of a signal deferred by an import [s]
+_OPEN = [0]  # signals_raise blocks open in this process
+_HANDLED: dict[int, threading.Event] = {}  # signal -> set when its handler next runs
 
 
 def _importing(frame) -> bool:
@@ -179,10 +181,6 @@ def _importing(frame) -> bool:
             return True
         frame = frame.f_back
     return False
-
-
-_OPEN = [0]  # signals_raise blocks open in this process
-_HANDLED: dict[int, threading.Event] = {}  # signal -> set when its handler next runs
 
 
 def _send(signum: int) -> None:

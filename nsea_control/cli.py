@@ -119,27 +119,28 @@ def _headless() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the ``nsea`` command line; returns the exit status."""
-    with signals_raise():
-        try:
+    """Run the ``nsea`` command line; returns the exit status. A SIGINT or SIGTERM at any point
+    of it, the installing and restoring of its handlers included, is status 130 / 143."""
+    try:
+        with signals_raise():
             argv = sys.argv[1:] if argv is None else list(argv)
             known = {command_name(m) for m in COMMANDS}
             args = build_parser(argv[0] if argv and argv[0] in known else None).parse_args(argv)
             _headless()
             return int(args._run(args))
-        except NseaError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        except OSError as exc:
-            where = f"{exc.filename}: " if exc.filename else ""
-            print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
-            return 2
-        except KeyboardInterrupt:
-            print("interrupted", file=sys.stderr)
-            return 130
-        except Terminated:
-            print("terminated", file=sys.stderr)
-            return 143
+    except NseaError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except Terminated:
+        print("terminated", file=sys.stderr)
+        return 143
 
 
 def entry() -> None:
@@ -152,13 +153,7 @@ def entry() -> None:
     for name in ("SIGINT", "SIGTERM"):
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), signal.SIG_IGN)
-    try:
-        status = main()
-    except KeyboardInterrupt:  # in the few steps of main outside its own handling
-        status = 130
-    except Terminated:
-        status = 143
-    _exit(status)
+    _exit(main())
 
 
 def _exit(status: int) -> None:

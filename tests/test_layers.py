@@ -132,28 +132,16 @@ def test_help_of_nsea_and_of_every_command_imports_no_numerics():
     assert {argv: heavy for argv, heavy in loaded.items() if heavy} == {}
 
 
-def test_nsea_gains_imports_neither_python_control_nor_scipy_signal(tmp_path):
+@pytest.mark.parametrize("command", ["gains", "step"])
+def test_nsea_gains_and_step_import_neither_python_control_nor_scipy_signal(tmp_path, command):
     """python-control (2 s with scipy.signal) is imported where a python-control object is made
-    or a scenario's verdict needs a linearised loop, scipy.signal where a winding temperature is
-    filtered: not to design and export a gain schedule."""
+    or a scenario's verdict needs a linearised loop: not to design and export a gain schedule,
+    nor for a step study none of whose scenarios fails (paper_sim); the winding temperature is
+    its own zero-order-hold recursion, not a scipy.signal filter."""
     code = (
         "import sys\n"
         "from nsea_control.cli import main\n"
-        f"assert main(['gains', '--out', {str(tmp_path / 'g')!r}]) == 0\n"
-        "print('control' in sys.modules, 'scipy.signal' in sys.modules)\n"
-    )
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr
-    assert run.stdout.split()[-2:] == ["False", "False"]
-
-
-def test_nsea_step_imports_neither_python_control_nor_scipy_signal(tmp_path):
-    """The winding temperature is its own zero-order-hold recursion, and python-control is
-    imported only for a verdict on a scenario that failed: none does in paper_sim."""
-    code = (
-        "import sys\n"
-        "from nsea_control.cli import main\n"
-        f"assert main(['step', '--out', {str(tmp_path / 's')!r}]) == 0\n"
+        f"assert main([{command!r}, '--out', {str(tmp_path / 'out')!r}]) == 0\n"
         "print('control' in sys.modules, 'scipy.signal' in sys.modules)\n"
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -298,6 +298,12 @@ def test_a_command_run_is_one_verifiable_run(tmp_path, capsys):
     assert json.loads((out / "summary.json").read_text())["n_points"] == 7
 
 
+def _run_script(script: str, *args: str) -> subprocess.CompletedProcess:
+    """Run ``script`` (Python source) in a fresh interpreter with ``args``."""
+    return subprocess.run([sys.executable, "-c", script, *args], capture_output=True, text=True,
+                          timeout=60)  # fmt: skip
+
+
 # --- signals at awkward moments ----------------------------------------------------------------
 IMPORT_SIGNALLED = textwrap.dedent(
     """
@@ -331,8 +337,7 @@ def test_a_signal_during_an_import_ends_the_run_once_the_import_has_finished(tmp
         "t = time.perf_counter()\nwhile time.perf_counter() - t < 0.05:\n    pass\nDONE = True\n"
     )
     started = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-c", IMPORT_SIGNALLED, str(tmp_path)],
-                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    proc = _run_script(IMPORT_SIGNALLED, str(tmp_path))
     assert proc.stdout.split() == ["imported", "True"], proc.stderr
     assert proc.returncode == 128 + sig, proc.stderr
     assert time.perf_counter() - started < 5.0, (proc.stdout, proc.stderr)  # the 10 s sleep ended
@@ -359,8 +364,7 @@ SIGNAL_AFTER_RUN = textwrap.dedent(
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_the_nsea_executable_exits_0_when_a_signal_comes_after_its_run_finished(sig):
-    proc = subprocess.run([sys.executable, "-c", SIGNAL_AFTER_RUN, str(int(sig))],
-                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    proc = _run_script(SIGNAL_AFTER_RUN, str(int(sig)))
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == ""
 
@@ -386,8 +390,7 @@ def test_the_nsea_executable_flushes_its_output_and_runs_exit_handlers_before_it
     """It skips the interpreter's teardown of every module (half a second after a report), not
     what the teardown would have done for it."""
     marker = tmp_path / "atexit"
-    proc = subprocess.run([sys.executable, "-c", EXIT_HANDLERS, str(marker)],
-                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    proc = _run_script(EXIT_HANDLERS, str(marker))
     assert proc.returncode == 3, proc.stderr
     assert proc.stdout == "buffered, no newline"
     assert marker.read_text() == "ran"
@@ -526,14 +529,19 @@ def test_nsea_gains_killed_while_writing_its_output_leaves_a_complete_run(tmp_pa
 
 SIGNAL_AT_THE_EDGE = textwrap.dedent(
     """
-    import os, sys
+    import contextlib, sys
     from nsea_control import cli
     from nsea_control._io import Terminated
 
-    def edge(argv=None):  # as a signal handled between main's handlers and its try
-        raise {"2": KeyboardInterrupt, "15": Terminated}[sys.argv[1]]()
+    signalled = {"2": KeyboardInterrupt, "15": Terminated}[sys.argv[1]]
 
-    cli.main = edge
+    @contextlib.contextmanager
+    def restoring_handlers():  # a signal handled as main's handlers are restored
+        yield
+        raise signalled()
+
+    cli.signals_raise = restoring_handlers
+    sys.argv[1:] = ["config", "paper_sim"]  # a run that completes
     cli.entry()
     """
 )
@@ -541,7 +549,6 @@ SIGNAL_AT_THE_EDGE = textwrap.dedent(
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_the_nsea_executable_exits_130_or_143_for_a_signal_outside_mains_own_handling(sig):
-    proc = subprocess.run([sys.executable, "-c", SIGNAL_AT_THE_EDGE, str(int(sig))],
-                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    proc = _run_script(SIGNAL_AT_THE_EDGE, str(int(sig)))
     assert proc.returncode == 128 + sig, proc.stderr
     assert "Traceback" not in proc.stderr
