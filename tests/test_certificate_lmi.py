@@ -340,3 +340,6 @@ def test_sliding_max_of_the_sampled_steps_equals_scipys_maximum_filter(m):
     w = np.random.default_rng(m).standard_normal(40) ** 2
     w[[0, 17, 39]] = [9.0, 11.0, 10.0]  # maxima at the ends and inside: the edges extend them
     assert np.array_equal(sliding_max(w, m), maximum_filter1d(w, 2 * m + 1, mode="nearest"))
+    below = -w  # all negative: padding with zeros instead of the edge values would show
+    assert np.array_equal(sliding_max(below, m),
+                          maximum_filter1d(below, 2 * m + 1, mode="nearest"))  # fmt: skip
