@@ -28,6 +28,7 @@ from numba.cpython.unsafe.tuple import tuple_setitem
 from numba.extending import intrinsic
 
 __all__ = [
+    "add",
     "axpy",
     "cache_dir",
     "call_io_function",
@@ -131,11 +132,21 @@ def axpy(s, h, k):
 
 
 @njit_inline
-def rk4_combine(s, h6, k1, k2, k3, k4):
-    """``s + h/6 (k1 + 2 (k2 + k3) + k4)`` of tuples of floats (``h6 = h/6``)."""
+def add(a, b):
+    """``a + b`` of two tuples of floats."""
+    out = a
+    for i in range(len(a)):
+        out = tuple_setitem(out, i, a[i] + b[i])
+    return out
+
+
+@njit_inline
+def rk4_combine(s, h6, k1, k23, k4):
+    """``s + h/6 (k1 + 2 (k2 + k3) + k4)`` of tuples of floats (``h6 = h/6``, ``k23 = k2 +
+    k3``)."""
     out = s
     for i in range(len(s)):
-        out = tuple_setitem(out, i, s[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]))
+        out = tuple_setitem(out, i, s[i] + h6 * (k1[i] + 2.0 * k23[i] + k4[i]))
     return out
 
 

@@ -56,7 +56,8 @@ def _model(**gear):
 
 
 def test_a_lossless_gear_without_backlash_is_the_paper_gear_to_the_last_bit():
-    """Off by default: the compiled right-hand side is eq 7's expression, bit for bit."""
+    """Off by default: the compiled right-hand side is eq 7's expression, bit for bit, in the
+    order that puts the current last (``rotor_acceleration``)."""
     model = actuator_model(load_config("paper_sim"))
     assert model.gearbox == Gearbox(n=N)
     rng = np.random.default_rng(3)
@@ -65,7 +66,7 @@ def test_a_lossless_gear_without_backlash_is_the_paper_gear_to_the_last_bit():
         tau = model.outputs([delta, w])[0]  # the compiled spring at delta/n
         assert tau == pytest.approx(float(SINH.tau(delta / N, extrapolate=True)), rel=1e-12)
         dx = model.rhs([delta, w], i)
-        assert dx[1] == (G_M * i - tau * (1.0 / N) - R_M * w) * (1.0 / I_M)
+        assert dx[1] == (G_M * (1.0 / I_M)) * i - (tau * (1.0 / N) + R_M * w) * (1.0 / I_M)
     assert model.state_at_rest(5.0)[0] == N * float(SINH.alpha_of_tau(5.0))
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import subprocess
 import sys
 
@@ -489,11 +490,17 @@ def test_the_papers_kernel_changes_no_row_of_its_composition_and_knows_only_its_
 
 
 @pytest.mark.parametrize("change", ["friction", "spring", "efficiency", "backlash", "encoders",
-                                    "belief", "pid", "sampled", "current loop",
-                                    "mixed"])  # fmt: skip
+                                    "belief", "pid", "sampled", "current loop", "drive limit",
+                                    "controller limit", "mixed"])  # fmt: skip
 def test_a_batch_off_the_papers_composition_runs_on_the_generic_kernel(model, ctrls, change):
     from nsea_control.build import pid_controller
-    from nsea_control.model import CurrentLoopDrive, Gearbox, Sensors, StribeckFriction
+    from nsea_control.model import (
+        CurrentLoopDrive,
+        Gearbox,
+        IdealCurrentSource,
+        Sensors,
+        StribeckFriction,
+    )
     from nsea_control.profile import HermiteProfile
     from nsea_control.sim.integrator import kernel_size
 
@@ -511,6 +518,8 @@ def test_a_batch_off_the_papers_composition_runs_on_the_generic_kernel(model, ct
         "sampled": (model, gs.sampled_at(200.0)),
         "current loop": (model.replace(drive=CurrentLoopDrive(R_w=0.5, L=1e-4, k_e=0.05,
                                                               V_bus=24.0)), gs),
+        "drive limit": (model.replace(drive=IdealCurrentSource(current_limit_A=2.0)), gs),
+        "controller limit": (model, gs.with_options(current_limit_A=2.0)),
         "mixed": (model, gs),
     }[change]  # fmt: skip
     m, c = variant
@@ -530,6 +539,17 @@ def test_a_batch_off_the_papers_composition_runs_on_the_generic_kernel(model, ct
     paper = _pack_batch([model], [gs], StepSignal(np.zeros(1), np.ones(1), 0.01), FixedMotion(),
                         np.full(1, 1e-4), None, ids=np.arange(1))  # fmt: skip
     assert kernel_size(paper, 4) == 4
+
+
+def test_a_current_limit_clips_on_the_generic_kernel_and_is_no_operation_when_infinite():
+    """The paper's kernel leaves the clips out (its limits are the constant inf); a limit of inf
+    passes every value, NaN included, as the two comparisons did."""
+    from nsea_control.model.motor import _clip
+
+    assert [_clip(x, 2.0) for x in (3.0, -3.0, 1.5)] == [2.0, -2.0, 1.5]
+    for x in (1e308, -1e308, math.inf, -math.inf, 0.25):
+        assert _clip(x, math.inf) == x
+    assert np.isnan([_clip(math.nan, math.inf), _clip(math.nan, 2.0)]).all()
 
 
 def test_a_batch_that_samples_runs_on_the_kernel_with_the_sample_hooks(model, paper_config):

@@ -190,6 +190,11 @@ class CurrentLoopDrive:
 
 @njit_inline
 def _clip(x, limit):
+    """``x`` clipped to ``[-limit, limit]``; without a limit (``inf``) ``x`` itself, the same
+    value (NaN included) without the two comparisons on the hot path's chain of dependencies:
+    the paper's kernel, whose limits are constants, leaves them out of its code."""
+    if limit == math.inf:
+        return x
     return min(max(x, -limit), limit)
 
 
@@ -242,5 +247,9 @@ def drive_sample(p, s, u):
 
 @njit_inline
 def rotor_acceleration(p, i, tau_gear, tau_f):
-    """``omega'`` [rad/s^2] from current [A], reflected spring torque and friction [Nm]."""
-    return (p[PF_G_M] * i - tau_gear - tau_f) * p[PF_INV_I_M]
+    """``omega'`` [rad/s^2] from current [A], reflected spring torque and friction [Nm].
+
+    Written as ``(g_m/I_m) i - (tau_gear + tau_f)/I_m`` (products of row slots are hoisted out
+    of the step loop): the current, the last value of the loop to arrive, passes one product and
+    one difference, not two differences and two products."""
+    return (p[PF_G_M] * p[PF_INV_I_M]) * i - (tau_gear + tau_f) * p[PF_INV_I_M]

@@ -219,6 +219,8 @@ def sense(p, s, q, q_dot):
     omega = s[X_OMEGA]
     theta = s[X_DELTA] + p[PF_N] * q
     alpha = deflection(p, s[X_DELTA])
+    if p[PF_SENSORS] == 0.0:  # exact sensing: no encoder counts, no zero error
+        return (alpha, omega * p[PF_INV_N] - q_dot, omega, theta, q, q_dot)
     mq, oq = p[PF_MOTOR_QUANTUM], p[PF_OUTPUT_QUANTUM]
     if mq > 0.0 or oq > 0.0:  # the encoders' counts
         theta = quantise(theta, mq, p[PF_INV_MOTOR_QUANTUM])

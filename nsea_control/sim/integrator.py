@@ -22,7 +22,8 @@ One kernel per size of the state tuple (4, 8, 16 floats). The smallest is the pa
 paper's composition under a continuous LQR law (:data:`PAPER_PLANT`, :data:`PAPER_LAW`). Its
 row slots that select a component (spring family, friction law, drive, gear losses, backlash,
 sensors, output side) or a law (kind, sampling, the belief's family, the N1 form, the scheduled
-feed-forward) are constants, or one of two constants (the spring families sinh and linear, the
+feed-forward), and the current limits of drive and controller (none, as in the paper), are
+constants, or one of two constants (the spring families sinh and linear, the
 output fixed or imposed), so the compiler removes every branch not taken and the sample hooks
 with them; what it keeps varying per scenario are the numbers, the signals, the N2 law and
 whether the controller believes the plant's spring. Every other batch
@@ -48,6 +49,7 @@ from .._jit import (
     ROW16,
     ROW48,
     ROW56,
+    add,
     axpy,
     njit,
     njit_inline,
@@ -56,6 +58,7 @@ from .._jit import (
     row_tuple,
     tables_address,
     tuple_setitem,
+    zeros_like,
 )
 from ..controllers.estimator import belief
 from ..controllers.kernels import control_sample, control_start
@@ -130,6 +133,7 @@ __all__ = [
 ]
 
 STAGE4 = 1.0 - 1e-6
+_STAGE_AT = (0.0, 0.5, 0.5, STAGE4)  # the RK4 stages' times, in steps from t_j
 STATE4 = (0.0,) * 4
 STATE8 = (0.0,) * 8
 STATE16 = (0.0,) * 16
@@ -148,6 +152,7 @@ PAPER_PLANT = (
     (PF_SPRING, (SPRING_SINH, SPRING_POLY)),  # eq 1's sinh spring, or a linear one (poly)
     (PF_FRICTION, (FRICTION_VISCOUS,)),  # eq 7's viscous friction only
     (PF_DRIVE, (DRIVE_IDEAL,)),  # an ideal current source
+    (PF_DRIVE_LIMIT, (math.inf,)),  # without a current limit
     (PF_GEAR_LOSS_1, (0.0,)),  # a lossless gearbox
     (PF_BACKLASH_HALF, (0.0,)),  # without backlash
     (PF_SENSORS, (0.0,)),  # exact sensing
@@ -158,6 +163,7 @@ slot holds one of these (a constant, or a choice of two)."""
 PAPER_LAW = (
     (CF_KIND, (KIND_LQR,)),
     (CF_SAMPLED, (0.0,)),  # continuous
+    (CF_LIMIT, (math.inf,)),  # without a current limit
     (CF_SPRING, (SPRING_SINH, SPRING_POLY)),  # a sinh or linear belief of the spring
     (LQR_N1_FORM, (GAIN_CONST,)),  # a constant N1 (the continuous design)
     (LQR_FF_SCHEDULED, (0.0,)),  # a constant N_FF
@@ -360,30 +366,26 @@ def _rk4_step(p, c, blob, sig, s, step, hold):
     last)`` from the state ``s`` at ``t_j = j dt`` (``last``: the sample at the end of the run,
     the first stage only)."""
     j, dt, last = step
-    h2, h6 = 0.5 * dt, dt / 6.0
-    k1, k2, k3 = s, s, s
-    s_new = s
+    h2 = 0.5 * dt
+    k = zeros_like(s)
+    k1, k23 = k, k
+    sm = s
     ch1 = _channels(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    # the four stages share one call site of the (inlined) closed loop
+    # The four stages share one call site of the (inlined) closed loop, and the stage index
+    # selects only numbers (a time, a step): a loop whose body branches on it to pick a state
+    # and a slot for its derivative ran about 15 % slower (BENCHMARKS.md, "Model core"), since
+    # the processor could not start one stage while the last one still ran. Unrolled, the
+    # kernel compiles for four times as long.
     for m in range(1 if last else 4):
-        if m == 0:
-            sm, tm = s, j * dt
-        elif m == 1:
-            sm, tm = axpy(s, h2, k1), (j + 0.5) * dt
-        elif m == 2:
-            sm, tm = axpy(s, h2, k2), (j + 0.5) * dt
-        else:
-            sm, tm = axpy(s, dt, k3), (j + STAGE4) * dt
-        k, ch = _stage(p, c, blob, sig, sm, tm, hold)
+        k, ch = _stage(p, c, blob, sig, sm, (j + _STAGE_AT[m]) * dt, hold)
         if m == 0:
             k1, ch1 = k, ch
-        elif m == 1:
-            k2 = k
-        elif m == 2:
-            k3 = k
-        else:
-            s_new = rk4_combine(s, h6, k1, k2, k3, k)
-    return s_new, ch1
+        elif m < 3:
+            k23 = add(k23, k)  # 0 + k2, then + k3: k2 + k3 to the last bit
+        sm = axpy(s, (h2, h2, dt, 0.0)[m], k)
+    if last:
+        return s, ch1
+    return rk4_combine(s, dt / 6.0, k1, k23, k), ch1
 
 
 @njit_inline
@@ -401,12 +403,14 @@ def _paper_rows(p, c):
     p = tuple_setitem(p, PF_SPRING, _one_of(p[PF_SPRING], _SPRINGS))
     p = tuple_setitem(p, PF_FRICTION, float(FRICTION_VISCOUS))
     p = tuple_setitem(p, PF_DRIVE, float(DRIVE_IDEAL))
+    p = tuple_setitem(p, PF_DRIVE_LIMIT, math.inf)
     p = tuple_setitem(p, PF_GEAR_LOSS_1, 0.0)
     p = tuple_setitem(p, PF_BACKLASH_HALF, 0.0)
     p = tuple_setitem(p, PF_SENSORS, 0.0)
     p = tuple_setitem(p, PF_OUTPUT, _one_of(p[PF_OUTPUT], _OUTPUTS))
     c = tuple_setitem(c, CF_KIND, float(KIND_LQR))
     c = tuple_setitem(c, CF_SAMPLED, 0.0)
+    c = tuple_setitem(c, CF_LIMIT, math.inf)
     c = tuple_setitem(c, CF_SPRING, _one_of(c[CF_SPRING], _SPRINGS))
     c = tuple_setitem(c, LQR_N1_FORM, float(GAIN_CONST))
     return p, tuple_setitem(c, LQR_FF_SCHEDULED, 0.0)
