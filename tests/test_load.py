@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from nsea_control import ActuatorParams, ConfigError, SinhProfile, load_config
+from nsea_control import ActuatorParams, ConfigError, SimulationError, SinhProfile, load_config
 from nsea_control.build import actuator_model, fixed_gain_controller, scheduled_controller
 from nsea_control.model import INPUT_NAMES, OUTPUT_NAMES, ActuatorModel, Load
 from nsea_control.sim import SineVelocityMotion, StepSignal, simulate
@@ -155,9 +155,13 @@ def test_the_fixed_output_is_the_limit_of_an_infinite_load_inertia():
     assert err[1e4] / err[1e6] == pytest.approx(100.0, rel=0.01)
 
 
-def test_a_load_cannot_also_follow_an_imposed_motion():
-    cfg = load_config("paper_sim", OVERRIDES)
-    with pytest.raises(Exception, match="motion: a model with a load"):
+@pytest.mark.parametrize(("overrides", "side"), [(OVERRIDES, "a load on its output"),
+                                                ((), "a fixed output")])  # fmt: skip
+def test_only_an_imposed_output_follows_an_imposed_motion(overrides, side):
+    """A load moves under the spring torque and a fixed output stays at q = 0: a motion given
+    with either is refused with one line, not followed."""
+    cfg = load_config("paper_sim", list(overrides))
+    with pytest.raises(SimulationError, match=f"motion: a model with {side}.*ImposedMotion"):
         simulate(actuator_model(cfg), scheduled_controller(cfg), StepSignal(0.0, 0.0, 0.0),
                  n_steps=10, dt=1e-4, motion=SineVelocityMotion(0.5, 1.0))  # fmt: skip
     # the transparency study's imposed output replaces the load

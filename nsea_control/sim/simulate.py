@@ -18,7 +18,7 @@ from .._jit import state_template
 from ..controllers import Controller
 from ..controllers.layout import CF_SAME_SPRING
 from ..exceptions import ConfigError, SimulationError
-from ..model import ActuatorModel, Blob, CurrentLoopDrive, ExactSensing, Load
+from ..model import ActuatorModel, Blob, CurrentLoopDrive, ExactSensing, ImposedMotion, Load
 from ..model.layout import N_X_MAX, PF_SCENARIO
 from ..model.sensors import exact_rows
 from .channels import CHANNELS, channel_codes
@@ -398,11 +398,7 @@ def simulate(
     if len(labels) != B:
         raise SimulationError(f"labels: got {len(labels)} for {B} scenarios")
     motion = motion if motion is not None else FixedMotion()
-    if not isinstance(motion, FixedMotion) and any(isinstance(m.output, Load) for m in models):
-        raise SimulationError(
-            "motion: a model with a load on its output moves under the spring "
-            "torque; an imposed motion needs the output side ImposedMotion"
-        )
+    _check_motion(models, motion)
     record = tuple(record)
     ids = np.arange(B) if scenario_ids is None else np.asarray(scenario_ids, dtype=np.int64)
     if ids.shape != (B,) or np.any(ids < 0) or np.any(ids >= 2**53):
@@ -423,6 +419,23 @@ def simulate(
     out = _outputs(B, n_steps, record, record_every, step, fundamentals, dt_arr)
     _run_chunks(batch, out, n_steps, size, progress)
     return _result(out, batch, n_steps, labels, fundamentals)
+
+
+def _check_motion(models, motion: Signal) -> None:
+    """An imposed motion moves only an output side that is :class:`ImposedMotion`: a load moves
+    under the spring torque, and a fixed output stays at ``q = 0`` (the model would take the
+    motion as its inputs and move it like an imposed one)."""
+    if isinstance(motion, FixedMotion):
+        return
+    for m in models:
+        if not isinstance(m.output, ImposedMotion):
+            side = "a fixed output (it stays at q = 0)"
+            if isinstance(m.output, Load):
+                side = "a load on its output (it moves under the spring torque)"
+            raise SimulationError(
+                f"motion: a model with {side} cannot follow an imposed motion; give it the "
+                "output side ImposedMotion (model.replace(output=ImposedMotion()))"
+            )
 
 
 def _pack_batch(models, ctrls, tau_ref: Signal, motion: Signal, dt: np.ndarray, x0, *,
