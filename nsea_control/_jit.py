@@ -173,11 +173,12 @@ def padded_tuple(a, n, template):
 
 
 @njit_inline
-def zeros_like(s):
-    """A tuple of zeros of the type of ``s``."""
+def zeros_like(s, zero=0.0):
+    """A tuple of zeros of the type of ``s`` (``zero=-0.0``: negative zeros, the identity of a
+    floating-point sum to the last bit)."""
     out = s
     for i in range(len(s)):
-        out = tuple_setitem(out, i, 0.0)
+        out = tuple_setitem(out, i, zero)
     return out
 
 

@@ -368,7 +368,7 @@ def _rk4_step(p, c, blob, sig, s, step, hold):
     j, dt, last = step
     h2 = 0.5 * dt
     k = zeros_like(s)
-    k1, k23 = k, k
+    k1, k23 = k, zeros_like(s, -0.0)
     sm = s
     ch1 = _channels(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     # The four stages share one call site of the (inlined) closed loop, and the stage index
@@ -381,9 +381,9 @@ def _rk4_step(p, c, blob, sig, s, step, hold):
         if m == 0:
             k1, ch1 = k, ch
         elif m < 3:
-            k23 = add(k23, k)  # 0 + k2, then + k3: k2 + k3 to the last bit
+            k23 = add(k23, k)  # -0 + k2, then + k3: k2 + k3 to the last bit
         sm = axpy(s, (h2, h2, dt, 0.0)[m], k)
-    if last:
+    if last:  # no step after the last sample: nothing it could make non-finite
         return s, ch1
     return rk4_combine(s, dt / 6.0, k1, k23, k), ch1
 
