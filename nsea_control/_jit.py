@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import math
 import os
 from pathlib import Path
 
@@ -32,6 +33,7 @@ __all__ = [
     "axpy",
     "cache_dir",
     "call_io_function",
+    "clip",
     "njit",
     "njit_inline",
     "padded_tuple",
@@ -129,6 +131,16 @@ def axpy(s, h, k):
     for i in range(len(s)):
         out = tuple_setitem(out, i, s[i] + h * k[i])
     return out
+
+
+@njit_inline
+def clip(x, limit):
+    """``x`` clipped to ``[-limit, limit]``; without a limit (``inf``) ``x`` itself, the same
+    value (NaN included) without the two comparisons on the hot path's chain of dependencies:
+    the paper's kernel, whose limits are constants, leaves them out of its code."""
+    if limit == math.inf:
+        return x
+    return min(max(x, -limit), limit)
 
 
 @njit_inline

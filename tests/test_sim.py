@@ -544,12 +544,12 @@ def test_a_batch_off_the_papers_composition_runs_on_the_generic_kernel(model, ct
 def test_a_current_limit_clips_on_the_generic_kernel_and_is_no_operation_when_infinite():
     """The paper's kernel leaves the clips out (its limits are the constant inf); a limit of inf
     passes every value, NaN included, as the two comparisons did."""
-    from nsea_control.model.motor import _clip
+    from nsea_control._jit import clip
 
-    assert [_clip(x, 2.0) for x in (3.0, -3.0, 1.5)] == [2.0, -2.0, 1.5]
+    assert [clip(x, 2.0) for x in (3.0, -3.0, 1.5)] == [2.0, -2.0, 1.5]
     for x in (1e308, -1e308, math.inf, -math.inf, 0.25):
-        assert _clip(x, math.inf) == x
-    assert np.isnan([_clip(math.nan, math.inf), _clip(math.nan, 2.0)]).all()
+        assert clip(x, math.inf) == x
+    assert np.isnan([clip(math.nan, math.inf), clip(math.nan, 2.0)]).all()
 
 
 def test_a_batch_that_samples_runs_on_the_kernel_with_the_sample_hooks(model, paper_config):

@@ -26,7 +26,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .._jit import njit_inline
+from .._jit import clip, njit_inline
 from ..exceptions import ConfigError
 from ..model.blob import Blob
 from ..model.layout import Y_OMEGA
@@ -66,8 +66,7 @@ def dob_step(c, y, xi, u, tau_hat):
 @njit_inline
 def dob_command(c, u_inner, d_hat):
     """Inner command minus the compensation, saturated [A]."""
-    limit = c[CF_LIMIT]
-    return min(max(u_inner - d_hat / c[_G_N], -limit), limit)
+    return clip(u_inner - d_hat / c[_G_N], c[CF_LIMIT])
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -10,13 +10,12 @@ the law's ``KIND``. Registering a new law is one branch in each. A compiled C co
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .._jit import (
     ROW48,
     call_io_function,
+    clip,
     njit,
     njit_inline,
     row_tuple,
@@ -65,12 +64,8 @@ Y_ZERO = (0.0,) * 6
 
 @njit_inline
 def _saturate(c, u):
-    """The command ``u`` [A] clipped at the controller's current limit (``inf``: ``u`` itself,
-    see :func:`nsea_control.model.motor._clip`)."""
-    limit = c[CF_LIMIT]
-    if limit == math.inf:
-        return u
-    return min(max(u, -limit), limit)
+    """The command ``u`` [A] clipped at the controller's current limit."""
+    return clip(u, c[CF_LIMIT])
 
 
 @njit_inline

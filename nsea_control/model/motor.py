@@ -31,7 +31,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from .._jit import njit_inline, tuple_setitem
+from .._jit import clip, njit_inline, tuple_setitem
 from .layout import (
     DRIVE_STATE_NAMES,
     DRIVE_STATE_UNITS,
@@ -189,20 +189,10 @@ class CurrentLoopDrive:
 
 
 @njit_inline
-def _clip(x, limit):
-    """``x`` clipped to ``[-limit, limit]``; without a limit (``inf``) ``x`` itself, the same
-    value (NaN included) without the two comparisons on the hot path's chain of dependencies:
-    the paper's kernel, whose limits are constants, leaves them out of its code."""
-    if limit == math.inf:
-        return x
-    return min(max(x, -limit), limit)
-
-
-@njit_inline
 def drive_current(p, s, u):
     """Current [A] in the winding for the command ``u`` [A] at the state ``s``."""
     if p[PF_DRIVE] == DRIVE_IDEAL:
-        return _clip(u, p[PF_DRIVE_LIMIT])
+        return clip(u, p[PF_DRIVE_LIMIT])
     return s[int(p[PF_X_I])]
 
 
@@ -210,11 +200,11 @@ def drive_current(p, s, u):
 def _pi(p, s, u):
     """``(v, e, integrating)`` of the current loop at the state ``s`` for the command ``u``."""
     j = int(p[PF_X_I])
-    e = _clip(u, p[PF_DRIVE_LIMIT]) - s[j]
+    e = clip(u, p[PF_DRIVE_LIMIT]) - s[j]
     v_raw = p[PF_KP] * e + s[j + 1]
     v_bus = p[PF_V_BUS]
     wound = (v_raw > v_bus and e > 0.0) or (v_raw < -v_bus and e < 0.0)
-    return _clip(v_raw, v_bus), e, not wound
+    return clip(v_raw, v_bus), e, not wound
 
 
 @njit_inline
