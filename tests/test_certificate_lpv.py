@@ -19,6 +19,7 @@ from nsea_control.analysis import (
     n2_law,
     paper_family,
 )
+from nsea_control.analysis._numerics import spectral_norm
 from nsea_control.analysis.lpv import _expm_batch
 from nsea_control.build import actuator_model, controllers_from_config, scheduled_controller
 from nsea_control.plant import linear_plant
@@ -195,6 +196,16 @@ def test_batched_expm_matches_scipy():
     ref = scipy.linalg.expm(X)
     err = np.abs(_expm_batch(X) - ref).max(axis=(1, 2)) / np.abs(ref).max(axis=(1, 2))
     assert err.max() < 1e-12
+
+
+@pytest.mark.parametrize("shape", [(40, 5, 5), (40, 2, 6), (40, 6, 3)])
+def test_spectral_norm_is_the_largest_singular_value_at_any_scale(shape):
+    rng = np.random.default_rng(4)
+    M = rng.normal(size=shape) * 10.0 ** rng.uniform(-150, 150, size=(shape[0], 1, 1))
+    M[0] = 0.0
+    ref = np.linalg.norm(M, ord=2, axis=(-2, -1))
+    np.testing.assert_allclose(spectral_norm(M), ref, rtol=1e-13, atol=0.0)
+    assert np.all(spectral_norm(M, exact=False) >= ref * (1 - 1e-13))
 
 
 def test_family_validates_its_input():

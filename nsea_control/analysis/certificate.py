@@ -449,7 +449,8 @@ def _sampled_slope(grids: _Grids, Pj, cells: np.ndarray, step: np.ndarray) -> np
         for sign in (-1.0, 1.0):
             xq = (np.clip(kk + sign * step, k[0], k[-1]) - c.k_c) / c.k_h
             Q, dQ = _poly(Pj, xq), _poly(Pj, xq, 1) / c.k_h
-            base = dAt @ Q @ A + At @ Q @ dA - dP  # symmetric, as every term here
+            S = dAt @ (Q @ A)  # dA' Q A + A' Q dA = S + S' (Q symmetric)
+            base = S + np.swapaxes(S, 1, 2) - dP
             out = np.maximum(out, _abs_eig_max(base + At @ dQ @ A))
             if np.any(near):
                 out[near] = np.maximum(out[near], _abs_eig_max(base[near]))

@@ -210,17 +210,30 @@ class _Plant:
         return cls(1.0 / (I_m * n * n), actuator.R_m / I_m, g / (I_m * n))
 
 
+_TAYLOR = tuple(1.0 / math.factorial(j) for j in range(19))
+"""Coefficients ``1/j!`` of the degree-18 Taylor polynomial of ``exp``."""
+
+
 def _expm_batch(X: np.ndarray) -> np.ndarray:
     """Matrix exponential of a stack shape (m, p, p): scaling and squaring with a degree-18
     Taylor polynomial on ``||X / 2^s||_1 <= 1/2`` (truncation below 1e-21 relative), batched in
-    numpy (``scipy.linalg.expm`` loops in Python over a stack; a test pins the two together)."""
+    numpy (``scipy.linalg.expm`` loops in Python over a stack; a test pins the two together).
+    The polynomial is evaluated by Paterson-Stockmeyer in ``Y^4``: 7 products instead of
+    Horner's 17."""
     norm = float(np.abs(X).sum(axis=1).max()) if X.size else 0.0
     s = max(0, math.ceil(math.log2(norm)) + 1) if norm > 0.5 else 0
     Y = X / 2.0**s
     eye = np.broadcast_to(np.eye(X.shape[-1]), X.shape)
-    E = eye + Y / 18.0
-    for j in range(17, 0, -1):
-        E = eye + (Y @ E) / j
+    powers = [eye, Y, Y @ Y]
+    powers.append(powers[2] @ Y)
+    Y4 = powers[2] @ powers[2]
+
+    def chunk(i: int) -> np.ndarray:  # sum_j Y^j / (4 i + j)!, j < 4, degree <= 18
+        return sum(_TAYLOR[4 * i + j] * powers[j] for j in range(4) if 4 * i + j <= 18)
+
+    E = chunk(4)
+    for i in (3, 2, 1, 0):
+        E = E @ Y4 + chunk(i)
     for _ in range(s):
         E = E @ E
     return E
