@@ -303,6 +303,7 @@ def discrete_schedule_design(
     delay: bool | None = None,
     form: str | None = None,
     profile: Profile | None = None,
+    every_law: bool = True,
 ) -> DiscreteScheduleDesign:
     """A config's sampled-data gain schedule (what ``nsea gains --discrete`` exports).
 
@@ -327,6 +328,8 @@ def discrete_schedule_design(
         Exported law of every gain; default ``[schedule] fit`` (which must not be ``"exact"``).
     profile : Profile, optional
         Element profile whose coverage is reported; default the config's.
+    every_law : bool
+        Fit every law to every gain (default), or the exported one only (a controller's).
 
     Returns
     -------
@@ -369,7 +372,7 @@ def discrete_schedule_design(
                 config.origin(_RATE),
             )
         return design(config, Ts=1.0 / rate, method=method, delay=delay, form=form,
-                      profile=profile)  # fmt: skip
+                      profile=profile, every_law=every_law)  # fmt: skip
     except DesignError as exc:  # a refusal of the engine: the rate is the config's field
         if isinstance(exc, ConfigError) and exc.key == _RATE:
             raise
@@ -829,7 +832,8 @@ def discrete_scheduled_controller(
             config.origin("controller.delay_samples"),
         )
     if design is None:
-        design = discrete_schedule_design(config, form=None if law == "fit" else "lut")
+        design = discrete_schedule_design(config, form=None if law == "fit" else "lut",
+                                          every_law=False)  # fmt: skip
     if design.sweep.delay:
         raise ConfigError("design", "has one sample of delay, which the simulator cannot run",
                           "a design without delay", "argument")  # fmt: skip
@@ -838,7 +842,10 @@ def discrete_scheduled_controller(
         fits = {g: fit_discrete_gain(design.sweep, g, "lut", lut_points=EXACT_TABLE_POINTS)
                 for g in ("N1d", "N2d")}  # fmt: skip
     elif law == "lut" and fits["N1d"].form != "lut":
-        fits = {g: design.laws[g]["lut"] for g in ("N1d", "N2d")}
+        lut_points = config.schedule.lut_points
+        fits = {g: design.laws[g].get("lut")
+                or fit_discrete_gain(design.sweep, g, "lut", lut_points=lut_points)
+                for g in ("N1d", "N2d")}  # fmt: skip
     ctrl = GainScheduledLQR(
         name=name,
         profile=profile if profile is not None else profile_from_config(config),

@@ -270,3 +270,30 @@ def test_the_discrete_controller_follows_the_config(designs):
     s = discrete_lqr_sweep_from(config, Ts=1 / 500.0, method="dlqr")
     assert float(ctrl.N1_at(30.0)) == pytest.approx(s.N1d[0], rel=1e-12)  # a table node
     assert math.isclose(ctrl.law.N_FF, s.N_FFd[0], rel_tol=1e-12)
+
+
+@pytest.mark.parametrize("law", ["fit", "lut"])
+def test_a_controller_fits_only_its_own_law_and_gets_the_same_gains(designs, law):
+    config = _config()
+    lean = discrete_schedule_design(config, form=None if law == "fit" else "lut",
+                                    every_law=False)  # fmt: skip
+    assert {g: tuple(laws) for g, laws in lean.laws.items()} == {
+        g: (lean.fits[g].form,) for g in ("N1d", "N2d")}  # fmt: skip
+    full = designs["lqrd"]
+    assert set(full.laws["N1d"]) == {"power", "rational", "rational2", "lut"}
+    k = np.linspace(30.0, 300.0, 11)
+    built = discrete_scheduled_controller(config, law=law).law
+    from_full = discrete_scheduled_controller(config, law=law, design=full).law
+    for gain in ("N1_at", "N2"):
+        np.testing.assert_array_equal(getattr(built, gain)(k), getattr(from_full, gain)(k))
+
+
+def test_a_design_without_the_table_still_gives_the_lut_law(designs):
+    config = _config()
+    lean = discrete_schedule_design(config, every_law=False)
+    assert "lut" not in lean.laws["N1d"]
+    k = np.linspace(30.0, 300.0, 11)
+    table = discrete_scheduled_controller(config, law="lut", design=lean).law
+    full = discrete_scheduled_controller(config, law="lut", design=designs["lqrd"]).law
+    np.testing.assert_array_equal(table.N1_at(k), full.N1_at(k))
+    np.testing.assert_array_equal(table.N2(k), full.N2(k))

@@ -792,7 +792,8 @@ class DiscreteScheduleDesign:
     fits: dict[str, GainFit]
     """The exported law of each scheduled gain (``N1d``, ``N2d``, with delay ``N_ud``)."""
     laws: dict[str, dict[str, GainFit]]
-    """Every law of :data:`~nsea_control.design.schedule.GAIN_FORMS` per gain, for comparison."""
+    """Every law of :data:`~nsea_control.design.schedule.GAIN_FORMS` per gain, for comparison
+    (the exported one alone for a design made with ``every_law=False``)."""
     coverage: dict[str, Any] | None
     """:func:`~nsea_control.design.schedule.profile_coverage` of the element profile, or
     ``None`` without one."""
@@ -883,6 +884,7 @@ def discrete_schedule_design(
     delay: bool = False,
     form: str | None = None,
     profile=None,
+    every_law: bool = True,
 ) -> DiscreteScheduleDesign:
     """Design a config's sampled-data gain schedule: sweep, every law of every gain, coverage.
 
@@ -902,6 +904,10 @@ def discrete_schedule_design(
         Exported law of every gain; default ``[schedule] fit``.
     profile : Profile, optional
         Element profile whose coverage to report.
+    every_law : bool
+        Fit every law of :data:`~nsea_control.design.schedule.GAIN_FORMS` to every gain, for
+        comparison (default); False fits the exported one only (what a controller needs: the
+        other fits are two thirds of the design's time).
 
     Returns
     -------
@@ -936,10 +942,9 @@ def discrete_schedule_design(
     sweep = discrete_lqr_sweep_from(config, Ts=Ts, method=method, delay=delay)
     gains = ("N1d", "N2d", "N_ud") if sweep.delay else ("N1d", "N2d")
     lut_points = config.schedule.lut_points
-    laws = {
-        g: {f: fit_discrete_gain(sweep, g, f, lut_points=lut_points) for f in GAIN_FORMS}
-        for g in gains
-    }
+    forms = GAIN_FORMS if every_law else (chosen,)
+    laws = {g: {f: fit_discrete_gain(sweep, g, f, lut_points=lut_points) for f in forms}
+            for g in gains}  # fmt: skip
     k_lo, k_hi = float(sweep.k[0]), float(sweep.k[-1])
     coverage = None if profile is None else profile_coverage(profile, k_lo, k_hi)
     return DiscreteScheduleDesign(
