@@ -27,7 +27,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 
 from .csvdata import read_numeric_csv
 from .exceptions import ConfigError, DesignFieldError, ProfileRangeError
@@ -362,6 +361,8 @@ class TableProfile(Profile):
         self.tau_points = t
         self.alpha_min = float(a[0])
         self.alpha_max = float(a[-1])
+        from scipy.interpolate import PchipInterpolator  # 0.2 s to import: where used
+
         self._interp = PchipInterpolator(a, t, extrapolate=True)
         self._deriv = self._interp.derivative()
         self._inverse = PchipInterpolator(t, a, extrapolate=True)
@@ -451,6 +452,8 @@ class HermiteProfile(Profile):
         self.alpha_points, self.tau_points, self.k_points = a, t, s
         self.alpha_min, self.alpha_max = float(a[0]), float(a[-1])
         self.source = source
+        from scipy.interpolate import CubicHermiteSpline  # 0.2 s to import: where used
+
         self._spline_tau = CubicHermiteSpline(a, t, s, extrapolate=True)
         self._spline_k = self._spline_tau.derivative()
 
