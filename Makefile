@@ -8,10 +8,13 @@ DEMO_CONFIG ?= paper_sim
 
 .PHONY: install demo browser test bench docs lint format clean dist dist-check
 
+# pip byte-compiles a regular install but not an editable one: compileall does it here, as a
+# user's installed copy has it (`nsea report` imports 90 of the package's modules).
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test,docs]'
+	$(BIN)/python -m compileall -q nsea_control >/dev/null
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -46,8 +46,18 @@ def run_once(out: Path, env: dict | None = None) -> tuple[float, dict]:
     return wall, json.loads((out / "summary.json").read_text())
 
 
+def _byte_compile() -> None:
+    """Write the package's bytecode, as a user's second run finds it (an installed copy, or
+    the first run of an editable one, writes it; a machine with PYTHONDONTWRITEBYTECODE never
+    would, and its every run would compile the 90 modules a report imports first)."""
+    import compileall
+
+    compileall.compile_dir(str(Path(__file__).parents[1] / "nsea_control"), quiet=1)
+
+
 def main() -> int:
     walls = []
+    _byte_compile()
     with tempfile.TemporaryDirectory() as tmp:
         cold, _ = run_once(Path(tmp) / "cold", env={**os.environ, "NUMBA_CACHE_DIR": tmp})
         run_once(Path(tmp) / "warmup")  # the default cache, whatever state it was in
