@@ -234,9 +234,9 @@ def test_a_run_with_noise_is_reproducible_with_its_seed_and_changes_with_another
 
 def test_the_noise_is_the_same_whatever_the_threads_or_the_batch_slicing(monkeypatch):
     """One thread, three threads, and chunks of 2 scenarios give the same run to the bit."""
-    monkeypatch.setattr(integrator_module.os, "cpu_count", lambda: 1)
+    monkeypatch.setattr(integrator_module, "usable_cores", lambda: 1)
     one = _noisy(n_scenarios=7, n_samples=50)
-    monkeypatch.setattr(integrator_module.os, "cpu_count", lambda: 3)
+    monkeypatch.setattr(integrator_module, "usable_cores", lambda: 3)
     three = _noisy(n_scenarios=7, n_samples=50)
     monkeypatch.setattr(simulate_module, "_CHUNK", 2)
     sliced = _noisy(n_scenarios=7, n_samples=50)

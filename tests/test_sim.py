@@ -296,6 +296,29 @@ def test_a_batch_larger_than_a_chunk_equals_its_scenarios_run_alone(model, ctrls
         np.testing.assert_array_equal(res.tau[j], one.tau[0])
 
 
+@pytest.mark.parametrize("cpus", [{0}, {0, 1}])
+def test_the_integrator_runs_one_thread_per_core_this_process_may_use(model, ctrls, monkeypatch,
+                                                                      cpus):  # fmt: skip
+    import nsea_control.sim.integrator as integrator
+    from nsea_control.sim.budget import SECONDS_PER_SCENARIO_STEP, estimate_run
+
+    pools = []
+
+    class Recording(integrator.ThreadPoolExecutor):
+        def __init__(self, max_workers):
+            pools.append(max_workers)
+            super().__init__(max_workers=max_workers)
+
+    monkeypatch.setattr("os.sched_getaffinity", lambda pid: cpus, raising=False)
+    monkeypatch.setattr(integrator, "ThreadPoolExecutor", Recording)
+    simulate(model, [ctrls["gs"]] * 8, StepSignal(0.0, 1.0, 0.001), n_steps=20, dt=1e-4,
+             record=("tau",))  # fmt: skip
+    assert pools == ([] if len(cpus) == 1 else [2])  # a CPU affinity of one core: no threads
+    assert estimate_run(8, 1000, 0)[0] == pytest.approx(
+        8 * 1000 * SECONDS_PER_SCENARIO_STEP / len(cpus)
+    )
+
+
 def test_nothing_recorded_keeps_no_samples_and_says_what_is_missing(model, ctrls):
     res = simulate(model, ctrls["gs"], StepSignal(0.0, 1.0, 0.01), n_steps=100, dt=1e-4, record=())
     assert res.t.shape == (1, 0)

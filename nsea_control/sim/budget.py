@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import os
-
-from .._machine import available_memory_bytes
+from .._machine import available_memory_bytes, usable_cores
 
 __all__ = ["SECONDS_PER_SCENARIO_STEP", "available_memory_bytes", "estimate_run"]
 
@@ -24,6 +22,6 @@ def estimate_run(n_scenarios: int, n_steps: int, n_recorded: int) -> tuple[float
     n_recorded : int
         Recorded values per scenario (channels x samples).
     """
-    cores = max(1, os.cpu_count() or 1)
+    cores = usable_cores()
     seconds = float(n_scenarios) * float(n_steps) * SECONDS_PER_SCENARIO_STEP / cores
     return seconds, 8.0 * float(n_scenarios) * float(n_recorded)

@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -60,6 +59,7 @@ from .._jit import (
     tuple_setitem,
     zeros_like,
 )
+from .._machine import usable_cores
 from ..controllers.estimator import belief
 from ..controllers.kernels import control_sample, control_start
 from ..controllers.laws import GAIN_CONST
@@ -546,7 +546,7 @@ def integrate(bt: Batch, out: Outputs, n_steps: int, state_size: int, workers: i
         ahead.result()
     kern = _KERNELS[size]
     B = bt.dt.size
-    workers = workers or os.cpu_count() or 1
+    workers = workers or usable_cores()
     workers = max(1, min(workers, B))
     if workers == 1:
         kern(bt, out, n_steps, 0, B)
