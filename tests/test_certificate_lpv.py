@@ -201,11 +201,42 @@ def test_batched_expm_matches_scipy():
 @pytest.mark.parametrize("shape", [(40, 5, 5), (40, 2, 6), (40, 6, 3)])
 def test_spectral_norm_is_the_largest_singular_value_at_any_scale(shape):
     rng = np.random.default_rng(4)
-    M = rng.normal(size=shape) * 10.0 ** rng.uniform(-150, 150, size=(shape[0], 1, 1))
+    M = rng.normal(size=shape) * 10.0 ** rng.uniform(-250, 250, size=(shape[0], 1, 1))
     M[0] = 0.0
+    M[1] = 1e300 * rng.uniform(0.5, 1.0, size=shape[1:])  # its Gram matrix overflows unscaled
     ref = np.linalg.norm(M, ord=2, axis=(-2, -1))
     np.testing.assert_allclose(spectral_norm(M), ref, rtol=1e-13, atol=0.0)
     assert np.all(spectral_norm(M, exact=False) >= ref * (1 - 1e-13))
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_the_spectral_norm_of_a_matrix_with_a_nonfinite_entry_is_infinite(bad):
+    M = np.tile(np.eye(3), (3, 1, 1))
+    M[1, 0, 2] = bad
+    for exact in (True, False):
+        np.testing.assert_array_equal(spectral_norm(M, exact=exact), [1.0, np.inf, 1.0])
+
+
+def test_a_family_with_nonfinite_matrices_or_bounds_is_refused_naming_them():
+    from nsea_control.analysis import frozen_verdict
+    from nsea_control.analysis.certificate import certify_at
+
+    def A(k):  # stable on [1, 3], undefined beyond: the finite difference at k_max steps out
+        out = np.zeros((k.size, 2, 2))
+        out[:, 0, 0], out[:, 0, 1], out[:, 1, 1] = np.where(k > 3.0, np.nan, -1.0), 0.1, -1.0
+        return out
+
+    with pytest.raises(ConfigError, match=r"matrices: not finite at k = 3\.0000"):
+        frozen_verdict(LPVFamily("edge", A, 1.0, 3.0))
+    bounded = LPVFamily(
+        "nan bound",
+        lambda k: A(np.minimum(k, 3.0)),
+        1.0,
+        3.0,
+        derivative_bound=lambda lo, hi: np.full((lo.size, 2, 2), np.nan),
+    )
+    with pytest.raises(ConfigError, match="derivative_bound: not finite"):
+        certify_at(bounded, 0.01)
 
 
 def test_family_validates_its_input():

@@ -40,18 +40,25 @@ def spectral_norm(M: np.ndarray, *, exact: bool = True) -> np.ndarray:
 
     The exact value is the square root of the largest eigenvalue of ``N' N`` (or ``N N'``,
     the smaller) for ``N = M / max|M_ij|``: as accurate as an SVD for the largest singular
-    value (relative error of order ``p`` eps), in 60 % of its time on small matrices."""
+    value (relative error of order ``p`` eps), in 60 % of its time on small matrices. A matrix
+    with a NaN or an infinite entry has the bound ``inf`` (nothing is known of it), so that
+    every bound built on it fails rather than reads as small."""
+    if M.ndim != 3:
+        raise ValueError(f"spectral_norm takes a stack of matrices (m, p, q), not {M.shape}")
     if M.shape[0] == 0:
         return np.zeros(0)
     absM = np.abs(M)
+    finite = np.isfinite(M).all(axis=(-2, -1))
     if not exact:
-        return np.sqrt(absM.sum(axis=-2).max(axis=-1) * absM.sum(axis=-1).max(axis=-1))
-    scale = absM.max(axis=(-2, -1))
+        bound = np.sqrt(absM.sum(axis=-2).max(axis=-1)) * np.sqrt(absM.sum(axis=-1).max(axis=-1))
+        return np.where(finite, bound, np.inf)
+    scale = np.where(finite, absM.max(axis=(-2, -1)), 1.0)
     scale = np.where(scale > 0, scale, 1.0)
-    N = M / scale[:, None, None]
+    N = np.where(finite[:, None, None], M, 0.0) / scale[:, None, None]
     NT = np.swapaxes(N, -1, -2)
     gram = NT @ N if M.shape[-1] <= M.shape[-2] else N @ NT
-    return scale * np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[..., -1], 0.0))
+    norm = scale * np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[..., -1], 0.0))
+    return np.where(finite, norm, np.inf)
 
 
 def coordinates(family) -> Coordinates:

@@ -94,6 +94,21 @@ the sampled-data GS design ``gs_d`` (sampled only: its gains are designed for it
 MatrixFunction = Callable[[np.ndarray], np.ndarray]
 
 
+def _check_finite(key: str, out: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """``out`` (shape (m, n, n) at stiffnesses ``k``) when every entry is finite, else a
+    :class:`ConfigError` naming the first stiffness where one is not: a bound built on a NaN
+    would read as small."""
+    bad = ~np.isfinite(out).reshape(out.shape[0], -1).all(axis=1) if out.size else []
+    if np.any(bad):
+        where = float(np.atleast_1d(k)[np.argmax(bad)]) if np.size(k) == out.shape[0] else None
+        at = f" at k = {where:.6g} Nm/rad" if where is not None else ""
+        allowed = ("finite matrices over [k_min, k_max] and a step of 6e-6 k_max beyond (the "
+                   "default derivative's)" if key == "matrices" else
+                   "a finite bound of |dA/dk| on every cell")  # fmt: skip
+        raise ConfigError(key, f"not finite{at}", allowed, "argument")
+    return out
+
+
 @dataclass(frozen=True)
 class LPVFamily:
     """A closed-loop matrix family over a stiffness interval: the engine's only input.
@@ -164,6 +179,7 @@ class LPVFamily:
             raise ConfigError(
                 "matrices", f"returned shape {out.shape} for {k.size} stiffnesses", "(m, n, n)"
             )
+        _check_finite("matrices", out, k)
         return out
 
     def dA(self, k: np.ndarray) -> np.ndarray:
@@ -178,7 +194,8 @@ class LPVFamily:
         """Entrywise bound of ``|dA/dk|`` over cells ``[lo, hi]``, shape (c,) -> (c, n, n)."""
         lo, hi = np.atleast_1d(lo).astype(float), np.atleast_1d(hi).astype(float)
         if self.derivative_bound is not None:
-            return np.asarray(self.derivative_bound(lo, hi), dtype=float)
+            return _check_finite("derivative_bound", np.asarray(self.derivative_bound(lo, hi),
+                                                                dtype=float), lo)  # fmt: skip
         d = np.abs(self.dA(np.concatenate([lo, 0.5 * (lo + hi), hi])))
         return self.bound_safety * d.reshape(3, lo.size, *d.shape[1:]).max(axis=0)
 
