@@ -288,6 +288,22 @@ def test_a_controller_fits_only_its_own_law_and_gets_the_same_gains(designs, law
         np.testing.assert_array_equal(getattr(built, gain)(k), getattr(from_full, gain)(k))
 
 
+def test_the_controller_builds_the_lean_design(monkeypatch):
+    import nsea_control.design.discrete as discrete
+
+    fitted = []
+    real = discrete.fit_discrete_gain
+
+    def counted(sweep, gain, form, **kw):
+        fitted.append((gain, form))
+        return real(sweep, gain, form, **kw)
+
+    monkeypatch.setattr(discrete, "fit_discrete_gain", counted)
+    discrete_scheduled_controller(_config(), law="fit")
+    form = _config().schedule.fit
+    assert fitted == [("N1d", form), ("N2d", form)]
+
+
 def test_a_design_without_the_table_still_gives_the_lut_law(designs):
     config = _config()
     lean = discrete_schedule_design(config, every_law=False)

@@ -830,7 +830,8 @@ class DiscreteScheduleDesign:
         ``rate_hz``, ``Ts_s``, ``method``, ``delay``, ``delay_samples``, ``engine``, ``input``,
         ``k_min``, ``k_max``, ``n_points``, ``gains``, ``N_FF_offset``, per gain its range
         (``ranges``), exported law (``fit``: {gain: {form, params, max_rel_error, k_worst}})
-        and every law's error (``fit_errors``: {gain: {form: error}}), the largest closed-loop
+        and every law's error (``fit_errors``: {gain: {form: error}}; the exported law's alone
+        for a design made with ``every_law=False``), the largest closed-loop
         pole radius (``max_pole_radius``) and ``profile_coverage``."""
         s = self.sweep
         return {
