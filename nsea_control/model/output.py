@@ -54,7 +54,12 @@ OUTPUT_LOAD = 2
 
 @dataclass(frozen=True)
 class FixedOutput:
-    """The output is clamped: ``q = 0``."""
+    """The output is clamped: ``q = 0``.
+
+    The simulator holds the output still (a motion given with it is refused); at the model
+    level ``q`` and ``q_dot`` stay inputs, as for every output side, so that
+    :meth:`~nsea_control.model.ActuatorModel.linearize` has the same inputs whatever the output:
+    their columns say what moving the clamp would do, at the operating point ``q = q_dot = 0``."""
 
     states: ClassVar[tuple[str, ...]] = ()
     units: ClassVar[tuple[str, ...]] = ()
