@@ -114,6 +114,12 @@ def test_cli_certify_writes_its_outputs(tmp_path, capsys):
                                      "certified_rate.png", "summary.json"}  # fmt: skip
     header = (out / "certify.csv").read_text().splitlines()[0]
     assert header.startswith("controller,mode,frozen_stable,spectral_bound")
+    from PIL import Image
+
+    for png in ("spectral_abscissa.png", "certified_rate.png"):  # one drawn in a child
+        with Image.open(out / png) as image:
+            assert image.format == "PNG"
+            assert image.width > 1000
 
 
 def test_cli_certify_rejects_bad_input(tmp_path, capsys):

@@ -111,6 +111,23 @@ def _in_a_forked_child(tmp_path) -> None:
     assert os.getpid() not in _pids(tmp_path)
 
 
+def _calls_while_waiting_once(tmp_path) -> None:
+    from nsea_control.studies.certify import certify_study
+
+    alone, calls = _study(1), []
+    shared = certify_study("paper_sim", CONTROLLERS, workers=2,
+                           while_waiting=lambda: calls.append(os.getpid()))  # fmt: skip
+    assert _timeless(shared.to_dict()) == alone
+    assert calls == [os.getpid()]
+    certify_study("paper_sim", CONTROLLERS, workers=1, while_waiting=lambda: calls.append(0))
+    assert calls == [os.getpid()]  # no child: nothing to wait for
+
+
+@linux
+def test_the_parent_runs_its_while_waiting_hook_once_its_loops_are_taken(tmp_path):
+    _in_a_fresh_process("_calls_while_waiting_once", tmp_path)
+
+
 @linux
 def test_loops_shared_among_two_processes_give_the_records_of_one(tmp_path):
     _in_a_fresh_process("_shared_equals_alone", tmp_path)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from functools import partial
 
 import numpy as np
 
@@ -16,7 +17,6 @@ from ._common import (
     config_from_args,
     format_table,
     print_results_location,
-    save_figure,
     summary_header,
     write_summary,
 )
@@ -130,6 +130,7 @@ def _study(args, config):
         n_grid=args.grid,
         solvers=(first, *[s for s in SOLVERS if s != first]),
         engine=args.engine,
+        while_waiting=_import_plotting,
     )
 
 
@@ -173,6 +174,27 @@ def _print(study) -> None:
         print(f"  {r.controller} ({r.mode}): {r.verdict}")
 
 
+def _import_plotting() -> None:
+    """Import the plotting modules (matplotlib: about half a second), while the certificate's
+    children finish the longest loops."""
+    from .. import plotting  # noqa: F401
+
+
+def _save_figures(out: OutputDir, figures) -> None:
+    """Stage each ``(name, figure)`` as PNG: all but the last drawn in forked children while
+    this process draws the last (matplotlib draws on one core); one after the other here where
+    a fork is not possible (:class:`~nsea_control.background.ForkedCall`)."""
+    from ..background import ForkedCall
+    from ..plotting import save_figure as draw
+
+    paths = [out.path_for(name) for name, _ in figures]
+    calls = [ForkedCall(partial(draw, fig, path))
+             for (_, fig), path in zip(figures[:-1], paths, strict=False)]  # fmt: skip
+    draw(figures[-1][1], paths[-1])
+    for call in calls:
+        call.result()
+
+
 def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     config = config_from_args(args)
@@ -182,8 +204,8 @@ def run(args: argparse.Namespace) -> int:
     with OutputDir(args.out) as out:
         out.write_text("certify.csv", csv_text(flat))
         out.write_text("frozen.csv", csv_text(_frozen_columns(study)))
-        save_figure(out, "spectral_abscissa.png", study.plot())
-        save_figure(out, "certified_rate.png", study.plot_rates())
+        _save_figures(out, (("spectral_abscissa.png", study.plot()),
+                            ("certified_rate.png", study.plot_rates())))  # fmt: skip
         summary = summary_header(config, NAME, started)
         summary.update(data)
         write_summary(out, summary)

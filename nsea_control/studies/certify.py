@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -210,12 +210,14 @@ def _order(spec: tuple[str, bool]) -> tuple[bool, int]:
     return (not sampled, 0 if name in ("pid", "dob") else 2 if name == "gs_d" else 1)
 
 
-def _records(loops: _Loops, specs, physical, opts, workers: int | None
+def _records(loops: _Loops, specs, physical, opts, workers: int | None,
+             while_waiting: Callable[[], None] | None = None
              ) -> tuple[CertifyRecord, ...]:  # fmt: skip
     """The loops' records, certified by ``workers`` processes (forked children and this one)
     that each take the next loop not yet taken until none is left; a loop that a lost child
     had taken is certified here. Each process builds the loops it takes (the sampled-data
-    design alone takes 0.4 s to build: the others start meanwhile).
+    design alone takes 0.4 s to build: the others start meanwhile). ``while_waiting`` is called
+    here once this process has no loop left to take, before it waits for the children.
 
     The loops to take are tokens in a pipe, written before the fork and closed for writing:
     each read takes one whole token or, once all are taken, the end of the file. No lock, so a
@@ -246,6 +248,8 @@ def _records(loops: _Loops, specs, physical, opts, workers: int | None
             calls = [ForkedCall(certify) for _ in range(workers - 1)]
             try:
                 records.update(certify())
+                if while_waiting is not None:
+                    while_waiting()
                 for call in calls:
                     records.update(call.result())
             except BaseException:
@@ -274,6 +278,7 @@ def certify_study(
     solvers: tuple[str, ...] = SOLVERS,
     engine: str = "direct",
     workers: int | None = None,
+    while_waiting: Callable[[], None] | None = None,
 ) -> CertifyStudy:
     """Frozen verdicts and rate certificates of a config's controllers.
 
@@ -301,6 +306,10 @@ def certify_study(
         Processes that share the loops (default: one per core; each loop is certified whole
         in one of them, in forked children where :func:`~nsea_control.background.can_fork`
         allows, else here). The records are the same whatever the number.
+    while_waiting : callable, optional
+        Called once, without arguments, when this process has no loop left to take while
+        forked children still certify theirs (the longest loop takes most of a certificate):
+        e.g. ``nsea certify`` imports the plotting modules there. Not called without children.
 
     Returns
     -------
@@ -332,7 +341,7 @@ def certify_study(
                           "argument")  # fmt: skip
     opts = {"n_grid": n_grid, "solvers": solvers, "engine": engine}
     loops = _Loops(config, delay_samples, (k_min, k_max))
-    records = _records(loops, specs, physical, opts, workers)
+    records = _records(loops, specs, physical, opts, workers, while_waiting)
     return CertifyStudy(
         config_name=config.name, config_source=config.source, physical=physical,
         records=records,
