@@ -67,6 +67,17 @@ def test_worst_damping_and_decay_match_brute_force(families):
         assert v.worst_decay_rate == pytest.approx(decay.min(), rel=1e-3, abs=1e-3)
 
 
+def test_a_negative_real_sample_pole_has_the_damping_and_decay_of_its_complex_logarithm():
+    """z = -0.5 is s = (ln 0.5 + i pi)/Ts: damping 0.215, decay ln 2/Ts, not 1 and NaN."""
+    Ts = 0.01
+    A = np.array([[[-0.5, 0.0], [0.0, 0.2]]])
+    fam = LPVFamily("negative pole", lambda k: np.tile(A, (k.size, 1, 1)), 1.0, 2.0, Ts=Ts)
+    v = frozen_verdict(fam)
+    assert v.stable
+    assert v.worst_damping == pytest.approx(np.log(2) / np.hypot(np.log(0.5), np.pi), rel=1e-12)
+    assert v.worst_decay_rate == pytest.approx(np.log(2) / Ts, rel=1e-12)
+
+
 def test_sampled_200hz_loop_is_unstable_at_high_stiffness(families):
     """At 200 Hz the GS loop loses stability at about 275 Nm/rad (a 2 % torque band below the
     top of the range; the model core's ZOH loop agrees, see test_certificate_lpv)."""

@@ -110,8 +110,9 @@ def _point_data(family, coords: Coordinates, k: np.ndarray) -> dict[str, np.ndar
     kappa = np.where(np.isfinite(kappa), kappa, np.inf)
     if family.sampled:
         value = np.abs(lam).max(axis=1)
+        z = lam.astype(complex)  # eig returns real eigenvalues as reals: log(-0.5) is complex
         with np.errstate(divide="ignore"):
-            s = np.where(lam != 0, np.log(np.where(lam != 0, lam, 1.0)) / family.Ts, -np.inf)
+            s = np.where(z != 0, np.log(np.where(z != 0, z, 1.0)) / family.Ts, -np.inf)
     else:
         value, s = lam.real.max(axis=1), lam
     mag = np.abs(s)
