@@ -9,6 +9,7 @@ Every factory also takes the path or the shipped name of a config (resolved by
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -50,6 +51,7 @@ __all__ = [
     "ALPHA_RESOLUTION",
     "EXACT_TABLE_POINTS",
     "actuator_model",
+    "check_discrete_controller",
     "controller_from_name",
     "controllers_from_config",
     "discrete_method",
@@ -342,12 +344,40 @@ def discrete_schedule_design(
     (200.0, 'lqrd', False, ('N1d', 'N2d'))
     """
     from .design.discrete import discrete_schedule_design as design
-    from .design.schedule import GAIN_FORMS
 
     config = as_config(config)
     rate = float(config.controller.rate_hz if rate_hz is None else rate_hz)
     method = method or discrete_method(config)
     delay = bool(config.controller.delay_samples) if delay is None else bool(delay)
+    _refuse_discrete_design(config, rate, method, delay, form)
+    profile = profile if profile is not None else profile_from_config(config)
+    with _rate_named(config, rate):
+        return design(config, Ts=1.0 / rate, method=method, delay=delay, form=form,
+                      profile=profile, every_law=every_law)  # fmt: skip
+
+
+@contextlib.contextmanager
+def _rate_named(config: Config, rate: float):
+    """A refusal of the design engine (its argument ``Ts``) as one of ``controller.rate_hz``."""
+    try:
+        yield
+    except DesignError as exc:
+        if isinstance(exc, ConfigError) and exc.key == _RATE:
+            raise
+        problem = exc.problem if isinstance(exc, ConfigError) else str(exc)
+        raise DesignFieldError(_RATE, f"{rate:g} Hz: {problem}",
+                               f"a rate_hz whose discrete design is well posed "
+                               f"(> {1.0 / _period_bound(config):.4g} Hz)",
+                               config.origin(_RATE)) from None  # fmt: skip
+
+
+def _refuse_discrete_design(config: Config, rate: float, method: str, delay: bool,
+                            form: str | None) -> None:  # fmt: skip
+    """What :func:`discrete_schedule_design` refuses before it designs (each a few ms): the
+    continuous-only ``"exact"`` fit, a rate at or below the pathological one, gains that change
+    sign over the grid, an ill-posed sweep."""
+    from .design.schedule import GAIN_FORMS
+
     if form is None and config.schedule.fit not in GAIN_FORMS:
         raise ConfigError(
             "schedule.fit",
@@ -357,8 +387,7 @@ def discrete_schedule_design(
             config.origin("schedule.fit"),
         )
     _check_rate(config, rate)
-    profile = profile if profile is not None else profile_from_config(config)
-    try:
+    with _rate_named(config, rate):
         changed = _sign_changes(config, rate, method, delay)
         if changed:
             lowest = _lowest_one_signed_rate(config, rate, method, delay)
@@ -371,16 +400,6 @@ def discrete_schedule_design(
                 f"[{config.schedule.grid()[0]:g}, {config.schedule.grid()[-1]:g}] Nm/rad",
                 config.origin(_RATE),
             )
-        return design(config, Ts=1.0 / rate, method=method, delay=delay, form=form,
-                      profile=profile, every_law=every_law)  # fmt: skip
-    except DesignError as exc:  # a refusal of the engine: the rate is the config's field
-        if isinstance(exc, ConfigError) and exc.key == _RATE:
-            raise
-        problem = exc.problem if isinstance(exc, ConfigError) else str(exc)
-        raise DesignFieldError(_RATE, f"{rate:g} Hz: {problem}",
-                               f"a rate_hz whose discrete design is well posed "
-                               f"(> {1.0 / _period_bound(config):.4g} Hz)",
-                               config.origin(_RATE)) from None  # fmt: skip
 
 
 def _period_bound(config: Config) -> float:
@@ -820,18 +839,9 @@ def discrete_scheduled_controller(
 
     config = as_config(config)
     law = law or config.controller.schedule
-    if law not in ("exact", "fit", "lut"):
-        raise ConfigError("law", f"unknown schedule law {law!r}", "exact, fit, lut", "argument")
-    if design is None and config.controller.delay_samples:
-        raise ConfigError(
-            "controller.delay_samples",
-            "1: the delayed discrete design is exported (nsea gains --discrete) but not "
-            "simulated: its law needs the held command as a state and the command applied one "
-            "sample late, which the simulator core does not have",
-            "0 for a simulated discrete controller",
-            config.origin("controller.delay_samples"),
-        )
+    _refuse_law(law)
     if design is None:
+        _refuse_delayed(config)
         design = discrete_schedule_design(config, form=None if law == "fit" else "lut",
                                           every_law=False)  # fmt: skip
     if design.sweep.delay:
@@ -858,6 +868,43 @@ def discrete_scheduled_controller(
     )
     return ctrl.sampled_at(design.sweep.rate_hz, config.controller.derivative_filter_hz,
                            rate_estimate=rate_estimate)  # fmt: skip
+
+
+def _refuse_law(law: str) -> None:
+    if law not in ("exact", "fit", "lut"):
+        raise ConfigError("law", f"unknown schedule law {law!r}", "exact, fit, lut", "argument")
+
+
+def _refuse_delayed(config: Config) -> None:
+    if config.controller.delay_samples:
+        raise ConfigError(
+            "controller.delay_samples",
+            "1: the delayed discrete design is exported (nsea gains --discrete) but not "
+            "simulated: its law needs the held command as a state and the command applied one "
+            "sample late, which the simulator core does not have",
+            "0 for a simulated discrete controller",
+            config.origin("controller.delay_samples"),
+        )
+
+
+def check_discrete_controller(config: Config | str | Path, *, law: str | None = None) -> None:
+    """Raise what :func:`discrete_scheduled_controller` would refuse for ``config`` (the
+    delayed design, a rate at or below the pathological one, gains that change sign, the
+    ``"exact"`` fit), in a few milliseconds, without designing or fitting: a study that builds
+    the controller last checks it first.
+
+    Parameters
+    ----------
+    config : Config, or a config path or shipped name
+    law : {"exact", "fit", "lut"}, optional
+        Default ``[controller] schedule``.
+    """
+    config = as_config(config)
+    law = law or config.controller.schedule
+    _refuse_law(law)
+    _refuse_delayed(config)
+    _refuse_discrete_design(config, float(config.controller.rate_hz), discrete_method(config),
+                            False, None if law == "fit" else "lut")  # fmt: skip
 
 
 def fixed_gain_controller(

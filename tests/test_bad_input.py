@@ -57,6 +57,8 @@ unknown command            ``COMMAND: 'nosuch': invalid choice``               C
 Hz by ``--set``            stiffest grid point ... pathological period``
 ``--discrete``, rate 12    ``c.toml: controller.rate_hz: 12 Hz samples ...``   CLI discrete-rate-file
 Hz in a file
+``nsea certify``, rate 10  the same line, before any loop is certified (it     CLI certify-rate-pathological
+Hz by ``--set``            came after all of them, with NumPy warnings)
 ``--discrete``, 200 Hz,    ``<file>: controller.rate_hz: 200 Hz samples the    CLI discrete-stiff-grid
 ``schedule.k_max = 1e5``   stiffest grid point (k = 100000 Nm/rad) ...
                            (allowed: rate_hz > 256.6 Hz, or a lower
@@ -282,6 +284,11 @@ CLI = {
         r"--set: controller\.rate_hz: 10 Hz samples the stiffest grid point \(k = 300 Nm/rad\) "
         r"at or beyond its first pathological period pi/omega_d = 0\.07116 s, where zero-order "
         r"hold loses controllability \(allowed: rate_hz > 14\.05 Hz, or a lower schedule\.k_max\)$",
+    ),
+    "certify-rate-pathological": (
+        ["certify", "paper_sim", "--set", "controller.rate_hz=10"],
+        r"--set: controller\.rate_hz: 10 Hz samples the stiffest grid point \(k = 300 Nm/rad\) "
+        r"at or beyond its first pathological period",
     ),
     "discrete-rate-file": (
         ["gains", "{d}/slow.toml", "--discrete"],

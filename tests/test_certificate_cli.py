@@ -177,3 +177,18 @@ def test_what_of_the_config_the_certificate_leaves_out_is_an_assumption():
     assert "not in the certificate" in first
     paper = certify_study("paper_sim", ["low"], sampled=False)
     assert not any("not in the certificate" in a for a in paper.assumptions)
+
+
+def test_a_rate_the_sampled_data_design_refuses_is_refused_before_any_loop_is_certified(
+    monkeypatch,
+):
+    from nsea_control import load_config
+    from nsea_control.studies import certify
+
+    def certified(*args, **kwargs):
+        raise AssertionError("a loop was certified before the refusal")
+
+    monkeypatch.setattr(certify, "_record", certified)
+    config = load_config("paper_sim", overrides=["controller.rate_hz=10"])
+    with pytest.raises(ConfigError, match=r"controller\.rate_hz: 10 Hz samples the stiffest"):
+        certify.certify_study(config, workers=1)

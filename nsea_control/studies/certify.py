@@ -14,6 +14,7 @@ from ..analysis.frozen import FrozenVerdict, frozen_verdict
 from ..analysis.lpv import CONTROLLERS, LPVFamily, paper_family
 from ..analysis.rates import PhysicalRate, default_speed_bounds, physical_rate
 from ..build import (
+    check_discrete_controller,
     discrete_scheduled_controller,
     dob_controller,
     extensions,
@@ -339,6 +340,8 @@ def certify_study(
                           f"mode ({', '.join(SAMPLED_ONLY)}: sampled only)",
                           "a sampled mode, or a controller with a continuous law",
                           "argument")  # fmt: skip
+    if ("gs_d", True) in specs:  # built last (it is the fastest loop): refused first
+        check_discrete_controller(config)
     opts = {"n_grid": n_grid, "solvers": solvers, "engine": engine}
     loops = _Loops(config, delay_samples, (k_min, k_max))
     records = _records(loops, specs, physical, opts, workers, while_waiting)
