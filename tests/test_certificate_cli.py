@@ -190,5 +190,9 @@ def test_a_rate_the_sampled_data_design_refuses_is_refused_before_any_loop_is_ce
 
     monkeypatch.setattr(certify, "_record", certified)
     config = load_config("paper_sim", overrides=["controller.rate_hz=10"])
-    with pytest.raises(ConfigError, match=r"controller\.rate_hz: 10 Hz samples the stiffest"):
+    with pytest.raises(
+        ConfigError,
+        match=r"controller\.rate_hz: 10 Hz samples the stiffest.*"
+        r"for the sampled-data design gs_d.*; or controllers without gs_d\)",
+    ):
         certify.certify_study(config, workers=1)

@@ -341,7 +341,12 @@ def certify_study(
                           "a sampled mode, or a controller with a continuous law",
                           "argument")  # fmt: skip
     if ("gs_d", True) in specs:  # built last (it is the fastest loop): refused first
-        check_discrete_controller(config)
+        try:
+            check_discrete_controller(config)
+        except ConfigError as exc:  # the other loops would certify: say how to have them
+            raise type(exc)(exc.key, f"{exc.problem}, for the sampled-data design gs_d",
+                            "; or ".join(filter(None, (exc.allowed, "controllers without gs_d"))),
+                            exc.source) from None  # fmt: skip
     opts = {"n_grid": n_grid, "solvers": solvers, "engine": engine}
     loops = _Loops(config, delay_samples, (k_min, k_max))
     records = _records(loops, specs, physical, opts, workers, while_waiting)
