@@ -138,13 +138,29 @@ def test_certificate_section_has_verdicts_tables_figures_and_summary(quick_repor
     # summary: what `nsea certify` writes to summary.json (inf as "inf")
     s = outcome.summary
     assert set(s) == {"physical", "assumptions", "results", "all_certified_every_motion",
-                      "certify_runtime_s"}  # fmt: skip
+                      "certify_runtime_s", "left_out"}  # fmt: skip
+    assert s["left_out"] == {}
     assert s["all_certified_every_motion"] is False
     assert s["results"][0]["nu_star_Nm_per_rad_s"] == "inf"
     assert s["results"][0]["verdict"].startswith("certified for every motion")
     figures = outcome.figures()
     assert len(figures) == 2  # spectral abscissa / radius over k, certified rate
     assert figures[0].axes[0].get_ylabel() == "spectral abscissa [1/s]"
+
+
+def test_a_config_the_sampled_data_design_refuses_leaves_gs_d_out_of_the_certificate():
+    """At 10 Hz (below the pathological rate of k = 300 Nm/rad) gs_d cannot be designed; the
+    other fourteen loops are certified and the section says why gs_d is not among them."""
+    from nsea_control.studies.certificate import certificate_page
+
+    page = certificate_page(load_config("paper_sim", overrides=["controller.rate_hz=10"]))
+    reason = page.summary()["left_out"]["gs_d"]
+    assert reason.startswith("--set: controller.rate_hz: 10 Hz samples the stiffest grid point")
+    assert page.headline().endswith(f"gs_d left out: {reason}")
+    verdicts, _, assumptions = page.tables()
+    assert len(verdicts.rows) == 14
+    assert "gs_d" not in {row[0] for row in verdicts.rows}
+    assert assumptions.rows[0] == (f"gs_d left out: {reason}",)
 
 
 def test_summary_merges_studies(quick_report):

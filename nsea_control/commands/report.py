@@ -17,8 +17,9 @@ HELP = "run every study that applies to a config and write one self-contained HT
 DESCRIPTION = """\
 Run, for CONFIG, every study that applies: element (magnet element curves, when the config has
 an [element] section), gains (LQR schedule), step, bode (torque tracking), transparency and
-certify (stability certificate, as `nsea certify` with its defaults); a study that cannot run on
-this config is skipped with the reason (page, summary and stdout).
+certify (stability certificate, as `nsea certify` with its defaults; gs_d is left out, with the
+reason, where its sampled-data design refuses the config); a study that cannot run on this
+config is skipped with the reason (page, summary and stdout).
 Write into DIR:
   report.html    one self-contained page: tables and figures of every study (figures embedded
                  as PNG, no network needed), the config, the toolbox version and the run time

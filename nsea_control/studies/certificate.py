@@ -60,15 +60,34 @@ def _figures(study) -> list[Any]:
     return [study.plot(), study.plot_rates()]
 
 
+def _buildable_controllers(config: Config) -> tuple[list[str], str | None]:
+    """The certificate's controllers for ``config`` and the reason gs_d is left out: every one
+    of :data:`~nsea_control.analysis.lpv.CONTROLLERS`, or all but gs_d when its sampled-data
+    design refuses the config (a rate at or below the pathological one, gains that change
+    sign): the other loops are certified all the same."""
+    from ..analysis.lpv import CONTROLLERS
+    from ..build import check_discrete_controller
+    from ..exceptions import ConfigError
+
+    try:
+        check_discrete_controller(config)
+    except ConfigError as exc:
+        return [c for c in CONTROLLERS if c != "gs_d"], str(exc)
+    return list(CONTROLLERS), None
+
+
 def certificate_page(config: Config, progress: bool = True) -> Computed:
     """The certificate study as the report's section: verdicts, the physical rate, the
-    assumptions."""
+    assumptions (and gs_d left out, with the reason, where its design refuses the config)."""
     from .._io import json_text
     from .certify import certify_study
 
-    study = certify_study(config)
+    controllers, left_out = _buildable_controllers(config)
+    study = certify_study(config, controllers)
     p = study.physical
     summary = json.loads(json_text(study.to_dict()))  # as `nsea certify` writes it: inf "inf"
+    summary["left_out"] = {} if left_out is None else {"gs_d": left_out}
+    notes = () if left_out is None else (f"gs_d left out: {left_out}",)
     verdicts = Table(
         "certify",
         f"Verdict per controller and mode over k = {p.k_min:g} to {p.k_max:g} Nm/rad "
@@ -104,9 +123,10 @@ def certificate_page(config: Config, progress: bool = True) -> Computed:
         "certify_assumptions",
         "What the verdicts rest on",
         ("assumption",),
-        tuple((a,) for a in study.assumptions),
+        tuple((a,) for a in (*notes, *study.assumptions)),
     )
-    return Computed(_certify_headline(study), (verdicts, physical, assumptions), summary,
+    headline = "; ".join((_certify_headline(study), *notes))
+    return Computed(headline, (verdicts, physical, assumptions), summary,
                     partial(_figures, study), study)  # fmt: skip
 
 
