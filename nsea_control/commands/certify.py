@@ -183,16 +183,17 @@ def _import_plotting() -> None:
 def _save_figures(out: OutputDir, figures) -> None:
     """Stage each ``(name, figure)`` as PNG: all but the last drawn in forked children while
     this process draws the last (matplotlib draws on one core); one after the other here where
-    a fork is not possible (:class:`~nsea_control.background.ForkedCall`)."""
-    from ..background import ForkedCall
+    a fork is not possible (:class:`~nsea_control.background.BackgroundJobs`). The paths are
+    taken here, so that this process's OutputDir lists every file."""
+    from ..background import BackgroundJobs
     from ..plotting import save_figure as draw
 
-    paths = [out.path_for(name) for name, _ in figures]
-    calls = [ForkedCall(partial(draw, fig, path))
-             for (_, fig), path in zip(figures[:-1], paths, strict=False)]  # fmt: skip
-    draw(figures[-1][1], paths[-1])
-    for call in calls:
-        call.result()
+    jobs = BackgroundJobs()
+    for name, fig in figures[:-1]:
+        jobs.submit(name, partial(draw, fig, out.path_for(name)))
+    name, fig = figures[-1]
+    draw(fig, out.path_for(name))
+    jobs.results()
 
 
 def run(args: argparse.Namespace) -> int:

@@ -217,7 +217,7 @@ def _records(loops: _Loops, specs, physical, opts, workers: int | None,
     """The loops' records, certified by ``workers`` processes (forked children and this one)
     that each take the next loop not yet taken until none is left; a loop that a lost child
     had taken is certified here. Each process builds the loops it takes (the sampled-data
-    design alone takes 0.4 s to build: the others start meanwhile). ``while_waiting`` is called
+    design alone takes 0.2 s to build: the others start meanwhile). ``while_waiting`` is called
     here once this process has no loop left to take, before it waits for the children.
 
     The loops to take are tokens in a pipe, written before the fork and closed for writing:
