@@ -343,3 +343,33 @@ def test_sliding_max_of_the_sampled_steps_equals_scipys_maximum_filter(m):
     below = -w  # all negative: padding with zeros instead of the edge values would show
     assert np.array_equal(sliding_max(below, m),
                           maximum_filter1d(below, 2 * m + 1, mode="nearest"))  # fmt: skip
+
+
+def test_the_sampled_lmis_slope_is_its_derivative_in_k_by_finite_differences(families):
+    """_sampled_slope: the largest ||dL/dk||_F at a cell's ends and midpoint, both vertices, for
+    L(k) = Ad(k)' P(k') Ad(k) - P(k) with k' = k -+ h: against central differences of L from
+    the family's matrices alone (a dropped or doubled term of dL/dk fails it)."""
+    from nsea_control.analysis.certificate import _LazyGrids, _poly, _sampled_slope
+
+    fam = families["low/200 Hz"]
+    grids = _LazyGrids.of(fam, 31, 10)[0]
+    assert grids.estimate is not None  # the sampled path without a derivative bound
+    c, k = grids.coords, grids.k_fine
+    n = grids.A_fine.shape[-1]
+    rng = np.random.default_rng(7)
+    Pj = [(M + M.T) / 2 for M in rng.normal(size=(3, n, n))]
+    cells = np.array([40, 120, 200])  # far from the ends: k' is not clipped
+    step = np.array([0.3, 1.0, 2.5])  # [Nm/rad]
+
+    def L(kk, sign, h):
+        A = c.matrices(fam.A(np.atleast_1d(kk)))[0]
+        Q = _poly(Pj, np.atleast_1d((kk + sign * h - c.k_c) / c.k_h))[0]
+        return A.T @ Q @ A - _poly(Pj, np.atleast_1d((kk - c.k_c) / c.k_h))[0]
+
+    eps = 1e-4
+    expected = [
+        max(np.linalg.norm((L(kk + eps, sign, h) - L(kk - eps, sign, h)) / (2 * eps))
+            for kk in (k[j], 0.5 * (k[j] + k[j + 1]), k[j + 1]) for sign in (-1.0, 1.0))
+        for j, h in zip(cells, step, strict=True)
+    ]  # fmt: skip
+    np.testing.assert_allclose(_sampled_slope(grids, Pj, cells, step), expected, rtol=1e-5)
